@@ -1,0 +1,1 @@
+"""The PyBullet side: apartments, articulated doors and containers, targets, robots, camera."""

@@ -1,0 +1,219 @@
+"""Per-episode layout sampling: containers, targets and the robot's start (design.md section 2).
+
+Everything is drawn from one seeded ``numpy`` generator, so a seed fixes the episode. The
+rules are the paper's and the authors' code's: three containers along walls, at least 2 m
+apart, never in a doorway, rejected on collision; hidden categories always inside a
+container; free targets at least 1.4 m from doors and more than 3 m geodesic from the start;
+training draws six categories with replacement (duplicates leave a slot empty), evaluation
+exactly k.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy import ndimage
+from skimage.draw import polygon
+
+from himos_skills.errors import HimosError
+from himos_skills.sim.apartment import Apartment
+from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners
+from himos_skills.sim.occupancy import Grid, rasterize, traversable
+from himos_skills.task.config import TaskConfig
+from himos_skills.task.geodesic import GeodesicMap
+from himos_skills.task.spl import shortest_visiting_length
+
+MAX_TRIES = 200  # rejection-sampling attempts per object before the episode is redrawn
+MAX_EPISODE_REDRAWS = 20
+CONTAINER_APPROACH = 0.55  # m in front of a container where the robot stands to open it
+
+
+@dataclass(frozen=True)
+class ContainerPlacement:
+    kind: ContainerKind
+    x: float
+    y: float
+    yaw: float
+
+
+@dataclass(frozen=True)
+class TargetPlacement:
+    category: str
+    x: float
+    y: float
+    container: int | None = None  # index into the layout's containers when hidden
+
+
+@dataclass(frozen=True)
+class EpisodeLayout:
+    """Everything that varies per episode in a loaded apartment."""
+
+    apartment: str
+    seed: int
+    containers: list[ContainerPlacement]
+    targets: list[TargetPlacement]
+    start: tuple[float, float, float]
+    goal_points: list[tuple[float, float]] = field(default_factory=list)  # where each target is reached
+    shortest_path: float = math.inf  # L*: from start through every target, doors open
+
+    @property
+    def categories(self) -> list[str]:
+        return [t.category for t in self.targets]
+
+
+class EpisodeSamplingError(HimosError):
+    """The apartment has no room for the requested episode (too few container areas, say)."""
+
+
+@dataclass
+class _Context:
+    apartment: Apartment
+    catalog: ObjectCatalog
+    task: TaskConfig
+    clearance: float
+    rng: np.random.Generator
+
+
+def draw_categories(rng: np.random.Generator, categories: list[str], mode: Literal["train", "eval"], num_objects: int | None) -> list[str]:
+    """Training: six draws with replacement, duplicates dropped (1-6 targets). Eval: exactly k."""
+    if mode == "train" and num_objects is None:
+        drawn = rng.choice(len(categories), size=len(categories), replace=True)
+        return [categories[i] for i in sorted(set(drawn.tolist()))]
+    k = len(categories) if num_objects is None else num_objects
+    if not 1 <= k <= len(categories):
+        raise ValueError(f"num_objects must be within 1..{len(categories)}; got {k}")
+    return [categories[i] for i in sorted(rng.choice(len(categories), size=k, replace=False).tolist())]
+
+
+def _sample_containers(ctx: _Context, base: Grid) -> list[ContainerPlacement] | None:
+    areas = ctx.apartment.container_areas
+    lengths = np.array([a.length for a in areas])
+    kinds: list[ContainerKind] = list(ctx.catalog.containers)
+    doors = np.array([d.center for d in ctx.apartment.doors]) if ctx.apartment.doors else np.zeros((0, 2))
+    placed: list[ContainerPlacement] = []
+    for _ in range(ctx.task.containers_per_episode):
+        for _ in range(MAX_TRIES):
+            area = areas[int(ctx.rng.choice(len(areas), p=lengths / lengths.sum()))]
+            t = ctx.rng.uniform(0.0, 1.0)
+            x = area.start[0] + t * (area.end[0] - area.start[0])
+            y = area.start[1] + t * (area.end[1] - area.start[1])
+            kind = kinds[int(ctx.rng.integers(len(kinds)))]
+            model = ctx.catalog.containers[kind]
+            if any(math.dist((x, y), (c.x, c.y)) < ctx.task.container_min_separation for c in placed):
+                continue
+            if len(doors) and np.min(np.hypot(*(doors - [x, y]).T)) < ctx.task.container_min_door_distance:
+                continue
+            corners = box_corners(x, y, area.facing, model.depth * 0.95, model.width * 0.95)
+            if _footprint_hits(base, corners):
+                continue
+            placed.append(ContainerPlacement(kind, x, y, area.facing))
+            break
+        else:
+            return None
+    return placed
+
+
+def _footprint_hits(grid: Grid, corners: np.ndarray) -> bool:
+    rows, cols = grid.world_to_cell(corners[:, 0], corners[:, 1])
+    rr, cc = polygon(np.asarray(rows), np.asarray(cols), shape=grid.occupied.shape)
+    return bool(grid.occupied[rr, cc].any()) or len(rr) == 0
+
+
+def container_footprints(layout_containers: list[ContainerPlacement], catalog: ObjectCatalog) -> list[np.ndarray]:
+    return [box_corners(c.x, c.y, c.yaw, catalog.containers[c.kind].depth, catalog.containers[c.kind].width) for c in layout_containers]
+
+
+def container_approach_point(c: ContainerPlacement, catalog: ObjectCatalog) -> tuple[float, float]:
+    reach = catalog.containers[c.kind].depth / 2 + CONTAINER_APPROACH
+    return (c.x + reach * math.cos(c.yaw), c.y + reach * math.sin(c.yaw))
+
+
+def sample_episode(
+    apartment: Apartment,
+    catalog: ObjectCatalog,
+    seed: int,
+    robot_radius: float,
+    mode: Literal["train", "eval"] = "train",
+    num_objects: int | None = None,
+    task: TaskConfig = TaskConfig(),
+) -> EpisodeLayout:
+    """Draw a full, solvable episode layout for an apartment from a seed."""
+    rng = np.random.default_rng(seed)
+    ctx = _Context(apartment, catalog, task, robot_radius + task.standing_margin, rng)
+    base = rasterize(apartment, task.geodesic_resolution, doors="open")
+    for _ in range(MAX_EPISODE_REDRAWS):
+        layout = _try_episode(ctx, base, seed, mode, num_objects)
+        if layout is not None:
+            return layout
+    raise EpisodeSamplingError(
+        f"apartment '{apartment.name}': no valid episode after {MAX_EPISODE_REDRAWS} draws (seed {seed}); "
+        "it needs longer container_areas or more free floor"
+    )
+
+
+def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "eval"], num_objects: int | None) -> EpisodeLayout | None:
+    containers = _sample_containers(ctx, base)
+    if containers is None:
+        return None
+    grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", extra_footprints=container_footprints(containers, ctx.catalog))
+    free = traversable(grid, ctx.clearance)
+    components, count = ndimage.label(free, structure=np.ones((3, 3)))
+    if count == 0:
+        return None
+    largest = np.argmax(np.bincount(components.ravel())[1:]) + 1
+    reachable = components == largest
+    geodesic = GeodesicMap(reachable, grid)
+    approach = [container_approach_point(c, ctx.catalog) for c in containers]
+    if any(geodesic.snap_distance(pt) > 0.3 for pt in approach):
+        return None  # a container whose front cannot be reached
+    cells = np.argwhere(reachable)
+    r, c = cells[int(ctx.rng.integers(len(cells)))]
+    sx, sy = grid.cell_to_world(int(r), int(c))
+    start = (float(sx), float(sy), float(ctx.rng.uniform(-math.pi, math.pi)))
+    from_start = geodesic.distances_from(start[:2])
+
+    categories = draw_categories(ctx.rng, ctx.catalog.categories, mode, num_objects)
+    hidden_slots = list(ctx.rng.permutation(len(containers)))
+    doors = np.array([d.center for d in ctx.apartment.doors]) if ctx.apartment.doors else np.zeros((0, 2))
+    targets: list[TargetPlacement] = []
+    goal_points: list[tuple[float, float]] = []
+    far_cells = cells[from_start[cells[:, 0], cells[:, 1]] > ctx.task.target_min_start_geodesic]
+    for category in categories:
+        model = ctx.catalog.target(category)
+        if model.hidden:
+            if not hidden_slots:
+                return None
+            index = int(hidden_slots.pop())
+            box = containers[index]
+            targets.append(TargetPlacement(category, box.x, box.y, container=index))
+            goal_points.append(approach[index])
+            continue
+        for _ in range(MAX_TRIES):
+            if len(far_cells) == 0:
+                return None
+            r, c = far_cells[int(ctx.rng.integers(len(far_cells)))]
+            x, y = grid.cell_to_world(int(r), int(c))
+            if len(doors) and np.min(np.hypot(*(doors - [x, y]).T)) < ctx.task.target_min_door_distance:
+                continue
+            if any(t.container is None and math.dist((x, y), (t.x, t.y)) < ctx.task.target_min_separation for t in targets):
+                continue
+            targets.append(TargetPlacement(category, float(x), float(y)))
+            goal_points.append((float(x), float(y)))
+            break
+        else:
+            return None
+    shortest = shortest_visiting_length(geodesic.pairwise([start[:2], *goal_points]))
+    if not math.isfinite(shortest):
+        return None
+    return EpisodeLayout(
+        apartment=ctx.apartment.name,
+        seed=seed,
+        containers=containers,
+        targets=targets,
+        start=start,
+        goal_points=goal_points,
+        shortest_path=shortest,
+    )

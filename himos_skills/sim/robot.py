@@ -1,0 +1,102 @@
+"""A mobile manipulator in one PyBullet client: kinematic base, tucked arm, head camera.
+
+The base is moved kinematically from velocity commands (differential: v, w; omnidirectional:
+vx, vy, w), and a move that would bring any robot link into contact with the world is not
+taken and counted as a collision. This is what the paper's training does in spirit
+(high-level decisions over many steps), and it keeps an env step cheap and deterministic;
+the arm joints are real PyBullet joints that the physical-opening skill drives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+from pybullet_utils.bullet_client import BulletClient
+
+from himos_skills.sim.camera import camera_rotation
+from himos_skills.sim.robots import RobotSpec, resolved_urdf
+
+INVISIBLE = [1.0, 1.0, 1.0, 0.0]
+
+
+@dataclass(frozen=True)
+class BasePose:
+    x: float
+    y: float
+    yaw: float
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+
+class Robot:
+    """The robot's body in a client, loaded from its spec."""
+
+    def __init__(self, client: BulletClient, spec: RobotSpec) -> None:
+        self.client = client
+        self.spec = spec
+        self.body = client.loadURDF(str(resolved_urdf(spec)), [0, 0, 0], useFixedBase=True)
+        self.joints: dict[str, int] = {}
+        self.links: dict[str, int] = {}
+        for j in range(client.getNumJoints(self.body)):
+            info = client.getJointInfo(self.body, j)
+            self.joints[info[1].decode()] = j
+            self.links[info[12].decode()] = j
+        missing = [n for n in [spec.torso_joint, *spec.arm_joints, *spec.rest_positions] if n not in self.joints]
+        missing += [n for n in [spec.camera_link, spec.end_effector_link] if n not in self.links]
+        if missing:
+            raise ValueError(f"robot '{spec.name}': its URDF has no joint or link named {', '.join(missing)}")
+        self._visual_colors = {
+            link: tuple(data[7]) for data in client.getVisualShapeData(self.body) for link in [data[1]]
+        }
+        self.camera_link = self.links[spec.camera_link]
+        # The base is kinematic and collisions are queried (getClosestPoints ignores filters),
+        # so the solver needs no robot contacts: that saves most of a physics step's cost.
+        for link in range(-1, client.getNumJoints(self.body)):
+            client.setCollisionFilterGroupMask(self.body, link, 0, 0)
+        self.set_rest_configuration()
+        self.set_visible(False)
+        self.pose = BasePose(0.0, 0.0, 0.0)
+
+    def set_rest_configuration(self) -> None:
+        for name, value in self.spec.rest_positions.items():
+            self.client.resetJointState(self.body, self.joints[name], value, 0.0)
+
+    def set_visible(self, visible: bool) -> None:
+        """Hide the robot from the head camera (design.md section 6) or show it in pictures.
+
+        Transparent links cost TinyRenderer almost nothing and never map the robot itself.
+        """
+        for link, color in self._visual_colors.items():
+            self.client.changeVisualShape(self.body, link, rgbaColor=list(color) if visible else INVISIBLE)
+
+    def set_pose(self, pose: BasePose) -> None:
+        self.pose = pose
+        orientation = self.client.getQuaternionFromEuler([0.0, 0.0, pose.yaw])
+        self.client.resetBasePositionAndOrientation(self.body, [pose.x, pose.y, 0.0], orientation)
+
+    def integrate(self, command: np.ndarray, dt: float) -> BasePose:
+        """The pose after ``dt`` seconds of a normalised command in [-1, 1] (not applied)."""
+        spec = self.spec
+        command = np.clip(np.asarray(command, dtype=np.float64), -1.0, 1.0)
+        if spec.drive == "differential":
+            v, w = command[0] * spec.max_linear_velocity, command[1] * spec.max_angular_velocity
+            vx_body, vy_body = v, 0.0
+        else:
+            vx_body = command[0] * spec.max_linear_velocity
+            vy_body = command[1] * spec.max_linear_velocity
+            w = command[2] * spec.max_angular_velocity
+        yaw_mid = self.pose.yaw + 0.5 * w * dt  # midpoint rule: exact enough for small dt
+        c, s = math.cos(yaw_mid), math.sin(yaw_mid)
+        x = self.pose.x + (c * vx_body - s * vy_body) * dt
+        y = self.pose.y + (s * vx_body + c * vy_body) * dt
+        yaw = math.atan2(math.sin(self.pose.yaw + w * dt), math.cos(self.pose.yaw + w * dt))
+        return BasePose(x, y, yaw)
+
+    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        state = self.client.getLinkState(self.body, self.camera_link, computeForwardKinematics=True)
+        return np.array(state[4]), camera_rotation(state[5], self.spec.camera_link_is_optical)

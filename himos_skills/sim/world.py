@@ -1,0 +1,261 @@
+"""The World: one PyBullet client holding an apartment, its task objects and a robot.
+
+One client per World and no process-global state, so several worlds (and envs) live in one
+process (design.md section 1). Static walls are merged into one compound body and furniture
+into another, because TinyRenderer's cost grows with the bodies and geometry in view
+(design.md section 6). Containers and targets are pooled: built once when the apartment is
+loaded and placed or parked per episode, which keeps a reset well under 0.5 s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pybullet as p
+from pybullet_utils.bullet_client import BulletClient
+
+from himos_skills.sim.apartment import Apartment
+from himos_skills.sim.camera import Camera, CameraConfig, Frame
+from himos_skills.sim.objects import (
+    Articulated,
+    ContainerBody,
+    DoorBody,
+    ObjectCatalog,
+    TargetBody,
+    object_catalog,
+    spawn_container,
+    spawn_door,
+    spawn_target,
+)
+from himos_skills.sim.robot import BasePose, Robot
+from himos_skills.sim.robots import robot_spec
+from himos_skills.sim.semantics import SemanticClass, SemanticTable
+
+if TYPE_CHECKING:
+    from himos_skills.sim.episode import EpisodeLayout
+
+CONTAINERS_PER_KIND = 3  # the pool holds enough of each kind for three per episode
+FLOOR_RGBA = [0.86, 0.84, 0.78, 1.0]
+WALL_RGBA = [0.93, 0.93, 0.95, 1.0]
+FURNITURE_RGBA = [0.45, 0.5, 0.58, 1.0]
+SETTLED_VELOCITY = 1e-3  # rad/s or m/s: slower joints count as still
+COLLISION_MARGIN = 0.005  # m: a robot link closer than this to an obstacle is in collision
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Simulation settings. ``control_dt`` is one low-level step of the task."""
+
+    control_dt: float = 0.1  # s per low-level step (10 Hz, as iGibson's navigation tasks)
+    physics_substeps: int = 4  # physics steps per control step, for the physical openings
+    gravity: float = -9.81
+
+
+@dataclass(frozen=True)
+class BaseStep:
+    """What one base command did."""
+
+    moved: float  # metres the base travelled
+    collided: bool
+
+
+class World:
+    """An apartment loaded into its own PyBullet client, with pools for per-episode objects."""
+
+    def __init__(
+        self,
+        apartment: Apartment,
+        robot: str = "tiago",
+        camera: CameraConfig = CameraConfig(),
+        config: WorldConfig = WorldConfig(),
+        catalog: ObjectCatalog | None = None,
+    ) -> None:
+        self.apartment = apartment
+        self.config = config
+        self.catalog = catalog or object_catalog()
+        spec = robot_spec(robot)  # raises with the known names first, before any client exists
+        self.client = BulletClient(connection_mode=p.DIRECT)
+        self.client.setGravity(0, 0, config.gravity)
+        self.client.setPhysicsEngineParameter(
+            fixedTimeStep=config.control_dt / config.physics_substeps, numSubSteps=1, enableFileCaching=1
+        )
+        self.semantics = SemanticTable()
+        self.floor = self._build_floor()
+        self.walls = self._build_boxes(
+            [self._wall_box(w) for w in apartment.walls], WALL_RGBA, SemanticClass.WALL
+        )
+        furniture = [((f.center[0], f.center[1], f.size[2] / 2), (f.size[0] / 2, f.size[1] / 2, f.size[2] / 2), f.yaw) for f in apartment.furniture]
+        self.furniture = self._build_boxes(furniture, FURNITURE_RGBA, SemanticClass.OBSTACLE) if furniture else None
+        self.doors: list[DoorBody] = [spawn_door(self.client, d, self.catalog) for d in apartment.doors]
+        self.container_pool: list[ContainerBody] = [
+            spawn_container(self.client, kind, self.catalog) for kind in self.catalog.containers for _ in range(CONTAINERS_PER_KIND)
+        ]
+        self.target_pool: dict[str, TargetBody] = {m.category: spawn_target(self.client, m) for m in self.catalog.targets}
+        self.robot = Robot(self.client, spec)
+        self.camera = Camera(self.client, camera)
+        self.containers: list[ContainerBody] = []
+        self.targets: list[TargetBody] = []
+        self._static_obstacles = {self.walls, *( [self.furniture] if self.furniture is not None else [] ), *(d.body for d in self.doors)}
+        self._obstacles: set[int] = set(self._static_obstacles)
+        self._index_instances()
+
+    # ----------------------------------------------------------------- building
+    def _build_floor(self) -> int:
+        (x0, y0), (x1, y1) = self.apartment.bounds
+        half = [(x1 - x0) / 2 + 1.0, (y1 - y0) / 2 + 1.0, 0.05]
+        centre = [(x0 + x1) / 2, (y0 + y1) / 2, -0.05]
+        shape = self.client.createCollisionShape(p.GEOM_BOX, halfExtents=half)
+        visual = self.client.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=FLOOR_RGBA)
+        body = self.client.createMultiBody(0.0, shape, visual, basePosition=centre)
+        self.semantics.set_stuff(body, SemanticClass.FLOOR)
+        return body
+
+    def _wall_box(self, wall) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
+        t, h = self.apartment.wall_thickness, self.apartment.wall_height
+        cx, cy = (wall.start[0] + wall.end[0]) / 2, (wall.start[1] + wall.end[1]) / 2
+        return (cx, cy, h / 2), ((wall.length + t) / 2, t / 2, h / 2), wall.yaw
+
+    def _build_boxes(self, boxes: list, rgba: list[float], kind: SemanticClass) -> int:
+        """One static body made of many boxes: few bodies keep TinyRenderer fast."""
+        positions = [list(b[0]) for b in boxes]
+        halves = [list(b[1]) for b in boxes]
+        orientations = [list(self.client.getQuaternionFromEuler([0, 0, b[2]])) for b in boxes]
+        n = len(boxes)
+        collision = self.client.createCollisionShapeArray(
+            shapeTypes=[p.GEOM_BOX] * n, halfExtents=halves, collisionFramePositions=positions, collisionFrameOrientations=orientations
+        )
+        visual = self.client.createVisualShapeArray(
+            shapeTypes=[p.GEOM_BOX] * n, halfExtents=halves, visualFramePositions=positions, visualFrameOrientations=orientations
+        )
+        body = self.client.createMultiBody(0.0, collision, visual, basePosition=[0, 0, 0])
+        self.client.changeVisualShape(body, -1, rgbaColor=rgba)
+        self.semantics.set_stuff(body, kind)
+        return body
+
+    def _index_instances(self) -> None:
+        table = self.semantics
+        table.clear_instances()
+        for i, door in enumerate(self.doors):
+            table.add_instance(door.body, SemanticClass.DOOR, door.spec.name, i)
+        for i, container in enumerate(self.containers):
+            table.add_instance(container.body, SemanticClass.CONTAINER, f"{container.kind}_{i}", i)
+        for i, target in enumerate(self.targets):
+            table.add_instance(target.body, SemanticClass.TARGET, target.category, i)
+        table.rebuild(self.client.getNumBodies())
+
+    # ----------------------------------------------------------------- episodes
+    def apply_layout(self, layout: "EpisodeLayout") -> None:
+        """Place this episode's containers, targets and robot; close every door."""
+        for door in self.doors:
+            door.set_joint_position(0.0)
+        for container in self.container_pool:
+            container.park()
+        for target in self.target_pool.values():
+            target.park()
+        free = {kind: [c for c in self.container_pool if c.kind == kind] for kind in self.catalog.containers}
+        self.containers = []
+        for placement in layout.containers:
+            container = free[placement.kind].pop()
+            container.place(placement.x, placement.y, placement.yaw)
+            self.containers.append(container)
+        self.targets = []
+        for placement in layout.targets:
+            target = self.target_pool[placement.category]
+            if placement.container is None:
+                target.place_free(placement.x, placement.y)
+            else:
+                target.place_in(self.containers[placement.container])
+            self.targets.append(target)
+        self._obstacles = set(self._static_obstacles) | {c.body for c in self.containers} | {
+            t.body for t in self.targets if t.container is None
+        }
+        self.robot.set_rest_configuration()
+        self.robot.set_pose(BasePose(*layout.start))
+        self._index_instances()
+
+    # ----------------------------------------------------------------- stepping
+    def robot_in_collision(self) -> bool:
+        """Whether any robot link touches an obstacle (walls, furniture, doors, containers, targets)."""
+        client, robot = self.client, self.robot.body
+        lo, hi = client.getAABB(robot, -1)
+        lo, hi = np.array(lo), np.array(hi)
+        for link in range(client.getNumJoints(robot)):
+            a, b = client.getAABB(robot, link)
+            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+        nearby = client.getOverlappingObjects(lo.tolist(), hi.tolist()) or []
+        bodies = {body for body, _ in nearby if body in self._obstacles}
+        return any(client.getClosestPoints(robot, body, COLLISION_MARGIN) for body in bodies)
+
+    def move_base(self, command: np.ndarray) -> BaseStep:
+        """Drive the base for one control step; a colliding move is not taken."""
+        before = self.robot.pose
+        after = self.robot.integrate(command, self.config.control_dt)
+        self.robot.set_pose(after)
+        if self.robot_in_collision():
+            self.robot.set_pose(before)
+            return BaseStep(moved=0.0, collided=True)
+        return BaseStep(moved=math.hypot(after.x - before.x, after.y - before.y), collided=False)
+
+    def teleport_base(self, pose: BasePose) -> bool:
+        """Put the base at a pose if it is collision-free there (training-mode navigation)."""
+        before = self.robot.pose
+        self.robot.set_pose(pose)
+        if self.robot_in_collision():
+            self.robot.set_pose(before)
+            return False
+        return True
+
+    def articulations(self) -> list[Articulated]:
+        return [*self.doors, *self.containers]
+
+    def is_settled(self) -> bool:
+        """True when no door or container joint is moving (nothing for physics to do)."""
+        return all(abs(self.client.getJointState(a.body, a.joint)[1]) < SETTLED_VELOCITY for a in self.articulations())
+
+    def step_physics(self, force: bool = False) -> bool:
+        """Advance physics by one control step if anything moves (or ``force``); returns whether it did.
+
+        The base is kinematic and every door and container is held, so while the world is
+        settled a physics step changes nothing; skipping it keeps a navigation step at the
+        cost of its render (the articulated robot alone costs about 1 ms per physics step).
+        Manipulation skills pass ``force=True`` while they push and pull.
+        """
+        if not force and self.is_settled():
+            return False
+        for _ in range(self.config.physics_substeps):
+            self.client.stepSimulation()
+        for target in self.targets:
+            if target.container is not None and target.container.kind == "drawer":
+                target.follow_container()
+        return True
+
+    def render(self) -> tuple[Frame, np.ndarray]:
+        """One head-camera frame and its semantic label image."""
+        position, rotation = self.robot.camera_pose()
+        frame = self.camera.render(position, rotation)
+        return frame, self.semantics.labels(frame.body)
+
+    # ----------------------------------------------------------------- objects
+    def set_open(self, obj: Articulated, position: float | None = None) -> bool:
+        """Set an object's joint (the "magic" opening); locked doors refuse. Returns is_open."""
+        if isinstance(obj, DoorBody) and obj.locked:
+            return False
+        obj.set_joint_position(obj.magic_open_position if position is None else position)
+        for target in self.targets:
+            if target.container is obj:
+                target.follow_container()
+        return obj.is_open
+
+    def close(self) -> None:
+        if self.client is not None and self.client._client >= 0:
+            self.client.disconnect()
+            self.client._client = -1
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,35 @@
+"""The task's numbers, named as the paper names them (Sec. III and supplementary Sec. A)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    # Sec. III: an object is found when seen and the agent came within 1.3 m of it.
+    found_distance: float = 1.3
+    # Sec. III: episodes end at 1000 steps; supplementary F: training episodes at 500.
+    max_steps: int = 1000
+    train_max_steps: int = 500
+    # Sec. V-A: three cabinets per scene; authors' code: at least 2.0 m apart.
+    containers_per_episode: int = 3
+    container_min_separation: float = 2.0
+    # Authors' code: free targets at least 1.4 m from doors, > 3 m geodesic from the start.
+    target_min_door_distance: float = 1.4
+    target_min_start_geodesic: float = 3.0
+    # Ours: free targets keep this far from each other, so two never overlap.
+    target_min_separation: float = 0.6
+    # Ours: a container keeps its footprint this far from a doorway's centre, so it never
+    # stands in a doorway or in the swing of a door.
+    container_min_door_distance: float = 1.2
+    # "Seen": at least this many pixels of the target in one frame (until the semantic map
+    # of the mapping module decides it).
+    seen_min_pixels: int = 12
+    # Rewards of the low-level task, Sec. IV-C.
+    reward_found: float = 10.0
+    reward_collision: float = -0.1
+    # Ours: geodesic grid resolution for start/target sampling and SPL.
+    geodesic_resolution: float = 0.05
+    # Clearance added to the robot's base radius when deciding where it can stand.
+    standing_margin: float = 0.03
