@@ -217,3 +217,33 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
         goal_points=goal_points,
         shortest_path=shortest,
     )
+
+
+@dataclass(frozen=True)
+class _OverlayContainer:
+    name: str
+    kind: str
+    footprint: np.ndarray
+
+
+@dataclass(frozen=True)
+class _OverlayTarget:
+    category: str
+    position: tuple[float, float]
+    hidden: bool
+
+
+@dataclass(frozen=True)
+class LayoutOverlay:
+    """What a plan picture draws of one episode (containers, targets, the robot's start)."""
+
+    containers: list[_OverlayContainer]
+    targets: list[_OverlayTarget]
+    start: tuple[float, float, float]
+
+
+def layout_overlay(layout: EpisodeLayout, catalog: ObjectCatalog) -> LayoutOverlay:
+    footprints = container_footprints(layout.containers, catalog)
+    containers = [_OverlayContainer(f"{c.kind}_{i}", c.kind, fp) for i, (c, fp) in enumerate(zip(layout.containers, footprints))]
+    targets = [_OverlayTarget(t.category, (t.x, t.y), t.container is not None) for t in layout.targets]
+    return LayoutOverlay(containers=containers, targets=targets, start=layout.start)

@@ -273,6 +273,7 @@ def spawn_container(client: BulletClient, kind: ContainerKind, catalog: ObjectCa
     else:
         drawer_height = 0.22
         block_height = h - 0.03 - drawer_height - 0.02
+        opening = (h - 0.03) - (block_height + 0.005)  # from the drawer floor to the top plate
         values = {
             **common,
             "block_height": block_height,
@@ -286,7 +287,8 @@ def spawn_container(client: BulletClient, kind: ContainerKind, catalog: ObjectCa
             "drawer_front_x": (d - 0.04) / 2,
             "drawer_side_y": (w - 0.05) / 2 - 0.01,
             "front_width": w - 0.03,
-            "front_height": drawer_height,
+            "front_height": opening,
+            "front_half": opening / 2 - 0.005,
             "handle_x": (d - 0.04) / 2 + 0.03,
         }
     urdf = _render_template(model.template, values)

@@ -1,0 +1,37 @@
+"""``himos``: the console script. Errors a user can fix are printed without a traceback."""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+import typer
+
+from himos_skills.cli import demo, scenes
+from himos_skills.errors import HimosError
+
+app = typer.Typer(help="himos-skills: interactive multi-object search with behaviour-tree skills.", no_args_is_help=True, add_completion=False)
+app.add_typer(scenes.app, name="scenes")
+app.command(name="demo")(demo.demo)
+
+
+def main() -> None:
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        app(standalone_mode=False)
+    except HimosError as exc:
+        typer.secho(f"error: {exc}", err=True, fg=typer.colors.RED)
+        sys.exit(2)
+    except (typer.Exit, SystemExit) as exc:
+        sys.exit(getattr(exc, "exit_code", getattr(exc, "code", 0)) or 0)
+    except Exception as exc:  # click's usage errors
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise
+
+
+if __name__ == "__main__":
+    main()

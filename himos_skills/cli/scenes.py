@@ -1,0 +1,75 @@
+"""``himos scenes list|show|generate``: the shipped apartments and new ones."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from himos_skills.paths import APARTMENTS_DIR
+from himos_skills.sim.apartment import apartment_path, list_apartments, load_apartment
+
+app = typer.Typer(help="List, draw and generate apartments.", no_args_is_help=True)
+
+
+@app.command("list")
+def list_scenes(split: Annotated[Optional[str], typer.Option(help="seen or unseen")] = None) -> None:
+    """Each shipped apartment with its split, rooms, area and doors."""
+    typer.echo(f"{'name':<12} {'split':<7} {'rooms':>5} {'area m2':>8} {'doors':>5} {'locked':>6}")
+    for name in list_apartments():
+        apt = load_apartment(apartment_path(name))
+        if split and apt.split != split:
+            continue
+        locked = sum(d.locked for d in apt.doors)
+        typer.echo(f"{apt.name:<12} {apt.split:<7} {len(apt.rooms):>5} {apt.floor_area:>8.1f} {len(apt.doors) - locked:>5} {locked:>6}")
+
+
+@app.command("show")
+def show(
+    name: Annotated[str, typer.Argument(help="apartment name (see `himos scenes list`) or a .yaml path")],
+    out: Annotated[Path, typer.Option("--out", help="PNG file to write")],
+    seed: Annotated[Optional[int], typer.Option(help="also draw the episode of this seed: containers, targets, start")] = 0,
+    objects: Annotated[Optional[int], typer.Option(help="number of targets k (evaluation draw); default: training draw")] = None,
+    robot: Annotated[str, typer.Option(help="robot whose size decides where it can start")] = "tiago",
+) -> None:
+    """A top-down picture: rooms, doors, locked doors, furniture, containers, targets, start."""
+    from himos_skills.sim.episode import layout_overlay, sample_episode
+    from himos_skills.sim.objects import object_catalog
+    from himos_skills.sim.plan_drawing import save_plan_png
+    from himos_skills.sim.robots import robot_spec
+
+    apt = load_apartment(apartment_path(name))
+    overlay = None
+    title = f"{apt.name} ({apt.split}, {len(apt.rooms)} rooms, {apt.floor_area:.0f} m2)"
+    if seed is not None:
+        catalog = object_catalog()
+        layout = sample_episode(
+            apt, catalog, seed, robot_radius=robot_spec(robot).base_radius, mode="eval" if objects else "train", num_objects=objects
+        )
+        overlay = layout_overlay(layout, catalog)
+        title += f" - episode seed {seed}: {', '.join(layout.categories)}"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_plan_png(apt, out, overlay=overlay, title=title)
+    typer.echo(f"wrote {out}")
+
+
+@app.command("generate")
+def generate(
+    out: Annotated[Path, typer.Option(help="folder to write the apartment files to")] = APARTMENTS_DIR,
+    name: Annotated[Optional[str], typer.Option(help="generate one apartment of this name (with --seed and --split)")] = None,
+    seed: Annotated[int, typer.Option(help="seed of the one apartment")] = 0,
+    split: Annotated[str, typer.Option(help="split of the one apartment: seen or unseen")] = "seen",
+) -> None:
+    """Regenerate the shipped set (8 seen, 7 unseen) or write one new apartment."""
+    from himos_skills.sim import apartment_generator as gen
+
+    out.mkdir(parents=True, exist_ok=True)
+    if name is not None:
+        apt = gen.generate_apartment(name, split, seed)  # type: ignore[arg-type]
+        path = out / f"{name}.yaml"
+        gen.save_apartment(apt, path, seed=seed) if "seed" in gen.save_apartment.__code__.co_varnames else gen.save_apartment(apt, path)
+        typer.echo(f"wrote {path}")
+        return
+    for path in gen.generate_shipped_set(out):
+        typer.echo(f"wrote {path}")
