@@ -17,6 +17,7 @@ import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
 from himos_skills.sim.camera import camera_rotation
+from himos_skills.sim.quiet import quiet_stdout
 from himos_skills.sim.robots import RobotSpec, resolved_urdf
 
 INVISIBLE = [1.0, 1.0, 1.0, 0.0]
@@ -39,7 +40,8 @@ class Robot:
     def __init__(self, client: BulletClient, spec: RobotSpec) -> None:
         self.client = client
         self.spec = spec
-        self.body = client.loadURDF(str(resolved_urdf(spec)), [0, 0, 0], useFixedBase=True)
+        with quiet_stdout():
+            self.body = client.loadURDF(str(resolved_urdf(spec)), [0, 0, 0], useFixedBase=True)
         self.joints: dict[str, int] = {}
         self.links: dict[str, int] = {}
         for j in range(client.getNumJoints(self.body)):

@@ -30,6 +30,7 @@ from himos_skills.sim.objects import (
     spawn_door,
     spawn_target,
 )
+from himos_skills.sim.quiet import quiet_stdout
 from himos_skills.sim.robot import BasePose, Robot
 from himos_skills.sim.robots import robot_spec
 from himos_skills.sim.semantics import SemanticClass, SemanticTable
@@ -77,7 +78,8 @@ class World:
         self.config = config
         self.catalog = catalog or object_catalog()
         spec = robot_spec(robot)  # raises with the known names first, before any client exists
-        self.client = BulletClient(connection_mode=p.DIRECT)
+        with quiet_stdout():  # "pybullet build time" and argv banners
+            self.client = BulletClient(connection_mode=p.DIRECT)
         self.client.setGravity(0, 0, config.gravity)
         self.client.setPhysicsEngineParameter(
             fixedTimeStep=config.control_dt / config.physics_substeps, numSubSteps=1, enableFileCaching=1

@@ -5,7 +5,7 @@ name: tiago_pro
 description: "TIAGo Pro: omnidirectional base, torso lift, two 7-DoF arms, right arm used (example-robot-data)"
 urdf: tiago_pro_description/robots/tiago_pro.urdf
 drive: omnidirectional
-base_radius: 0.32
+base_radius: 0.36            # m: the square omni base is 0.7 m across
 max_linear_velocity: 0.6
 max_angular_velocity: 1.2
 camera_link: head_front_camera_link

@@ -1,0 +1,60 @@
+"""Per-episode sampling: seeded, and every placement rule of the paper holds."""
+
+import math
+
+import numpy as np
+import pytest
+
+from himos_skills.sim.episode import draw_categories, sample_episode
+from himos_skills.sim.objects import object_catalog
+from himos_skills.sim.occupancy import rasterize, traversable
+from himos_skills.task.config import TaskConfig
+from himos_skills.task.geodesic import GeodesicMap
+
+CATALOG = object_catalog()
+RADIUS = 0.27
+
+
+def test_same_seed_same_episode(two_rooms) -> None:
+    a = sample_episode(two_rooms, CATALOG, 7, RADIUS)
+    b = sample_episode(two_rooms, CATALOG, 7, RADIUS)
+    assert a == b
+    assert sample_episode(two_rooms, CATALOG, 8, RADIUS) != a
+
+
+def test_training_draws_one_to_six_distinct_categories() -> None:
+    rng = np.random.default_rng(0)
+    counts = {len(draw_categories(rng, CATALOG.categories, "train", None)) for _ in range(300)}
+    assert counts <= set(range(1, 7)) and len(counts) >= 4
+    for _ in range(50):
+        drawn = draw_categories(rng, CATALOG.categories, "train", None)
+        assert len(drawn) == len(set(drawn))
+
+
+@pytest.mark.parametrize("k", [1, 3, 6])
+def test_evaluation_draws_exactly_k(k: int) -> None:
+    rng = np.random.default_rng(k)
+    assert len(draw_categories(rng, CATALOG.categories, "eval", k)) == k
+
+
+def test_placement_rules(two_rooms) -> None:
+    task = TaskConfig()
+    doors = [d.center for d in two_rooms.doors]
+    for seed in range(15):
+        layout = sample_episode(two_rooms, CATALOG, seed, RADIUS, mode="eval", num_objects=4)
+        assert len(layout.containers) == task.containers_per_episode
+        for i, a in enumerate(layout.containers):
+            for b in layout.containers[i + 1 :]:
+                assert math.dist((a.x, a.y), (b.x, b.y)) >= task.container_min_separation
+        grid = rasterize(two_rooms, 0.05, doors="open")
+        geo = GeodesicMap(traversable(grid, RADIUS + task.standing_margin), grid)
+        for t in layout.targets:
+            hidden = CATALOG.target(t.category).hidden
+            assert (t.container is not None) == hidden  # hidden categories always in a container
+            if not hidden:
+                assert min(math.dist((t.x, t.y), d) for d in doors) >= task.target_min_door_distance
+                assert geo.distance(layout.start[:2], (t.x, t.y)) > task.target_min_start_geodesic
+        assert len({t.container for t in layout.targets if t.container is not None}) == sum(
+            t.container is not None for t in layout.targets
+        )
+        assert math.isfinite(layout.shortest_path) and layout.shortest_path > 0

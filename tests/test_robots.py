@@ -1,0 +1,57 @@
+"""Both shipped robots load from example-robot-data and drive as their base allows."""
+
+import numpy as np
+import pytest
+
+from himos_skills.errors import UnknownNameError
+from himos_skills.sim.robots import known_robots, robot_spec
+from himos_skills.sim.world import World
+
+
+def test_unknown_robot_names_the_known_ones() -> None:
+    with pytest.raises(UnknownNameError) as err:
+        robot_spec("fetch")
+    assert "fetch" in str(err.value)
+    for name in ("tiago", "tiago_pro"):
+        assert name in str(err.value)
+
+
+def test_two_robots_with_different_kinematics_ship() -> None:
+    assert {"tiago", "tiago_pro"} <= set(known_robots())
+    assert robot_spec("tiago").drive == "differential"
+    assert robot_spec("tiago_pro").drive == "omnidirectional"
+    assert robot_spec("tiago").action_dim == 2 and robot_spec("tiago_pro").action_dim == 3
+
+
+@pytest.mark.parametrize("name", ["tiago", "tiago_pro"])
+def test_robot_loads_with_its_arm_tucked_inside_the_footprint(two_rooms, name: str) -> None:
+    with World(two_rooms, robot=name) as world:
+        robot = world.robot
+        assert len(robot.spec.arm_joints) == 7
+        client = world.client
+
+        def reach(link: int) -> float:
+            lo, hi = client.getAABB(robot.body, link)
+            return max(abs(lo[0]), abs(hi[0]), abs(lo[1]), abs(hi[1]))
+
+        arm_links = [robot.joints[name] for name in robot.spec.arm_joints]  # a joint's child link has its index
+        assert max(reach(link) for link in arm_links) <= robot.spec.base_radius + 0.02
+
+
+def test_differential_drive_cannot_move_sideways_but_omnidirectional_can(two_rooms) -> None:
+    with World(two_rooms, robot="tiago") as diff:
+        diff.robot.set_pose(diff.robot.pose.__class__(2.0, 2.0, 0.0))
+        after = diff.robot.integrate(np.array([0.0, 0.0]), 0.1)
+        assert (after.x, after.y) == pytest.approx((2.0, 2.0))
+    with World(two_rooms, robot="tiago_pro") as omni:
+        omni.robot.set_pose(omni.robot.pose.__class__(2.0, 2.0, 0.0))
+        after = omni.robot.integrate(np.array([0.0, 1.0, 0.0]), 0.1)
+        assert after.x == pytest.approx(2.0)
+        assert after.y == pytest.approx(2.0 + 0.1 * omni.robot.spec.max_linear_velocity)
+
+
+def test_robot_is_invisible_to_its_own_camera(two_rooms) -> None:
+    with World(two_rooms) as world:
+        world.robot.set_pose(world.robot.pose.__class__(2.0, 2.0, 0.0))
+        frame, _ = world.render()
+        assert not (frame.body == world.robot.body).any()
