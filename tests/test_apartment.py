@@ -1,0 +1,111 @@
+"""Apartment files: the shipped ones load, malformed ones are refused with file, line and key,
+and what save_apartment writes reads back equal."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from himos_skills.errors import InputFileError
+from himos_skills.paths import APARTMENTS_DIR
+from himos_skills.sim.apartment import Apartment, list_apartments, load_apartment
+from himos_skills.sim.apartment_generator import generate_apartment, save_apartment
+
+SHIPPED = sorted(APARTMENTS_DIR.glob("*.yaml"))
+
+MINIMAL = """\
+format: himos-apartment/1
+name: tiny
+split: seen
+rooms:
+  - {name: room, kind: bedroom, min: [0.0, 0.0], max: [3.0, 3.0]}
+walls:
+  - {start: [0.0, 0.0], end: [3.0, 0.0]}
+  - {start: [3.0, 0.0], end: [3.0, 3.0]}
+  - {start: [3.0, 3.0], end: [0.0, 3.0]}
+  - {start: [0.0, 3.0], end: [0.0, 0.0]}
+furniture:
+  - {name: bed, center: [1.5, 1.0], size: [1.4, 2.0, 0.5]}
+container_areas:
+  - {start: [0.5, 2.63], end: [2.5, 2.63], facing: -1.570796}
+"""
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "broken.yaml"
+    path.write_text(text)
+    return path
+
+
+def line_of(text: str, fragment: str) -> int:
+    return next(i for i, line in enumerate(text.splitlines(), start=1) if fragment in line)
+
+
+def test_the_shipped_set_is_complete() -> None:
+    assert list_apartments(split="seen") == [f"seen_{i:02d}" for i in range(1, 9)]
+    assert list_apartments(split="unseen") == [f"unseen_{i:02d}" for i in range(1, 8)]
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_every_shipped_apartment_loads(path: Path) -> None:
+    apartment = load_apartment(path)
+    assert apartment.name == path.stem
+    assert apartment.split == ("unseen" if path.stem.startswith("unseen") else "seen")
+    assert 1 <= sum(d.locked for d in apartment.doors) <= 2
+
+
+def test_the_minimal_example_loads(tmp_path: Path) -> None:
+    apartment = load_apartment(write(tmp_path, MINIMAL))
+    assert apartment.wall_thickness == 0.12 and apartment.doors == []
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "line_fragment"),
+    [
+        ("split: seen", "split: seen\nwall_height: tall", "wall_height", "wall_height"),
+        ("split: seen\n", "", "split", "format:"),
+        ("split: seen", "split: seen\ncolour: red", "colour", "colour"),
+        ("size: [1.4, 2.0, 0.5]", "size: [1.4, -2.0, 0.5]", "furniture.0.size", "name: bed"),
+    ],
+    ids=["wrong-type", "missing-key", "unknown-key", "negative-size"],
+)
+def test_a_malformed_file_names_file_line_and_key(tmp_path: Path, old: str, new: str, key: str, line_fragment: str) -> None:
+    text = MINIMAL.replace(old, new)
+    path = write(tmp_path, text)
+    with pytest.raises(InputFileError) as caught:
+        load_apartment(path)
+    message = str(caught.value)
+    assert f"{path}:{line_of(text, line_fragment)}:" in message
+    assert f"key '{key}'" in message
+
+
+def test_a_duplicated_name_is_refused_with_file_and_line(tmp_path: Path) -> None:
+    text = MINIMAL.replace(
+        "furniture:\n", "furniture:\n  - {name: bed, center: [2.5, 2.0], size: [0.5, 0.5, 0.5]}\n"
+    )
+    path = write(tmp_path, text)
+    with pytest.raises(InputFileError) as caught:
+        load_apartment(path)
+    message = str(caught.value)
+    assert re.search(rf"{re.escape(str(path))}:\d+:", message)
+    assert "furniture" in message and "repeated: bed" in message
+
+
+def test_a_yaml_syntax_error_names_the_line(tmp_path: Path) -> None:
+    path = write(tmp_path, MINIMAL.replace("kind: bedroom,", "kind: [bedroom,"))
+    with pytest.raises(InputFileError, match=rf"{re.escape(str(path))}:\d+:"):
+        load_apartment(path)
+
+
+def test_save_then_load_round_trips(tmp_path: Path) -> None:
+    apartment = generate_apartment("round_trip", "unseen", 7)
+    path = save_apartment(apartment, tmp_path / "round_trip.yaml", seed=7)
+    assert load_apartment(path) == apartment
+
+
+def test_a_hand_made_apartment_round_trips(tmp_path: Path) -> None:
+    original = load_apartment(write(tmp_path, MINIMAL))
+    again = load_apartment(save_apartment(original, tmp_path / "again.yaml"))
+    assert again == original and isinstance(again, Apartment)
