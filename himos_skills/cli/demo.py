@@ -14,17 +14,22 @@ from typing import Annotated
 import numpy as np
 import typer
 
-WANDER_TURN_STEPS = 8  # steps the wanderer turns after bumping into something
+WANDER_BACK_STEPS = 4  # steps the wanderer backs off after bumping into something
+WANDER_TURN_STEPS = (6, 16)  # then it turns for a random number of steps in this range
 
 
 def _wander(rng: np.random.Generator, state: dict, collided: bool) -> np.ndarray:
-    if collided:
-        state["turn"] = WANDER_TURN_STEPS
+    if collided and state.get("back", 0) == 0 and state.get("turn", 0) == 0:
+        state["back"] = WANDER_BACK_STEPS
+        state["turn"] = int(rng.integers(*WANDER_TURN_STEPS))
         state["direction"] = float(rng.choice([-1.0, 1.0]))
+    if state.get("back", 0) > 0:
+        state["back"] -= 1
+        return np.array([-0.5, 0.0], dtype=np.float32)
     if state.get("turn", 0) > 0:
         state["turn"] -= 1
         return np.array([0.0, state["direction"]], dtype=np.float32)
-    return np.array([1.0, float(rng.uniform(-0.3, 0.3))], dtype=np.float32)
+    return np.array([1.0, float(rng.uniform(-0.2, 0.2))], dtype=np.float32)
 
 
 def demo(
