@@ -109,3 +109,12 @@ def test_a_hand_made_apartment_round_trips(tmp_path: Path) -> None:
     original = load_apartment(write(tmp_path, MINIMAL))
     again = load_apartment(save_apartment(original, tmp_path / "again.yaml"))
     assert again == original and isinstance(again, Apartment)
+
+
+def test_the_example_in_the_format_reference_loads(tmp_path: Path) -> None:
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "apartment_format.md").read_text()
+    example = next(block for block in re.findall(r"```yaml\n(.*?)```", doc, re.S) if "format: himos-apartment/1" in block)
+    apartment = load_apartment(write(tmp_path, example))
+    entrance = apartment.doors[0]
+    assert entrance.locked and entrance.normal[1] > 0.99  # swings into the room (+y)
+    assert abs(entrance.latch[0] - 2.5) < 1e-6

@@ -103,3 +103,20 @@ def test_shipped_file_is_what_the_generator_makes(path: Path) -> None:
 def test_doors_have_standard_width(generated: dict[int, Apartment]) -> None:
     for apartment in generated.values():
         assert all(math.isclose(d.width, 0.9) for d in apartment.doors)
+
+
+def test_plan_png_with_an_episode_overlay(tmp_path: Path, generated: dict[int, Apartment]) -> None:
+    from types import SimpleNamespace
+
+    from himos_skills.sim.plan_drawing import save_plan_png
+
+    apartment = generated[0]
+    x, y = apartment.container_areas[0].start
+    footprint = np.array([[x - 0.3, y - 0.22], [x + 0.3, y - 0.22], [x + 0.3, y + 0.22], [x - 0.3, y + 0.22]])
+    overlay = SimpleNamespace(
+        containers=[SimpleNamespace(footprint=footprint, kind="cabinet", name="cabinet_0")],
+        targets=[SimpleNamespace(position=(x, y), category="mug", hidden=True)],
+        start=(*apartment.rooms[0].min, 0.3),
+    )
+    path = save_plan_png(apartment, tmp_path / "plan.png", overlay=overlay, title="test")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -857,7 +857,7 @@ def _strips_on_edge(edge: _Edge, normal: tuple[float, float], obstacles: list[Re
     if along.size < 2:
         return []
     line = edge.const + offset * (normal[0] if edge.line == "v" else normal[1])
-    ok = np.array([_band_clear(edge.line, line, normal, s, obstacles) for s in along])
+    ok = np.array([_band_clear(edge.line, line, s, obstacles) for s in along])
     facing = round(math.atan2(normal[1], normal[0]), YAW_DECIMALS)
     strips = []
     for lo, hi in _runs(ok):
@@ -871,7 +871,7 @@ def _strips_on_edge(edge: _Edge, normal: tuple[float, float], obstacles: list[Re
     return strips
 
 
-def _band_clear(line_kind: str, line: float, normal: tuple[float, float], s: float, obstacles: list[Rect]) -> bool:
+def _band_clear(line_kind: str, line: float, s: float, obstacles: list[Rect]) -> bool:
     """Whether a container centred at ``s`` on the strip (back to front) is far enough from all obstacles."""
     half = CONTAINER_DEPTH / 2
     if line_kind == "h":
