@@ -1,0 +1,1 @@
+"""Grid planning for the navigation skills: shortest paths, waypoints, and path following."""
