@@ -62,14 +62,13 @@ def generate(
     split: Annotated[str, typer.Option(help="split of the one apartment: seen or unseen")] = "seen",
 ) -> None:
     """Regenerate the shipped set (8 seen, 7 unseen) or write one new apartment."""
-    from himos_skills.sim import apartment_generator as gen
+    from himos_skills.sim.apartment_generator import SHIPPED_SEEDS, generate_apartment, save_apartment
 
+    if split not in ("seen", "unseen"):
+        raise typer.BadParameter(f"--split must be 'seen' or 'unseen'; got '{split}'")
     out.mkdir(parents=True, exist_ok=True)
-    if name is not None:
-        apt = gen.generate_apartment(name, split, seed)  # type: ignore[arg-type]
-        path = out / f"{name}.yaml"
-        gen.save_apartment(apt, path, seed=seed) if "seed" in gen.save_apartment.__code__.co_varnames else gen.save_apartment(apt, path)
-        typer.echo(f"wrote {path}")
-        return
-    for path in gen.generate_shipped_set(out):
-        typer.echo(f"wrote {path}")
+    jobs = [(name, split, seed)] if name is not None else [(n, n.split("_")[0], s) for n, s in SHIPPED_SEEDS.items()]
+    for apt_name, apt_split, apt_seed in jobs:
+        apt = generate_apartment(apt_name, apt_split, apt_seed)  # type: ignore[arg-type]
+        path = save_apartment(apt, out / f"{apt_name}.yaml", apt_seed)
+        typer.echo(f"wrote {path}: {len(apt.rooms)} rooms, {apt.floor_area:.1f} m2, {len(apt.doors)} doors")

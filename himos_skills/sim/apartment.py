@@ -167,14 +167,14 @@ class Apartment(_Strict):
     furniture: list[Furniture] = Field(default_factory=list)
     container_areas: list[ContainerArea] = Field(min_length=1)
 
-    @model_validator(mode="after")
-    def _unique_names(self, info: ValidationInfo) -> "Apartment":
-        for group in ("rooms", "doors", "furniture"):
-            names = [item.name for item in getattr(self, group)]
-            duplicates = sorted({n for n in names if names.count(n) > 1})
-            if duplicates:
-                raise ValueError(f"{group}: names must be unique; repeated: {', '.join(duplicates)}")
-        return self
+    @field_validator("rooms", "doors", "furniture")
+    @classmethod
+    def _unique_names(cls, items: list, info: ValidationInfo) -> list:
+        names = [item.name for item in items]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"names must be unique within {info.field_name}; repeated: {', '.join(duplicates)}")
+        return items
 
     @cached_property
     def bounds(self) -> tuple[Point, Point]:
