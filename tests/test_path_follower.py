@@ -19,42 +19,17 @@ from himos_skills.planning.path_follower import (
     PathFollower,
 )
 from himos_skills.sim.apartment import load_apartment
-from himos_skills.sim.objects import box_corners
 from himos_skills.sim.occupancy import rasterize, traversable
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import BaseStep, World
+from himos_skills.skills.traversability import TraversabilityCache
 
 TWO_ROOMS = Path(__file__).parent / "data" / "two_rooms.yaml"
 START = BasePose(1.0, 1.0, 0.0)
 GOAL = (7.0, 3.0)
 MAX_STEPS = 400  # the route is about 6.5 m at 0.06 m per step: ~110 steps
 ALLOWED_COLLISIONS = 3
-# Planning clearance for both robots: TIAGo's tucked arm reaches 0.325 m from the base centre
-# (beyond its 0.27 m base_radius) and TIAGo Pro's square base is 0.5 m wide; the doorway left
-# beside the open leaf is 0.66 m, so clearances from 0.30 to 0.32 m both plan and pass.
-CLEARANCE = 0.31
 RESOLUTION = 0.05
-
-
-def world_footprints(world: World) -> list[np.ndarray]:
-    """Footprints of the world's actual collision geometry: wall and furniture boxes, door leaves.
-
-    ``rasterize`` alone leaves the doorway 0.12 m wider than the PyBullet walls (the world
-    lengthens every wall by its thickness, free jamb ends too) and does not draw the open
-    leaf; planning on the bodies the robot collides with keeps the test about following.
-    """
-    client = world.client
-    boxes = []
-    for body in [world.walls, world.furniture]:
-        for shape in client.getCollisionShapeData(body, -1):
-            size, position, orientation = shape[3], shape[5], shape[6]
-            yaw = client.getEulerFromQuaternion(orientation)[2]
-            boxes.append(box_corners(position[0], position[1], yaw, size[0], size[1]))
-    for door in world.doors:
-        for link in range(-1, client.getNumJoints(door.body)):
-            lo, hi = client.getAABB(door.body, link)
-            boxes.append(np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]]))
-    return boxes
 
 
 @pytest.fixture(params=["tiago", "tiago_pro"])
@@ -65,8 +40,9 @@ def world(request: pytest.FixtureRequest) -> Iterator[World]:
 
 def test_both_robots_follow_a_plan_through_the_open_door(world: World) -> None:
     world.set_open(world.doors[0])
-    grid = rasterize(world.apartment, RESOLUTION, "open", extra_footprints=world_footprints(world))
-    plan = plan_path(traversable(grid, CLEARANCE), grid, START.xy, GOAL)
+    # the navigation skills' map: walls as the world builds them, the open leaf drawn
+    traversable_cells, grid = TraversabilityCache(world).get()
+    plan = plan_path(traversable_cells, grid, START.xy, GOAL)
     assert plan.reached_goal
     path = waypoints(plan.points)
     assert world.teleport_base(START)

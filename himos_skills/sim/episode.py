@@ -28,7 +28,6 @@ from himos_skills.task.spl import shortest_visiting_length
 
 MAX_TRIES = 200  # rejection-sampling attempts per object before the episode is redrawn
 MAX_EPISODE_REDRAWS = 20
-CONTAINER_APPROACH = 0.55  # m in front of a container where the robot stands to open it
 
 
 @dataclass(frozen=True)
@@ -127,8 +126,8 @@ def container_footprints(layout_containers: list[ContainerPlacement], catalog: O
 
 
 def container_approach_point(c: ContainerPlacement, catalog: ObjectCatalog) -> tuple[float, float]:
-    reach = catalog.containers[c.kind].depth / 2 + CONTAINER_APPROACH
-    return (c.x + reach * math.cos(c.yaw), c.y + reach * math.sin(c.yaw))
+    """Where the robot stands to open a container (``objects.yaml``: ``approach``)."""
+    return catalog.containers[c.kind].approach_point(c.x, c.y, c.yaw)
 
 
 def sample_episode(

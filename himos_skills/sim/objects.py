@@ -45,6 +45,13 @@ class InteriorOffset(_Strict):
     z: float
 
 
+class Approach(_Strict):
+    """Where the robot stands to open a container, from its front face."""
+
+    distance: float = Field(gt=0.0, description="metres out from the front face")
+    lateral: float = Field(0.0, description="metres sideways, + towards the hinge side (container's +y)")
+
+
 class ContainerModel(_Strict):
     template: str
     width: float = Field(gt=0.2)
@@ -54,6 +61,13 @@ class ContainerModel(_Strict):
     open_threshold: float = Field(gt=0)
     magic_open_position: float = Field(gt=0)
     interior: InteriorOffset
+    approach: Approach
+
+    def approach_point(self, x: float, y: float, yaw: float) -> tuple[float, float]:
+        """World xy where the robot stands to open this container placed at (x, y, yaw)."""
+        forward = self.depth / 2 + self.approach.distance
+        c, s = math.cos(yaw), math.sin(yaw)
+        return (x + forward * c - self.approach.lateral * s, y + forward * s + self.approach.lateral * c)
 
 
 class DoorModel(_Strict):
@@ -227,10 +241,23 @@ class ContainerBody(Articulated):
     def footprint(self) -> np.ndarray:
         return box_corners(self.pose[0], self.pose[1], self.pose[2], self.model.depth, self.model.width)
 
-    def front_point(self, distance: float) -> tuple[float, float]:
+    def approach_point(self) -> tuple[float, float]:
+        return self.model.approach_point(*self.pose)
+
+    def open_part_footprint(self) -> np.ndarray:
+        """Footprint of the moving part where it stands now (an open cabinet door, a pulled drawer)."""
         x, y, yaw = self.pose
-        reach = self.model.depth / 2 + distance
-        return (x + reach * math.cos(yaw), y + reach * math.sin(yaw))
+        q = self.joint_position
+        c, s = math.cos(yaw), math.sin(yaw)
+        front = self.model.depth / 2
+        if self.kind == "drawer":
+            centre = front + q / 2  # the part of the drawer outside the carcass
+            return box_corners(x + centre * c, y + centre * s, yaw, max(q, 0.02), self.model.width)
+        hinge = np.array([x + front * c - (self.model.width / 2) * -s, y + front * s + (self.model.width / 2) * c])
+        leaf_yaw = yaw - math.pi / 2 + q  # closed: along the front towards -y; opens outwards
+        tip = hinge + self.model.width * np.array([math.cos(leaf_yaw), math.sin(leaf_yaw)])
+        mid = (hinge + tip) / 2
+        return box_corners(float(mid[0]), float(mid[1]), leaf_yaw, self.model.width, 0.04)
 
     def interior_pose(self) -> tuple[np.ndarray, tuple[float, ...]]:
         """World pose where a hidden target stands (follows the drawer when it slides)."""

@@ -30,6 +30,7 @@ from himos_skills.sim.objects import (
     spawn_door,
     spawn_target,
 )
+from himos_skills.sim.occupancy import wall_boxes
 from himos_skills.sim.quiet import quiet_stdout
 from himos_skills.sim.robot import BasePose, Robot
 from himos_skills.sim.robots import robot_spec
@@ -86,9 +87,7 @@ class World:
         )
         self.semantics = SemanticTable()
         self.floor = self._build_floor()
-        self.walls = self._build_boxes(
-            [self._wall_box(w) for w in apartment.walls], WALL_RGBA, SemanticClass.WALL
-        )
+        self.walls = self._build_boxes(self._wall_boxes(), WALL_RGBA, SemanticClass.WALL)
         furniture = [((f.center[0], f.center[1], f.size[2] / 2), (f.size[0] / 2, f.size[1] / 2, f.size[2] / 2), f.yaw) for f in apartment.furniture]
         self.furniture = self._build_boxes(furniture, FURNITURE_RGBA, SemanticClass.OBSTACLE) if furniture else None
         self.doors: list[DoorBody] = [spawn_door(self.client, d, self.catalog) for d in apartment.doors]
@@ -115,10 +114,17 @@ class World:
         self.semantics.set_stuff(body, SemanticClass.FLOOR)
         return body
 
-    def _wall_box(self, wall) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
+    def _wall_boxes(self) -> list[tuple[tuple[float, float, float], tuple[float, float, float], float]]:
+        """Wall boxes from the same footprints the occupancy grid uses (one geometry for both)."""
         t, h = self.apartment.wall_thickness, self.apartment.wall_height
-        cx, cy = (wall.start[0] + wall.end[0]) / 2, (wall.start[1] + wall.end[1]) / 2
-        return (cx, cy, h / 2), ((wall.length + t) / 2, t / 2, h / 2), wall.yaw
+        boxes = []
+        for corners in wall_boxes(self.apartment.walls, t):
+            a, b, c = corners[0], corners[1], corners[2]
+            length, width = float(np.linalg.norm(b - a)), float(np.linalg.norm(c - b))
+            centre = corners.mean(axis=0)
+            yaw = math.atan2(b[1] - a[1], b[0] - a[0])
+            boxes.append(((float(centre[0]), float(centre[1]), h / 2), (length / 2, width / 2, h / 2), yaw))
+        return boxes
 
     def _build_boxes(self, boxes: list, rgba: list[float], kind: SemanticClass) -> int:
         """One static body made of many boxes: few bodies keep TinyRenderer fast."""
@@ -181,6 +187,27 @@ class World:
     # ----------------------------------------------------------------- stepping
     def robot_in_collision(self) -> bool:
         """Whether any robot link touches an obstacle (walls, furniture, doors, containers, targets)."""
+        return bool(self.colliding_bodies(first_only=True))
+
+    def body_name(self, body: int) -> str:
+        """A readable name of an obstacle body, for messages."""
+        if body == self.walls:
+            return "a wall"
+        if body == self.furniture:
+            return "furniture"
+        for door in self.doors:
+            if door.body == body:
+                return f"door {door.spec.name}"
+        for i, container in enumerate(self.containers):
+            if container.body == body:
+                return f"{container.kind}_{i}"
+        for target in self.targets:
+            if target.body == body:
+                return f"target {target.category}"
+        return f"body {body}"
+
+    def colliding_bodies(self, first_only: bool = False) -> list[int]:
+        """Obstacle bodies a robot link touches now."""
         client, robot = self.client, self.robot.body
         lo, hi = client.getAABB(robot, -1)
         lo, hi = np.array(lo), np.array(hi)
@@ -188,8 +215,13 @@ class World:
             a, b = client.getAABB(robot, link)
             lo, hi = np.minimum(lo, a), np.maximum(hi, b)
         nearby = client.getOverlappingObjects(lo.tolist(), hi.tolist()) or []
-        bodies = {body for body, _ in nearby if body in self._obstacles}
-        return any(client.getClosestPoints(robot, body, COLLISION_MARGIN) for body in bodies)
+        touching = []
+        for body in sorted({body for body, _ in nearby if body in self._obstacles}):
+            if client.getClosestPoints(robot, body, COLLISION_MARGIN):
+                touching.append(body)
+                if first_only:
+                    break
+        return touching
 
     def move_base(self, command: np.ndarray) -> BaseStep:
         """Drive the base for one control step; a colliding move is not taken."""

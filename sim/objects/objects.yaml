@@ -12,6 +12,9 @@ containers:
     open_threshold: 1.1   # rad; authors' code counts a door as open past ~1.1 rad
     magic_open_position: 1.57
     interior: {x: 0.0, y: 0.0, z: 0.06}  # where a hidden target stands, in the carcass frame
+    # where the robot stands to open it, from the front face (x out, y to the hinge side):
+    # towards the handle, clear of the door leaf's 0.6 m swing
+    approach: {distance: 0.8, lateral: -0.2}
   drawer:
     template: drawer_unit.urdf.in
     width: 0.60
@@ -21,13 +24,15 @@ containers:
     open_threshold: 0.09  # m; authors' code counts a drawer as open past 0.09 m
     magic_open_position: 0.38
     interior: {x: 0.0, y: 0.0, z: 0.02}  # in the drawer link frame
+    approach: {distance: 0.75, lateral: 0.0}  # clear of the drawer's 0.4 m travel
 
 doors:
   template: door.urdf.in
   height: 2.05
   thickness: 0.04
   open_threshold: 1.1      # rad
-  magic_open_position: 1.45
+  # swung past perpendicular, the leaf and its handles leave the whole doorway free
+  magic_open_position: 1.7
   max_angle: 1.75
   handle_height: 1.0
   # torque that keeps a closed interior door shut until something pushes it; locked doors

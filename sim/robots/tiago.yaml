@@ -5,7 +5,7 @@ name: tiago
 description: "TIAGo: differential-drive base, torso lift, 7-DoF arm (example-robot-data)"
 urdf: tiago_description/robots/tiago.urdf   # relative to example-robot-data's robots folder
 drive: differential
-base_radius: 0.27            # m, footprint circle used for planning clearance
+base_radius: 0.30            # m: the base is 0.27 m, the tucked arm reaches 0.33 m front-left; planning clearance
 max_linear_velocity: 0.6     # m/s
 max_angular_velocity: 1.2    # rad/s
 camera_link: xtion_rgb_optical_frame

@@ -1,0 +1,54 @@
+"""Global exploration (paper Sec. IV-B): navigate to the chosen frontier point.
+
+The frontier comes from the semantic map's occupancy, dilated once with a 5x5 kernel; the
+point is chosen by the context before each decision and drawn on the map (far points are
+projected onto a circle around the robot in another colour), so the selector sees where
+this skill would go. ``strategy: geometric_utility`` picks the cluster with the largest
+size over distance instead of the nearest (the supplementary's ablation).
+
+In a tree::
+
+    - skill: frontier_exploration
+      strategy: nearest       # nearest or geometric_utility
+      mode: teleport          # teleport (training) or drive (physical)
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+
+from himos_skills.skills import conditions as C
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.contract import Contract
+from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to
+from himos_skills.skills.outcome import FailureReason
+from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
+
+
+class FrontierExploration(Skill):
+    name = "frontier_exploration"
+    contract = Contract(
+        preconditions=(C.FRONTIER_EXISTS,),
+        effects=(C.AT_NAVIGATION_GOAL,),
+        failures=(FailureReason.PRECONDITION, FailureReason.PLANNING, FailureReason.EXECUTION, FailureReason.TIMEOUT),
+    )
+
+    class Config(SkillConfig):
+        strategy: Literal["nearest", "geometric_utility"] = Field("nearest", description="how the frontier cluster is chosen")
+        mode: NavigationMode = Field("teleport", description="teleport along waypoints (training) or drive them (physical)")
+        max_steps: int = Field(300, ge=1, description="waypoints (teleport) or steps (drive) before a TIMEOUT")
+
+    def configure_context(self, ctx: SkillContext) -> None:
+        """The context draws the frontier this skill would take; it needs the strategy."""
+        ctx.frontier_strategy = self.config.strategy
+
+    def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
+        self.configure_context(ctx)
+        frontier = ctx.update_frontier()
+        if frontier is None:  # checked by the precondition; the map cannot shrink in between
+            return Execution.failure(FailureReason.PRECONDITION, "no frontier left")
+        goal = Goal(frontier.point, GOAL_TOLERANCE, None)
+        result = yield from go_to(ctx, goal, self.config.mode, self.config.max_steps)
+        return result

@@ -1,0 +1,116 @@
+"""Local exploration (paper Sec. IV-B): a low-level policy drives the base for a few steps.
+
+The policy sees the map as the paper's pretrained explorer does: doors and containers
+coloured as obstacles (an instance-unaware map), the fine 84x84 and coarse 224x224
+egocentric crops, the robot state and the goal vector. It runs 4 steps per invocation in
+training and 20 in evaluation, and each invocation costs -0.05.
+
+Any object with ``predict(observation) -> action`` works as the policy (an SB3 model's
+``predict`` returning ``(action, state)`` does too). In a tree::
+
+    - skill: local_exploration
+      policy: himos_skills.skills.policies.reactive_explorer:ReactiveExplorer
+      steps_train: 4
+      steps_eval: 20
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from himos_skills.errors import HimosError
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.contract import Contract
+from himos_skills.skills.outcome import FailureReason, RewardComponent
+from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
+
+EXPLORATION_PENALTY = -0.05  # per invocation, paper Sec. IV-C
+DEFAULT_POLICY = "himos_skills.skills.policies.reactive_explorer:ReactiveExplorer"
+
+
+@runtime_checkable
+class LocalPolicy(Protocol):
+    """What the local exploration skill needs of a policy."""
+
+    def predict(self, observation: dict[str, np.ndarray]) -> Any: ...
+
+
+def load_object(path: str) -> Any:
+    """Import ``module:Name`` (no eval) and instantiate it if it is a class."""
+    module_name, _, attribute = path.partition(":")
+    if not module_name or not attribute:
+        raise HimosError(f"'{path}' is not of the form module:Name")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise HimosError(f"cannot import module '{module_name}' for '{path}': {exc}") from None
+    if not hasattr(module, attribute):
+        raise HimosError(f"module '{module_name}' has no '{attribute}' (from '{path}')")
+    obj = getattr(module, attribute)
+    return obj() if isinstance(obj, type) else obj
+
+
+def local_observation(ctx: SkillContext) -> dict[str, np.ndarray]:
+    """The local policy's observation: instance-unaware crops, robot state and goal."""
+    recent = sum(ctx.recent_collisions)
+    collided = float(ctx.recent_collisions[-1]) if ctx.recent_collisions else 0.0
+    state = np.concatenate([ctx.last_command, ctx.last_action, [recent / 10.0, collided]]).astype(np.float32)
+    return {
+        "fine_map": ctx.fine_map(hidden_instances=True),
+        "coarse_map": ctx.coarse_map(hidden_instances=True),
+        "robot_state": state,
+        "goal": ctx.task.goal_vector(ctx.world.catalog.categories),
+    }
+
+
+def to_base_command(action: np.ndarray, action_dim: int) -> np.ndarray:
+    """A policy's (v, w) drives an omnidirectional base as pure differential motion (v, 0, w),
+    as the paper does on the HSR (supplementary Sec. D)."""
+    if len(action) == 2 and action_dim == 3:
+        return np.array([action[0], 0.0, action[1]], dtype=np.float32)
+    if len(action) != action_dim:
+        raise HimosError(f"the local policy returned {len(action)} values; the base takes {action_dim} (or 2 for (v, w))")
+    return action
+
+
+class LocalExploration(Skill):
+    name = "local_exploration"
+    contract = Contract(failures=(FailureReason.PRECONDITION, FailureReason.TIMEOUT))
+
+    class Config(SkillConfig):
+        policy: str | Any = Field(DEFAULT_POLICY, description="module:Name of the policy, or a policy object")
+        steps_train: int = Field(4, ge=1, description="steps per invocation in training")
+        steps_eval: int = Field(20, ge=1, description="steps per invocation in evaluation")
+
+        @field_validator("policy")
+        @classmethod
+        def _policy(cls, value: Any) -> Any:
+            if isinstance(value, str) and ":" not in value:
+                raise ValueError(f"policy must be 'module:Name' or an object with predict(); got '{value}'")
+            return value
+
+    def __init__(self, **config: Any) -> None:
+        super().__init__(**config)
+        policy = self.config.policy
+        self.policy: LocalPolicy = load_object(policy) if isinstance(policy, str) else policy
+        if not isinstance(self.policy, LocalPolicy):
+            raise HimosError(f"skill '{self.name}': the policy {policy!r} has no predict(observation) method")
+
+    def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
+        ctx.reward(RewardComponent.EXPLORATION, EXPLORATION_PENALTY)
+        steps = self.config.steps_train if ctx.mode == "train" else self.config.steps_eval
+        for i in range(steps):
+            if ctx.steps_left == 0:
+                return Execution.failure(FailureReason.TIMEOUT, f"the episode ran out of steps after {i} of {steps}")
+            action = self.policy.predict(local_observation(ctx))
+            if isinstance(action, tuple):  # SB3: (action, state)
+                action = action[0]
+            ctx.drive(to_base_command(np.asarray(action, dtype=np.float32).reshape(-1), ctx.world.robot.spec.action_dim))
+            yield
+            if ctx.task.success:
+                break
+        return Execution.success()

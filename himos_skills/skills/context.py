@@ -1,0 +1,275 @@
+"""The skill context: everything a skill runs on, and the one place a low-level step happens.
+
+A context lives for one episode. It owns the semantic map, the instance registry, the task
+bookkeeping and the reward ledger of the skill that is running. Skills never call PyBullet
+to move: they call :meth:`SkillContext.drive`, :meth:`teleport` or :meth:`wait`, and each
+of these is exactly one low-level step: the world moves, the camera renders, the map and
+instance registry update, targets seen and approached are marked found (whichever skill is
+running), and the step's rewards go to the running skill's ledger.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from scipy import ndimage
+
+from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb
+from himos_skills.mapping.frontiers import choose_frontier, frontier_clusters, project_to_circle
+from himos_skills.mapping.instances import InstanceRegistry, MappedInstance
+from himos_skills.mapping.semantic_map import SemanticMap
+from himos_skills.planning.grid_planner import distance_field
+from himos_skills.sim.episode import EpisodeLayout
+from himos_skills.sim.robot import BasePose
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.sim.world import BaseStep, World
+from himos_skills.skills.outcome import RewardComponent, SkillOutcome, Status
+from himos_skills.skills.traversability import TraversabilityCache
+from himos_skills.task.config import TaskConfig
+from himos_skills.task.search_task import SearchTask
+
+Mode = Literal["train", "eval"]
+FrontierStrategy = Literal["nearest", "geometric_utility"]
+COARSE_HALF_EXTENT = MapConfig().coarse_size * MapConfig().coarse_resolution / 2  # 7.4 m
+FRONTIER_CIRCLE_MARGIN = 0.3  # m inside the coarse map's edge where far frontiers are drawn
+FRONTIER_REACH = 0.5  # m: a frontier counts as reachable if the robot can stand this close to it
+HOLE_KERNEL = np.ones((3, 3), dtype=bool)
+HOLE_CLOSING_ITERATIONS = 2  # closes unobserved pinholes up to ~4 cells (13 cm) inside free floor
+
+
+@dataclass
+class Frontier:
+    """The frontier point the global exploration would go to next (drawn on the map)."""
+
+    point: tuple[float, float]  # where navigation goes
+    drawn: tuple[float, float]  # where it is drawn (projected onto the circle when far)
+    projected: bool
+    size: int
+
+
+@dataclass
+class _Ledger:
+    outcome: SkillOutcome
+    start_steps: int
+    start_path: float
+
+
+@dataclass
+class SkillContext:
+    """One episode's state shared by all skills."""
+
+    world: World
+    layout: EpisodeLayout
+    task: SearchTask
+    semantic_map: SemanticMap
+    registry: InstanceRegistry
+    rng: np.random.Generator
+    mode: Mode = "train"
+    map_config: MapConfig = MapConfig()
+    frontier_strategy: FrontierStrategy = "nearest"
+    on_step: list[Callable[["SkillContext"], None]] = field(default_factory=list)
+    frontier: Frontier | None = None
+    last_action: np.ndarray = field(default_factory=lambda: np.zeros(2, dtype=np.float32))
+    last_command: np.ndarray = field(default_factory=lambda: np.zeros(2, dtype=np.float32))
+    recent_collisions: list[bool] = field(default_factory=list)
+    traversability: TraversabilityCache | None = None
+    navigation_goal: tuple[tuple[float, float], float] | None = None  # (xy, tolerance) of the last navigation
+    _ledger: _Ledger | None = None
+    _frontier_stamp: int = -1
+
+    # ----------------------------------------------------------------- creation
+    @classmethod
+    def start(
+        cls,
+        world: World,
+        layout: EpisodeLayout,
+        mode: Mode = "train",
+        seed: int = 0,
+        task_config: TaskConfig = TaskConfig(),
+        map_config: MapConfig = MapConfig(),
+        frontier_strategy: FrontierStrategy = "nearest",
+    ) -> "SkillContext":
+        """Apply a layout to the world and take the first observation."""
+        world.apply_layout(layout)
+        rng = np.random.default_rng(seed)
+        task = SearchTask.start(world, layout.shortest_path, task_config, training=mode == "train")
+        semantic_map = SemanticMap(world.apartment.bounds, world.camera.intrinsics(), map_config)
+        registry = InstanceRegistry(world, rng, map_config)
+        ctx = cls(world, layout, task, semantic_map, registry, rng, mode, map_config, frontier_strategy)
+        ctx.traversability = TraversabilityCache(world)
+        n = world.robot.spec.action_dim
+        ctx.last_action = np.zeros(n, dtype=np.float32)
+        ctx.last_command = np.zeros(n, dtype=np.float32)
+        ctx._observe()
+        ctx.task.check_found()
+        return ctx
+
+    # ----------------------------------------------------------------- queries
+    @property
+    def steps(self) -> int:
+        return self.task.steps
+
+    @property
+    def steps_left(self) -> int:
+        return max(0, self.task.max_steps - self.task.steps)
+
+    @property
+    def done(self) -> bool:
+        return self.task.success or self.steps_left == 0
+
+    @property
+    def pose(self) -> BasePose:
+        return self.world.robot.pose
+
+    def found_labels(self) -> set[int]:
+        return {t.label for t in self.task.targets if t.found}
+
+    def instance(self, slot: int) -> MappedInstance | None:
+        return self.registry.in_slot(slot)
+
+    def target_found(self, mapped: MappedInstance) -> bool:
+        return mapped.label in self.found_labels()
+
+    # ----------------------------------------------------------------- ledger
+    def begin(self, skill: str, arguments: dict[str, Any]) -> None:
+        outcome = SkillOutcome(skill=skill, arguments=dict(arguments), status=Status.SUCCESS)
+        self._ledger = _Ledger(outcome, self.task.steps, self.task.path_length)
+
+    def end(self) -> SkillOutcome:
+        assert self._ledger is not None, "end() without begin()"
+        ledger, self._ledger = self._ledger, None
+        ledger.outcome.duration = self.task.steps - ledger.start_steps
+        ledger.outcome.path_length = self.task.path_length - ledger.start_path
+        return ledger.outcome
+
+    def reward(self, component: RewardComponent, value: float) -> None:
+        if self._ledger is not None:
+            self._ledger.outcome.rewards[component] += value
+
+    # ----------------------------------------------------------------- steps
+    def drive(self, command: np.ndarray) -> BaseStep:
+        """One low-level step of a base velocity command in [-1, 1]."""
+        command = np.clip(np.asarray(command, dtype=np.float32), -1.0, 1.0)
+        result = self.world.move_base(command)
+        if result.collided:
+            self.reward(RewardComponent.COLLISION, self.task.config.reward_collision)
+        self.last_action = command
+        self.last_command = np.zeros_like(command) if result.collided else command
+        self._after_step(result.moved, result.collided)
+        return result
+
+    def teleport(self, pose: BasePose) -> bool:
+        """One low-level step that sets the base pose (training-mode navigation); False if blocked."""
+        before = self.world.robot.pose
+        if not self.world.teleport_base(pose):
+            return False
+        self._after_step(math.hypot(pose.x - before.x, pose.y - before.y), False)
+        return True
+
+    def wait(self) -> None:
+        """One low-level step in which the base stays (an arm motion, a magic opening)."""
+        self._after_step(0.0, False)
+
+    def _after_step(self, moved: float, collided: bool) -> None:
+        self.world.step_physics()
+        self.recent_collisions = (self.recent_collisions + [collided])[-10:]
+        self._observe()
+        for status in self.task.update(moved, collided):
+            self._credit_found(status.category)
+        for hook in self.on_step:
+            hook(self)
+
+    def _credit_found(self, category: str) -> None:
+        self.reward(RewardComponent.TARGET_FOUND, self.task.config.reward_found)
+        if self._ledger is not None:
+            self._ledger.outcome.found.append(category)
+
+    def _observe(self) -> None:
+        frame, labels = self.world.render()
+        self.semantic_map.integrate(frame, labels)
+        pose = self.world.robot.pose
+        self.semantic_map.add_trace(pose.x, pose.y)
+        self.registry.update(self.semantic_map, self.task.steps)
+        counts = self.semantic_map.label_counts()
+        for t in self.task.targets:
+            if counts[t.label] >= self.map_config.target_seen_min_cells:
+                t.seen = True
+
+    def mark_searched(self, mapped: MappedInstance) -> None:
+        mapped.searched = True
+
+    # ----------------------------------------------------------------- frontier
+    def update_frontier(self) -> Frontier | None:
+        """Compute (once per step count) the frontier point the global exploration would take."""
+        if self._frontier_stamp == self.task.steps:
+            return self.frontier
+        self._frontier_stamp = self.task.steps
+        free, occupied, unknown = self.semantic_map.occupancy()
+        # Far floor is sampled more sparsely than 3.3 cm cells: close those pinholes first,
+        # or every hole inside explored floor would count as a frontier.
+        free = ndimage.binary_closing(free, structure=HOLE_KERNEL, iterations=HOLE_CLOSING_ITERATIONS) & ~occupied
+        unknown = ~(free | occupied)
+        clusters = frontier_clusters(free, occupied, unknown)
+        r, c = self.semantic_map.world_to_cell(self.pose.x, self.pose.y)
+        chosen = choose_frontier(
+            clusters, (int(r), int(c)), self.frontier_strategy, distance_field=self._reachability_on_map(), resolution=self.semantic_map.resolution
+        )
+        if chosen is None:
+            self.frontier = None
+            return None
+        x, y = self.semantic_map.cell_to_world(*chosen.point_cell)
+        drawn, projected = project_to_circle((self.pose.x, self.pose.y), (float(x), float(y)), COARSE_HALF_EXTENT - FRONTIER_CIRCLE_MARGIN)
+        self.frontier = Frontier(point=(float(x), float(y)), drawn=drawn, projected=projected, size=chosen.size)
+        return self.frontier
+
+    def _reachability_on_map(self) -> np.ndarray:
+        """Geodesic metres from the robot to every map cell, on the navigation grid.
+
+        Frontier cells lie at the edge of the known floor, often closer to an obstacle than
+        the robot may stand, so each cell takes the distance of the nearest reachable
+        navigation cell within ``FRONTIER_REACH`` (a minimum filter); frontiers that cannot
+        be reached at all (behind a closed door) read infinite and are never chosen.
+        """
+        assert self.traversability is not None
+        traversable, grid = self.traversability.get()
+        field = distance_field(traversable, grid, (self.pose.x, self.pose.y))
+        window = 2 * int(round(FRONTIER_REACH / grid.resolution)) + 1
+        field = ndimage.minimum_filter(field, size=window, mode="constant", cval=np.inf)
+        rows, cols = np.indices(self.semantic_map.shape)
+        x, y = self.semantic_map.cell_to_world(rows, cols)
+        nav_rows, nav_cols = grid.world_to_cell(x, y)
+        inside = (nav_rows >= 0) & (nav_rows < field.shape[0]) & (nav_cols >= 0) & (nav_cols < field.shape[1])
+        result = np.full(self.semantic_map.shape, np.inf)
+        result[inside] = field[nav_rows[inside], nav_cols[inside]] + FRONTIER_REACH / 2
+        return result
+
+    # ----------------------------------------------------------------- pictures
+    def map_rgb(self, hidden_instances: bool = False, frontier: bool = True, robot: bool = False) -> np.ndarray:
+        table = colour_table(self.registry, self.found_labels(), hidden_instances)
+        f = self.frontier if frontier else None
+        return encode_rgb(
+            self.semantic_map,
+            table,
+            frontier=f.drawn if f else None,
+            frontier_projected=bool(f and f.projected),
+            robot=(self.pose.x, self.pose.y) if robot else None,
+        )
+
+    def coarse_map(self, hidden_instances: bool = False) -> np.ndarray:
+        cfg = self.map_config
+        pose = self.pose
+        return egocentric_crop(self.map_rgb(hidden_instances), self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.coarse_size, cfg.coarse_resolution)
+
+    def fine_map(self, hidden_instances: bool = False) -> np.ndarray:
+        cfg = self.map_config
+        pose = self.pose
+        return egocentric_crop(self.map_rgb(hidden_instances), self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.fine_size, cfg.fine_resolution)
+
+    def kind_of_slot(self, slot: int) -> SemanticClass | None:
+        mapped = self.instance(slot)
+        return mapped.kind if mapped else None

@@ -1,0 +1,175 @@
+"""Going somewhere: the navigation routine every mobility-aware skill shares.
+
+Plans on the traversability map (current doors), cuts the path into waypoints every 0.5 m
+(paper Sec. IV-B) and either *teleports* the base along them, observing from each (training
+mode: fast), or *drives* with the base controller (physical mode). On failure the robot is
+left at the last feasible waypoint, so the selector decides again from there. Every
+waypoint costs -0.05 (paper Sec. IV-C).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from himos_skills.mapping.instances import MappedInstance
+from himos_skills.planning.grid_planner import plan_path, waypoints
+from himos_skills.planning.path_follower import PathFollower
+from himos_skills.sim.robot import BasePose
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import FailureReason, RewardComponent
+from himos_skills.skills.skill import Execution, StepGenerator
+
+NavigationMode = Literal["teleport", "drive"]
+WAYPOINT_SPACING = 0.5  # m, paper Sec. IV-B
+WAYPOINT_PENALTY = -0.05  # per waypoint, paper Sec. IV-C
+GOAL_TOLERANCE = 0.2  # m: at a door's or container's approach point
+# m from the doorway on the swing side: even at the goal tolerance, the robot's base stays
+# clear of the 0.88 m leaf sweeping around the hinge 0.45 m off the doorway's centre
+DOOR_APPROACH_FAR = 1.35
+DOOR_APPROACH_NEAR = 0.6  # m from the doorway on the other side
+TARGET_STANDOFF = 0.2  # m inside the 1.3 m found radius where navigation to a target stops
+DRIVE_STEPS_PER_METRE = 40  # driving budget: generous for a 0.6 m/s base at 10 Hz
+DRIVE_STUCK_COLLISIONS = 8  # consecutive collisions after which driving gives up
+WAYPOINT_REACHED = 0.3  # m: a waypoint counts as reached within this distance when driving
+
+
+@dataclass(frozen=True)
+class Goal:
+    """Where to go, how close is enough, and what to look at on arrival."""
+
+    point: tuple[float, float]
+    tolerance: float
+    look_at: tuple[float, float] | None = None
+
+
+def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
+    """A pose slightly in front of a door or container, or close to a target (Sec. IV-B)."""
+    world = ctx.world
+    if mapped.kind == SemanticClass.DOOR:
+        door = world.doors[mapped.index].spec
+        c, n = np.array(door.center), np.array(door.normal)
+        side = 1.0 if float(np.dot(ctx.pose.xy - c, n)) > 0 else -1.0
+        distance = DOOR_APPROACH_FAR if side > 0 else DOOR_APPROACH_NEAR
+        point = c + side * distance * n
+        return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(c[0]), float(c[1])))
+    if mapped.kind == SemanticClass.CONTAINER:
+        container = world.containers[mapped.index]
+        x, y = container.approach_point()
+        cx, cy, _ = container.pose
+        return Goal((x, y), GOAL_TOLERANCE, (cx, cy))
+    target = world.targets[mapped.index].position[:2]
+    tolerance = ctx.task.config.found_distance - TARGET_STANDOFF
+    return Goal((float(target[0]), float(target[1])), tolerance, (float(target[0]), float(target[1])))
+
+
+def _face(ctx: SkillContext, look_at: tuple[float, float] | None) -> StepGenerator:
+    """Turn towards what the robot came for (one step), so the camera sees it."""
+    if look_at is None:
+        return Execution.success()
+    pose = ctx.pose
+    yaw = math.atan2(look_at[1] - pose.y, look_at[0] - pose.x)
+    if abs(math.remainder(yaw - pose.yaw, 2 * math.pi)) > 0.05 and ctx.steps_left > 0:
+        ctx.teleport(BasePose(pose.x, pose.y, yaw)) or ctx.wait()
+        yield
+    return Execution.success()
+
+
+def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -> StepGenerator:
+    """Navigate to a goal; yields after every low-level step."""
+    ctx.navigation_goal = (goal.point, goal.tolerance)
+    assert ctx.traversability is not None
+    traversable, grid = ctx.traversability.get()
+    start = (ctx.pose.x, ctx.pose.y)
+    if math.dist(start, goal.point) <= goal.tolerance:
+        yield from _face(ctx, goal.look_at)
+        return Execution.success("already there")
+    plan = plan_path(traversable, grid, start, goal.point, goal_tolerance=goal.tolerance)
+    if not plan.reached_goal:
+        return Execution.failure(FailureReason.PLANNING, f"no path to ({goal.point[0]:.2f}, {goal.point[1]:.2f}) on the traversability map")
+    points = waypoints(plan.points, WAYPOINT_SPACING)
+    end_error = float(math.dist(plan.points[-1], goal.point))
+    if len(points) == 0:
+        return Execution.failure(FailureReason.PLANNING, f"cannot get closer than {end_error:.2f} m to ({goal.point[0]:.2f}, {goal.point[1]:.2f})")
+    # a goal inside an obstacle was snapped to the nearest reachable cell: that is the goal now
+    ctx.navigation_goal = (goal.point, max(goal.tolerance, end_error + 1e-3))
+    if mode == "teleport":
+        result = yield from _teleport_along(ctx, points, max_steps)
+    else:
+        result = yield from _drive_along(ctx, plan.points, points, max_steps)
+    if result.status.value != "success":
+        return result
+    yield from _face(ctx, goal.look_at)
+    return Execution.success()
+
+
+def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int) -> StepGenerator:
+    previous = ctx.pose
+    for i, (x, y) in enumerate(points):
+        if ctx.steps_left == 0 or i >= max_steps:
+            return Execution.failure(FailureReason.TIMEOUT, f"stopped after {i} of {len(points)} waypoints")
+        yaw = math.atan2(y - previous.y, x - previous.x) if (x, y) != (previous.x, previous.y) else previous.yaw
+        ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
+        pose = BasePose(float(x), float(y), yaw)
+        if not ctx.teleport(pose):
+            blocker = _blocker(ctx, pose)
+            ctx.wait()  # the attempt took its step; the robot stays at the last feasible waypoint
+            yield
+            return Execution.failure(FailureReason.EXECUTION, f"waypoint {i + 1} of {len(points)} is blocked by {blocker}; stayed at the last feasible one")
+        previous = ctx.pose
+        yield
+    return Execution.success()
+
+
+def _blocker(ctx: SkillContext, pose: BasePose) -> str:
+    """What a refused pose would have collided with (for the failure message)."""
+    world, before = ctx.world, ctx.world.robot.pose
+    world.robot.set_pose(pose)
+    names = [world.body_name(b) for b in world.colliding_bodies()]
+    world.robot.set_pose(before)
+    return ", ".join(names) or "an obstacle"
+
+
+def _drive_along(ctx: SkillContext, path: np.ndarray, points: np.ndarray, max_steps: int) -> StepGenerator:
+    follower = PathFollower.for_robot(ctx.world.robot.spec)
+    budget = min(max_steps, int(DRIVE_STEPS_PER_METRE * (np.linalg.norm(np.diff(path, axis=0), axis=1).sum() + 1.0)))
+    next_waypoint, last_reached = 0, ctx.pose.xy.copy()
+    stuck = 0
+    for _ in range(budget):
+        if follower.done(ctx.pose, path):
+            break
+        if ctx.steps_left == 0:
+            return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while driving")
+        result = ctx.drive(follower.command(ctx.pose, path))
+        yield
+        stuck = stuck + 1 if result.collided else 0
+        while next_waypoint < len(points) and np.linalg.norm(ctx.pose.xy - points[next_waypoint]) <= WAYPOINT_REACHED:
+            ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
+            last_reached = points[next_waypoint].copy()
+            next_waypoint += 1
+        if stuck >= DRIVE_STUCK_COLLISIONS:
+            yield from _return_to(ctx, last_reached)
+            return Execution.failure(FailureReason.EXECUTION, f"stuck after {next_waypoint} of {len(points)} waypoints; back at the last feasible one")
+    else:
+        yield from _return_to(ctx, last_reached)
+        return Execution.failure(FailureReason.TIMEOUT, f"did not arrive within {budget} steps")
+    while next_waypoint < len(points):  # the follower's own tolerance ends the path
+        ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
+        next_waypoint += 1
+    return Execution.success()
+
+
+def _return_to(ctx: SkillContext, point: np.ndarray) -> StepGenerator:
+    """Drive straight back to the last feasible waypoint (a few steps at most)."""
+    follower = PathFollower.for_robot(ctx.world.robot.spec)
+    path = np.vstack([ctx.pose.xy, point])
+    for _ in range(DRIVE_STUCK_COLLISIONS * 3):
+        if follower.done(ctx.pose, path) or ctx.steps_left == 0:
+            break
+        ctx.drive(follower.command(ctx.pose, path))
+        yield
+    return Execution.success()

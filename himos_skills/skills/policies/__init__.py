@@ -1,0 +1,1 @@
+"""Low-level policies the local exploration skill can run."""
