@@ -19,3 +19,24 @@ def two_rooms_path() -> Path:
 @pytest.fixture(scope="session")
 def two_rooms(two_rooms_path: Path) -> Apartment:
     return load_apartment(two_rooms_path)
+
+
+@pytest.fixture()
+def two_rooms_world(two_rooms):
+    """A TIAGo world in the two-room apartment (closed after the test)."""
+    from himos_skills.sim.world import World
+
+    world = World(two_rooms)
+    yield world
+    world.close()
+
+
+def make_context(world, containers=(), targets=(), start=(1.5, 2.0, 0.0), mode="eval", seed=0):
+    """A skill context for a hand-made layout in the two-room apartment."""
+    import math
+
+    from himos_skills.sim.episode import EpisodeLayout
+    from himos_skills.skills.context import SkillContext
+
+    layout = EpisodeLayout("two_rooms", seed, list(containers), list(targets), start, shortest_path=math.inf)
+    return SkillContext.start(world, layout, mode=mode, seed=seed)

@@ -38,10 +38,21 @@ class SemanticMap:
         self._rays: np.ndarray | None = None
         self.reset()
 
+    def set_priority_labels(self, labels: list[int]) -> None:
+        """Labels that win a cell whenever seen, whatever lies above them (the targets).
+
+        A top-most-point map would otherwise never show a target inside a cabinet: the
+        camera looks in through the open door, but the cabinet's top covers those cells.
+        """
+        self.priority = np.zeros(256, dtype=bool)
+        self.priority[list(labels)] = True
+
     def reset(self) -> None:
+        self.priority = np.zeros(256, dtype=bool)
         self.height = np.full(self.shape, UNKNOWN_HEIGHT, dtype=np.float32)
         self.label = np.zeros(self.shape, dtype=np.uint8)
         self.trace = np.zeros(self.shape, dtype=bool)
+        self.visited = np.zeros(self.shape, dtype=bool)  # the robot's footprint wherever it stood
 
     # ------------------------------------------------------------------ frames
     def world_to_cell(self, x: np.ndarray | float, y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
@@ -83,11 +94,23 @@ class SemanticMap:
         cells = flat[last]
         self.height.ravel()[cells] = z[last]
         self.label.ravel()[cells] = lab[last]
+        if self.priority.any():
+            # targets stay in the map where seen, even under a cabinet's top or a shelf
+            seen = self.priority[lab]
+            self.label.ravel()[flat[seen]] = lab[seen]
 
-    def add_trace(self, x: float, y: float) -> None:
+    def add_trace(self, x: float, y: float, footprint_radius: float = 0.0) -> None:
+        """Draw the agent trace, and remember the footprint as free floor.
+
+        The head camera never sees the floor right around the base (its lowest ray meets the
+        floor about half a metre ahead); where the robot stood is free all the same.
+        """
         r, c = self.world_to_cell(x, y)
         rr, cc = disk((int(r), int(c)), self.config.trace_radius / self.resolution, shape=self.shape)
         self.trace[rr, cc] = True
+        if footprint_radius > 0:
+            rr, cc = disk((int(r), int(c)), footprint_radius / self.resolution, shape=self.shape)
+            self.visited[rr, cc] = True
 
     # ------------------------------------------------------------------ reading
     @property
@@ -95,10 +118,11 @@ class SemanticMap:
         return self.label > 0
 
     def occupancy(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(free, occupied, unknown) cells: floor and the trace are free, everything else seen is occupied."""
-        unknown = ~self.explored & ~self.trace
-        free = (self.label == SemanticClass.FLOOR) | self.trace
+        """(free, occupied, unknown) cells: floor and where the robot stood are free, everything else seen is occupied."""
+        stood = self.trace | self.visited
+        free = (self.label == SemanticClass.FLOOR) | (stood & (self.label <= SemanticClass.FLOOR))
         occupied = self.explored & ~free
+        unknown = ~self.explored & ~stood
         return free, occupied, unknown
 
     def cells_of(self, label: int) -> np.ndarray:

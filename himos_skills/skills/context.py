@@ -17,6 +17,7 @@ from typing import Any, Literal
 
 import numpy as np
 from scipy import ndimage
+from skimage.draw import disk
 
 from himos_skills.mapping.config import MapConfig
 from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb
@@ -37,6 +38,7 @@ Mode = Literal["train", "eval"]
 FrontierStrategy = Literal["nearest", "geometric_utility"]
 COARSE_HALF_EXTENT = MapConfig().coarse_size * MapConfig().coarse_resolution / 2  # 7.4 m
 FRONTIER_CIRCLE_MARGIN = 0.3  # m inside the coarse map's edge where far frontiers are drawn
+FRONTIER_VISITED_RADIUS = 0.5  # m around a visited frontier goal where no frontier is chosen again
 FRONTIER_REACH = 0.5  # m: a frontier counts as reachable if the robot can stand this close to it
 HOLE_KERNEL = np.ones((3, 3), dtype=bool)
 HOLE_CLOSING_ITERATIONS = 2  # closes unobserved pinholes up to ~4 cells (13 cm) inside free floor
@@ -79,8 +81,9 @@ class SkillContext:
     recent_collisions: list[bool] = field(default_factory=list)
     traversability: TraversabilityCache | None = None
     navigation_goal: tuple[tuple[float, float], float] | None = None  # (xy, tolerance) of the last navigation
+    visited_frontiers: list[tuple[float, float]] = field(default_factory=list)  # goals already driven to
     _ledger: _Ledger | None = None
-    _frontier_stamp: int = -1
+    _frontier_stamp: tuple[int, int] = (-1, -1)
 
     # ----------------------------------------------------------------- creation
     @classmethod
@@ -99,6 +102,7 @@ class SkillContext:
         rng = np.random.default_rng(seed)
         task = SearchTask.start(world, layout.shortest_path, task_config, training=mode == "train")
         semantic_map = SemanticMap(world.apartment.bounds, world.camera.intrinsics(), map_config)
+        semantic_map.set_priority_labels([t.label for t in task.targets])
         registry = InstanceRegistry(world, rng, map_config)
         ctx = cls(world, layout, task, semantic_map, registry, rng, mode, map_config, frontier_strategy)
         ctx.traversability = TraversabilityCache(world)
@@ -193,7 +197,7 @@ class SkillContext:
         frame, labels = self.world.render()
         self.semantic_map.integrate(frame, labels)
         pose = self.world.robot.pose
-        self.semantic_map.add_trace(pose.x, pose.y)
+        self.semantic_map.add_trace(pose.x, pose.y, self.world.robot.spec.base_radius)
         self.registry.update(self.semantic_map, self.task.steps)
         counts = self.semantic_map.label_counts()
         for t in self.task.targets:
@@ -206,18 +210,24 @@ class SkillContext:
     # ----------------------------------------------------------------- frontier
     def update_frontier(self) -> Frontier | None:
         """Compute (once per step count) the frontier point the global exploration would take."""
-        if self._frontier_stamp == self.task.steps:
+        stamp = (self.task.steps, len(self.visited_frontiers))
+        if self._frontier_stamp == stamp:
             return self.frontier
-        self._frontier_stamp = self.task.steps
+        self._frontier_stamp = stamp
         free, occupied, unknown = self.semantic_map.occupancy()
         # Far floor is sampled more sparsely than 3.3 cm cells: close those pinholes first,
         # or every hole inside explored floor would count as a frontier.
         free = ndimage.binary_closing(free, structure=HOLE_KERNEL, iterations=HOLE_CLOSING_ITERATIONS) & ~occupied
-        unknown = ~(free | occupied)
+        unknown = ~(free | occupied) & ~self._visited_frontier_mask()
         clusters = frontier_clusters(free, occupied, unknown)
         r, c = self.semantic_map.world_to_cell(self.pose.x, self.pose.y)
         chosen = choose_frontier(
-            clusters, (int(r), int(c)), self.frontier_strategy, distance_field=self._reachability_on_map(), resolution=self.semantic_map.resolution
+            clusters,
+            (int(r), int(c)),
+            self.frontier_strategy,
+            distance_field=self._reachability_on_map(),
+            resolution=self.semantic_map.resolution,
+            min_distance=0.0,  # a frontier at the robot's feet is explored by turning to look at it
         )
         if chosen is None:
             self.frontier = None
@@ -226,6 +236,21 @@ class SkillContext:
         drawn, projected = project_to_circle((self.pose.x, self.pose.y), (float(x), float(y)), COARSE_HALF_EXTENT - FRONTIER_CIRCLE_MARGIN)
         self.frontier = Frontier(point=(float(x), float(y)), drawn=drawn, projected=projected, size=chosen.size)
         return self.frontier
+
+    def _visited_frontier_mask(self) -> np.ndarray:
+        """Cells around frontier goals the robot already went to and looked at.
+
+        What is still unknown there cannot be seen (a blind spot beside furniture, say);
+        treating it as a frontier again would send the robot back forever, so those cells
+        take no part in frontiers (the rest of a long frontier stays).
+        """
+        mask = np.zeros(self.semantic_map.shape, dtype=bool)
+        radius = FRONTIER_VISITED_RADIUS / self.semantic_map.resolution
+        for x, y in self.visited_frontiers:
+            r, c = self.semantic_map.world_to_cell(x, y)
+            rr, cc = disk((int(r), int(c)), radius, shape=mask.shape)
+            mask[rr, cc] = True
+        return mask
 
     def _reachability_on_map(self) -> np.ndarray:
         """Geodesic metres from the robot to every map cell, on the navigation grid.

@@ -20,10 +20,10 @@ from typing import Any, Literal
 from pydantic import Field
 
 from himos_skills.skills import conditions as C
-from himos_skills.skills.context import SkillContext
+from himos_skills.skills.context import FRONTIER_REACH, SkillContext
 from himos_skills.skills.contract import Contract
-from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to
-from himos_skills.skills.outcome import FailureReason
+from himos_skills.skills.motion import Goal, NavigationMode, go_to
+from himos_skills.skills.outcome import FailureReason, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 
 
@@ -49,6 +49,9 @@ class FrontierExploration(Skill):
         frontier = ctx.update_frontier()
         if frontier is None:  # checked by the precondition; the map cannot shrink in between
             return Execution.failure(FailureReason.PRECONDITION, "no frontier left")
-        goal = Goal(frontier.point, GOAL_TOLERANCE, None)
+        # as close as the robot may stand: the reach the frontier was chosen with
+        goal = Goal(frontier.point, FRONTIER_REACH, look_at=frontier.point)
         result = yield from go_to(ctx, goal, self.config.mode, self.config.max_steps)
+        if result.status == Status.SUCCESS or result.reason == FailureReason.PLANNING:
+            ctx.visited_frontiers.append(frontier.point)
         return result

@@ -1,0 +1,80 @@
+"""Instance navigation: reaches every mapped instance that is reachable, in both modes."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import make_context
+
+from himos_skills.planning.grid_planner import plan_path
+from himos_skills.sim.apartment import apartment_path, load_apartment
+from himos_skills.sim.episode import ContainerPlacement, TargetPlacement, sample_episode
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.sim.world import World
+from himos_skills.skills.builtin import FrontierExploration, NavigateToInstance
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.motion import instance_goal
+from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
+
+
+@pytest.mark.parametrize("scene,seed", [("seen_02", 0), ("unseen_04", 3)])
+def test_navigation_reaches_every_mapped_reachable_instance(scene: str, seed: int) -> None:
+    apartment = load_apartment(apartment_path(scene))
+    with World(apartment) as world:
+        layout = sample_episode(apartment, world.catalog, seed, world.robot.spec.base_radius, mode="eval", num_objects=6)
+        ctx = SkillContext.start(world, layout, mode="eval", seed=seed)
+        for door in world.doors:
+            world.set_open(door)
+        ctx.traversability.invalidate()
+        explore = FrontierExploration()
+        while explore.is_valid(ctx) and ctx.steps < 400:
+            explore.run(ctx)
+        navigate = NavigateToInstance()
+        tried = 0
+        for mapped in ctx.registry.mapped():
+            if not navigate.is_valid(ctx, slot=mapped.slot):
+                continue  # found targets and open doors are no navigation goals
+            goal = instance_goal(ctx, mapped)
+            traversable, grid = ctx.traversability.get()
+            reachable = plan_path(traversable, grid, (ctx.pose.x, ctx.pose.y), goal.point, goal.tolerance).reached_goal
+            outcome = navigate.run(ctx, slot=mapped.slot)
+            if reachable:
+                tried += 1
+                assert outcome.status == Status.SUCCESS, f"{mapped.name}: {outcome.message}"
+                assert math.dist((ctx.pose.x, ctx.pose.y), goal.point) <= ctx.navigation_goal[1] + 1e-6
+            else:
+                assert outcome.reason == FailureReason.PLANNING
+        assert tried >= 2
+
+
+@pytest.mark.parametrize("robot", ["tiago", "tiago_pro"])
+def test_drive_mode_follows_the_path_with_the_base_controller(two_rooms, robot: str) -> None:
+    with World(two_rooms, robot=robot) as world:
+        ctx = make_context(world, targets=[TargetPlacement("plant", 6.5, 2.0)], start=(2.6, 2.0, 0.0))
+        world.set_open(world.doors[0])  # a layout starts with doors closed
+        ctx.traversability.invalidate()
+        ctx.wait()
+        plant = next(m.slot for m in ctx.registry.mapped(SemanticClass.TARGET))
+        outcome = NavigateToInstance(mode="drive").run(ctx, slot=plant)
+        assert outcome.succeeded, outcome.message
+        assert outcome.found == ["plant"]
+        assert outcome.duration > outcome.path_length / (world.robot.spec.max_linear_velocity * world.config.control_dt) * 0.9
+        assert ctx.task.collisions <= 3
+
+
+def test_teleport_mode_charges_each_waypoint_and_observes_from_it(two_rooms_world) -> None:
+    box = ContainerPlacement("cabinet", 6.0, 3.69, -np.pi / 2)
+    ctx = make_context(two_rooms_world, containers=[box], start=(1.0, 1.0, 0.0))
+    two_rooms_world.set_open(two_rooms_world.doors[0])  # a layout starts with doors closed
+    ctx.traversability.invalidate()
+    ctx.wait()
+    cabinet = [m for m in ctx.registry.mapped(SemanticClass.CONTAINER)]
+    if not cabinet:  # not in view from the start: look through the doorway first
+        ctx.teleport(ctx.pose.__class__(3.3, 2.0, 0.3))
+        cabinet = ctx.registry.mapped(SemanticClass.CONTAINER)
+    explored_before = ctx.semantic_map.explored.sum()
+    outcome = NavigateToInstance().run(ctx, slot=cabinet[0].slot)
+    assert outcome.succeeded
+    waypoints = round(-outcome.rewards[RewardComponent.WAYPOINT] / 0.05)
+    assert waypoints >= 6 and outcome.duration in (waypoints, waypoints + 1)  # + one turn to face it
+    assert ctx.semantic_map.explored.sum() > explored_before  # it mapped on the way

@@ -1,0 +1,85 @@
+"""Opening: the 15% magic failure rate, locked doors, +3 per door, containers reveal targets."""
+
+import numpy as np
+import pytest
+from conftest import make_context
+
+from himos_skills.sim.episode import ContainerPlacement, TargetPlacement
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.skills.builtin import NavigateToInstance, OpenInstance
+from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
+
+DRAWER_BY_LEFT_WALL = ContainerPlacement("drawer", 2.0, 0.31, np.pi / 2)
+
+
+def slot_of(ctx, kind: SemanticClass) -> int:
+    return next(m.slot for m in ctx.registry.mapped(kind))
+
+
+def test_magic_opening_fails_fifteen_percent_of_the_time(two_rooms_world) -> None:
+    ctx = make_context(two_rooms_world, start=(2.6, 2.0, 0.0))  # facing the door
+    door_slot = slot_of(ctx, SemanticClass.DOOR)
+    skill = OpenInstance(steps=1)
+    door = two_rooms_world.doors[0]
+    tries, failures = 600, 0
+    ctx.task.config = ctx.task.config.__class__(max_steps=10_000)  # room for many tries
+    for _ in range(tries):
+        door.set_joint_position(0.0)
+        ctx.traversability.invalidate()
+        outcome = skill.run(ctx, slot=door_slot)
+        if outcome.status == Status.FAILURE:
+            assert outcome.reason == FailureReason.EXECUTION and door.joint_position == 0.0  # nothing moved
+            failures += 1
+        else:
+            assert door.is_open
+    assert failures / tries == pytest.approx(0.15, abs=0.045)  # 3 standard deviations
+
+
+def test_locked_doors_never_open(two_rooms) -> None:
+    from himos_skills.sim.world import World
+
+    data = two_rooms.model_dump()
+    data["doors"][0]["locked"] = True
+    with World(type(two_rooms).model_validate(data)) as world:
+        ctx = make_context(world, start=(2.6, 2.0, 0.0))
+        slot = slot_of(ctx, SemanticClass.DOOR)
+        for _ in range(5):
+            outcome = OpenInstance(failure_probability=0.0).run(ctx, slot=slot)
+            assert outcome.reason == FailureReason.EXECUTION and "locked" in outcome.message
+        assert world.doors[0].joint_position == 0.0
+
+
+def test_opening_a_door_pays_three_and_unblocks_navigation(two_rooms_world) -> None:
+    world = two_rooms_world
+    target = TargetPlacement("plant", 6.5, 2.0)
+    ctx = make_context(world, targets=[target], start=(2.6, 2.0, 0.0))
+    world.set_open(world.doors[0])  # a glimpse through the doorway maps the plant ...
+    ctx.wait()
+    world.doors[0].set_joint_position(0.0)  # ... and the door is shut again
+    ctx.traversability.invalidate()
+    plant = slot_of(ctx, SemanticClass.TARGET)
+    blocked = NavigateToInstance().run(ctx, slot=plant)
+    assert blocked.status == Status.FAILURE and blocked.reason == FailureReason.PLANNING
+    opened = OpenInstance(failure_probability=0.0).run(ctx, slot=slot_of(ctx, SemanticClass.DOOR))
+    assert opened.succeeded and opened.rewards[RewardComponent.DOOR_OPENED] == 3.0
+    reached = NavigateToInstance().run(ctx, slot=plant)
+    assert reached.succeeded and reached.found == ["plant"]
+    assert reached.rewards[RewardComponent.TARGET_FOUND] == 10.0
+    assert reached.rewards[RewardComponent.WAYPOINT] == pytest.approx(-0.05 * reached.duration, abs=0.051)
+
+
+@pytest.mark.parametrize("kind", ["drawer", "cabinet"])
+def test_a_target_in_a_container_is_found_only_after_opening_it(two_rooms_world, kind: str) -> None:
+    container = ContainerPlacement(kind, 2.0, 0.31, np.pi / 2)
+    hidden = TargetPlacement("mug", 2.0, 0.31, container=0)
+    ctx = make_context(two_rooms_world, containers=[container], targets=[hidden], start=(2.0, 2.2, -np.pi / 2))
+    box = slot_of(ctx, SemanticClass.CONTAINER)
+    for _ in range(10):  # standing right in front of the closed container finds nothing
+        ctx.wait()
+    assert not ctx.task.targets[0].seen and not ctx.task.targets[0].found
+    assert not ctx.registry.mapped(SemanticClass.TARGET)
+    outcome = OpenInstance(failure_probability=0.0).run(ctx, slot=box)
+    assert outcome.succeeded, outcome.message
+    assert ctx.task.targets[0].found and outcome.found == ["mug"]
+    assert ctx.instance(box).searched
+    assert not OpenInstance().is_valid(ctx, slot=box)  # open now: the mask drops it
