@@ -31,12 +31,18 @@ def two_rooms_world(two_rooms):
     world.close()
 
 
-def make_context(world, containers=(), targets=(), start=(1.5, 2.0, 0.0), mode="eval", seed=0):
-    """A skill context for a hand-made layout in the two-room apartment."""
+def make_context(world, containers=(), targets=None, start=(1.5, 2.0, 0.0), mode="eval", seed=0):
+    """A skill context for a hand-made layout in the two-room apartment.
+
+    Without ``targets`` a vase waits in the far corner of the right room, so the episode
+    does not succeed at once (no targets = all found).
+    """
     import math
 
-    from himos_skills.sim.episode import EpisodeLayout
+    from himos_skills.sim.episode import EpisodeLayout, TargetPlacement
     from himos_skills.skills.context import SkillContext
 
+    if targets is None:
+        targets = [TargetPlacement("vase", 7.3, 3.3)]
     layout = EpisodeLayout("two_rooms", seed, list(containers), list(targets), start, shortest_path=math.inf)
     return SkillContext.start(world, layout, mode=mode, seed=seed)

@@ -1,17 +1,4 @@
-"""Global exploration (paper Sec. IV-B): navigate to the chosen frontier point.
-
-The frontier comes from the semantic map's occupancy, dilated once with a 5x5 kernel; the
-point is chosen by the context before each decision and drawn on the map (far points are
-projected onto a circle around the robot in another colour), so the selector sees where
-this skill would go. ``strategy: geometric_utility`` picks the cluster with the largest
-size over distance instead of the nearest (the supplementary's ablation).
-
-In a tree::
-
-    - skill: frontier_exploration
-      strategy: nearest       # nearest or geometric_utility
-      mode: teleport          # teleport (training) or drive (physical)
-"""
+"""Global exploration (paper Sec. IV-B): navigate to the chosen frontier point."""
 
 from __future__ import annotations
 
@@ -28,6 +15,21 @@ from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerat
 
 
 class FrontierExploration(Skill):
+    """Global exploration (paper Sec. IV-B): navigate to the chosen frontier point.
+
+    The frontier comes from the semantic map's occupancy, dilated once with a 5x5 kernel; the
+    point is chosen by the context before each decision and drawn on the map (far points are
+    projected onto a circle around the robot in another colour), so the selector sees where
+    this skill would go. ``strategy: geometric_utility`` picks the cluster with the largest
+    size over distance instead of the nearest (the supplementary's ablation).
+
+    In a tree::
+
+        - skill: frontier_exploration
+          strategy: nearest       # nearest or geometric_utility
+          mode: teleport          # teleport (training) or drive (physical)
+    """
+
     name = "frontier_exploration"
     contract = Contract(
         preconditions=(C.FRONTIER_EXISTS,),

@@ -1,18 +1,4 @@
-"""Local exploration (paper Sec. IV-B): a low-level policy drives the base for a few steps.
-
-The policy sees the map as the paper's pretrained explorer does: doors and containers
-coloured as obstacles (an instance-unaware map), the fine 84x84 and coarse 224x224
-egocentric crops, the robot state and the goal vector. It runs 4 steps per invocation in
-training and 20 in evaluation, and each invocation costs -0.05.
-
-Any object with ``predict(observation) -> action`` works as the policy (an SB3 model's
-``predict`` returning ``(action, state)`` does too). In a tree::
-
-    - skill: local_exploration
-      policy: himos_skills.skills.policies.reactive_explorer:ReactiveExplorer
-      steps_train: 4
-      steps_eval: 20
-"""
+"""Local exploration (paper Sec. IV-B): a low-level policy drives the base for a few steps."""
 
 from __future__ import annotations
 
@@ -78,6 +64,22 @@ def to_base_command(action: np.ndarray, action_dim: int) -> np.ndarray:
 
 
 class LocalExploration(Skill):
+    """Local exploration (paper Sec. IV-B): a low-level policy drives the base for a few steps.
+
+    The policy sees the map as the paper's pretrained explorer does: doors and containers
+    coloured as obstacles (an instance-unaware map), the fine 84x84 and coarse 224x224
+    egocentric crops, the robot state and the goal vector. It runs 4 steps per invocation in
+    training and 20 in evaluation, and each invocation costs -0.05.
+
+    Any object with ``predict(observation) -> action`` works as the policy (an SB3 model's
+    ``predict`` returning ``(action, state)`` does too). In a tree::
+
+        - skill: local_exploration
+          policy: himos_skills.skills.policies.reactive_explorer:ReactiveExplorer
+          steps_train: 4
+          steps_eval: 20
+    """
+
     name = "local_exploration"
     contract = Contract(failures=(FailureReason.PRECONDITION, FailureReason.TIMEOUT))
 

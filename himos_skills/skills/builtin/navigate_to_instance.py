@@ -1,14 +1,4 @@
-"""Instance navigation (paper Sec. IV-B): go to a mapped door, container or target by slot.
-
-In a tree::
-
-    - skill: navigate_to_instance
-      mode: teleport        # teleport (training) or drive (physical)
-      max_steps: 300
-
-and invoked with ``slot: 3``. The goal is slightly in front of doors and containers and
-within reach of targets; arriving near a target that was seen finds it.
-"""
+"""Instance navigation (paper Sec. IV-B): go to a mapped door, container or target by slot."""
 
 from __future__ import annotations
 
@@ -27,6 +17,18 @@ SLOT = Parameter("slot", int, "instance slot (0-9) of the door, container or tar
 
 
 class NavigateToInstance(Skill):
+    """Instance navigation (paper Sec. IV-B): go to a mapped door, container or target by slot.
+
+    In a tree::
+
+        - skill: navigate_to_instance
+          mode: teleport        # teleport (training) or drive (physical)
+          max_steps: 300
+
+    and invoked with ``slot: 3``. The goal is slightly in front of doors and containers and
+    within reach of targets; arriving near a target that was seen finds it.
+    """
+
     name = "navigate_to_instance"
     contract = Contract(
         parameters=(SLOT,),

@@ -1,20 +1,4 @@
-"""Interaction (paper Sec. IV-B): open a mapped, closed door or container.
-
-Mobility-aware: the skill first navigates to the object's approach pose itself, from
-wherever the robot is. The "magic" opening (training) raises the joint step by step to its
-largest collision-free value and fails with probability 0.15, leaving the object untouched;
-a locked door never opens. Whether it opened is read from the joint. Opening a container
-lets the camera look in (the container is then marked searched).
-
-In a tree::
-
-    - skill: open_instance
-      opening: magic            # magic (training); physical arrives with the manipulation skills
-      failure_probability: 0.15
-      navigation: teleport
-
-and invoked with ``slot: 3``.
-"""
+"""Interaction (paper Sec. IV-B): open a mapped, closed door or container."""
 
 from __future__ import annotations
 
@@ -49,6 +33,24 @@ def _touches_something(world: World, body: Articulated) -> bool:
 
 
 class OpenInstance(Skill):
+    """Interaction (paper Sec. IV-B): open a mapped, closed door or container.
+
+    Mobility-aware: the skill first navigates to the object's approach pose itself, from
+    wherever the robot is. The "magic" opening (training) raises the joint step by step to its
+    largest collision-free value and fails with probability 0.15, leaving the object untouched;
+    a locked door never opens. Whether it opened is read from the joint. Opening a container
+    lets the camera look in (the container is then marked searched).
+
+    In a tree::
+
+        - skill: open_instance
+          opening: magic            # magic (training); physical arrives with the manipulation skills
+          failure_probability: 0.15
+          navigation: teleport
+
+    and invoked with ``slot: 3``.
+    """
+
     name = "open_instance"
     contract = Contract(
         parameters=(SLOT,),
