@@ -1,17 +1,16 @@
 """RGB encoding of the semantic map and its egocentric crops (paper Sec. IV-A).
 
-Crops are heading-aligned (the robot looks up the image) and cut with torch's
-``affine_grid``/``grid_sample`` in one call (about 0.4 ms for 224x224, design.md section 6),
-nearest-neighbour so colours stay exact instance colours.
+Crops are heading-aligned (the robot looks up the image), nearest-neighbour so colours
+stay exact instance colours.
 """
 
 from __future__ import annotations
 
 import math
 
+from functools import lru_cache
+
 import numpy as np
-import torch
-import torch.nn.functional as F
 from skimage.draw import disk
 
 from himos_skills.mapping import palette
@@ -73,19 +72,32 @@ def _mark(image: np.ndarray, semantic_map: SemanticMap, xy: tuple[float, float],
     image[rr, cc] = colour
 
 
+@lru_cache(maxsize=8)
+def _output_offsets(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Normalised output coordinates (xo right, yo down) of every crop pixel centre."""
+    centres = (np.arange(size) + 0.5) / size * 2.0 - 1.0
+    yo, xo = np.meshgrid(centres, centres, indexing="ij")
+    return xo.ravel(), yo.ravel()
+
+
 def egocentric_crop(image: np.ndarray, semantic_map: SemanticMap, pose: tuple[float, float, float], size: int, resolution: float) -> np.ndarray:
-    """A heading-aligned (size, size, 3) crop centred on the robot, forward = up."""
-    height, width = image.shape[:2]
+    """A heading-aligned (size, size, 3) crop centred on the robot, forward = up.
+
+    Nearest-neighbour sampling keeps colours exact instance colours. Plain numpy indexing
+    (about 1 ms for 224x224) beat torch's ``affine_grid``/``grid_sample`` here (about 12 ms
+    per call on this 2-core machine, thread start-up dominating).
+    """
     x, y, yaw = pose
     half = size * resolution / 2  # metres from the centre to the crop's edge
-    ax, bx = 2.0 / (semantic_map.resolution * width), -2.0 * semantic_map.origin[0] / (semantic_map.resolution * width) - 1.0
-    ay, by = 2.0 / (semantic_map.resolution * height), -2.0 * semantic_map.origin[1] / (semantic_map.resolution * height) - 1.0
-    s, c = math.sin(yaw), math.cos(yaw)
-    # output (xo right, yo down) -> robot frame (forward = -yo, left = -xo) -> world -> input
-    theta = torch.tensor(
-        [[[ax * half * s, -ax * half * c, ax * x + bx], [-ay * half * c, -ay * half * s, ay * y + by]]], dtype=torch.float32
-    )
-    source = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1)[None].float()
-    grid = F.affine_grid(theta, [1, 3, size, size], align_corners=False)
-    crop = F.grid_sample(source, grid, mode="nearest", padding_mode="zeros", align_corners=False)
-    return crop[0].permute(1, 2, 0).to(torch.uint8).numpy()
+    xo, yo = _output_offsets(size)
+    forward, left = -yo * half, -xo * half  # robot frame
+    c, s = math.cos(yaw), math.sin(yaw)
+    wx = x + c * forward - s * left
+    wy = y + s * forward + c * left
+    cols = np.floor((wx - semantic_map.origin[0]) / semantic_map.resolution).astype(np.int64)
+    rows = np.floor((wy - semantic_map.origin[1]) / semantic_map.resolution).astype(np.int64)
+    height, width = image.shape[:2]
+    inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+    crop = np.zeros((size * size, 3), dtype=np.uint8)
+    crop[inside] = image[rows[inside], cols[inside]]
+    return crop.reshape(size, size, 3)

@@ -27,6 +27,7 @@ from himos_skills.sim.apartment import Door
 
 ContainerKind = Literal["cabinet", "drawer"]
 PARKED_Z = -20.0  # unused pooled bodies wait far below the floor, out of every view
+DRAWER_HANDLE_REACH = 0.06  # m the handle stands out of a drawer's front
 PARKING_SPACING = 5.0  # m between parked bodies: overlapping ones would cost contact solving
 
 
@@ -251,9 +252,11 @@ class ContainerBody(Articulated):
         c, s = math.cos(yaw), math.sin(yaw)
         front = self.model.depth / 2
         if self.kind == "drawer":
-            centre = front + q / 2  # the part of the drawer outside the carcass
-            return box_corners(x + centre * c, y + centre * s, yaw, max(q, 0.02), self.model.width)
-        hinge = np.array([x + front * c - (self.model.width / 2) * -s, y + front * s + (self.model.width / 2) * c])
+            out = q + DRAWER_HANDLE_REACH  # the part of the drawer outside the carcass, handle included
+            centre = front + out / 2
+            return box_corners(x + centre * c, y + centre * s, yaw, out, self.model.width)
+        half = self.model.width / 2  # the hinge is on the front's left edge (container +y)
+        hinge = np.array([x + front * c - half * s, y + front * s + half * c])
         leaf_yaw = yaw - math.pi / 2 + q  # closed: along the front towards -y; opens outwards
         tip = hinge + self.model.width * np.array([math.cos(leaf_yaw), math.sin(leaf_yaw)])
         mid = (hinge + tip) / 2

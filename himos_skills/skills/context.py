@@ -285,15 +285,19 @@ class SkillContext:
             robot=(self.pose.x, self.pose.y) if robot else None,
         )
 
-    def coarse_map(self, hidden_instances: bool = False) -> np.ndarray:
+    def coarse_map(self, hidden_instances: bool = False, image: np.ndarray | None = None) -> np.ndarray:
+        """The coarse egocentric crop (224x224 at 6.6 cm); pass ``image`` to reuse an encoded map."""
         cfg = self.map_config
         pose = self.pose
-        return egocentric_crop(self.map_rgb(hidden_instances), self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.coarse_size, cfg.coarse_resolution)
+        image = self.map_rgb(hidden_instances) if image is None else image
+        return egocentric_crop(image, self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.coarse_size, cfg.coarse_resolution)
 
-    def fine_map(self, hidden_instances: bool = False) -> np.ndarray:
+    def fine_map(self, hidden_instances: bool = False, image: np.ndarray | None = None) -> np.ndarray:
+        """The fine egocentric crop (84x84 at 3.3 cm)."""
         cfg = self.map_config
         pose = self.pose
-        return egocentric_crop(self.map_rgb(hidden_instances), self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.fine_size, cfg.fine_resolution)
+        image = self.map_rgb(hidden_instances) if image is None else image
+        return egocentric_crop(image, self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.fine_size, cfg.fine_resolution)
 
     def kind_of_slot(self, slot: int) -> SemanticClass | None:
         mapped = self.instance(slot)

@@ -54,6 +54,7 @@ class FrontierExploration(Skill):
         # as close as the robot may stand: the reach the frontier was chosen with
         goal = Goal(frontier.point, FRONTIER_REACH, look_at=frontier.point)
         result = yield from go_to(ctx, goal, self.config.mode, self.config.max_steps)
-        if result.status == Status.SUCCESS or result.reason == FailureReason.PLANNING:
+        # reached and looked at, or not reachable: either way never this frontier again
+        if result.status == Status.SUCCESS or result.reason in (FailureReason.PLANNING, FailureReason.EXECUTION):
             ctx.visited_frontiers.append(frontier.point)
         return result

@@ -45,9 +45,10 @@ def local_observation(ctx: SkillContext) -> dict[str, np.ndarray]:
     recent = sum(ctx.recent_collisions)
     collided = float(ctx.recent_collisions[-1]) if ctx.recent_collisions else 0.0
     state = np.concatenate([ctx.last_command, ctx.last_action, [recent / 10.0, collided]]).astype(np.float32)
+    image = ctx.map_rgb(hidden_instances=True)
     return {
-        "fine_map": ctx.fine_map(hidden_instances=True),
-        "coarse_map": ctx.coarse_map(hidden_instances=True),
+        "fine_map": ctx.fine_map(image=image),
+        "coarse_map": ctx.coarse_map(image=image),
         "robot_state": state,
         "goal": ctx.task.goal_vector(ctx.world.catalog.categories),
     }

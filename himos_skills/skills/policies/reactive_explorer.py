@@ -11,6 +11,8 @@ when roughly aligned and clear ahead.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from himos_skills.mapping import palette
@@ -27,6 +29,15 @@ MIN_FORWARD = 0.1  # normalised speed below which the robot turns in place inste
 FREE_COLOURS = np.array([palette.FREE, palette.TRACE, palette.FRONTIER, palette.FRONTIER_PROJECTED, palette.ROBOT])
 
 
+def _pack(rgb: np.ndarray) -> np.ndarray:
+    """One int per colour, so a colour test is one comparison per pixel."""
+    rgb = rgb.astype(np.int32)
+    return (rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]
+
+
+FREE_CODES = _pack(FREE_COLOURS)
+
+
 class ReactiveExplorer:
     """``predict(observation) -> (v, w)`` in [-1, 1] from the coarse egocentric map.
 
@@ -40,34 +51,42 @@ class ReactiveExplorer:
         self._turning = 0.0  # while blocked, keep turning one way (no left-right dithering)
 
     def _classify(self, crop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        unknown = (crop == 0).all(axis=2)
-        free = (crop[:, :, None, :] == FREE_COLOURS[None, None]).all(axis=3).any(axis=2)
-        return free, unknown
+        codes = _pack(crop)
+        return np.isin(codes, FREE_CODES), codes == 0
 
-    def _ray(self, free: np.ndarray, unknown: np.ndarray, angle: float) -> tuple[float, float]:
-        """Passable length along a ray of the robot's width, and the unknown length in it."""
-        centre = (self.size - 1) / 2
-        step = self.resolution
-        forward = np.array([-np.cos(angle), -np.sin(angle)])  # (row, col): up the image is forward
-        side = np.array([-forward[1], forward[0]])
-        offsets = np.linspace(-ROBOT_RADIUS, ROBOT_RADIUS, 5)
-        unknown_length = 0.0
-        for k in range(1, int(MAX_RANGE / step)):
-            cells = np.rint(centre + forward[None] * k + side[None] * offsets[:, None] / step).astype(int)
-            if (cells < 0).any() or (cells >= self.size).any():
-                return k * step, unknown_length
-            is_unknown = unknown[cells[:, 0], cells[:, 1]]
-            if (~free[cells[:, 0], cells[:, 1]] & ~is_unknown).any():
-                return k * step, unknown_length
-            unknown_length += step * float(is_unknown.mean())
-        return MAX_RANGE, unknown_length
+    @staticmethod
+    @lru_cache(maxsize=4)
+    def _ray_cells(size: int, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+        """Cells (angles, steps, offsets, 2) each ray covers, and which lie inside the crop."""
+        centre = (size - 1) / 2
+        steps = np.arange(1, int(MAX_RANGE / resolution))
+        offsets = np.linspace(-ROBOT_RADIUS, ROBOT_RADIUS, 5) / resolution
+        forward = np.stack([-np.cos(RAY_ANGLES), -np.sin(RAY_ANGLES)], axis=1)  # (row, col): up is forward
+        side = np.stack([-forward[:, 1], forward[:, 0]], axis=1)
+        cells = centre + forward[:, None, None, :] * steps[None, :, None, None] + side[:, None, None, :] * offsets[None, None, :, None]
+        cells = np.rint(cells).astype(np.int64)
+        inside = ((cells >= 0) & (cells < size)).all(axis=(2, 3))
+        return np.clip(cells, 0, size - 1), inside
+
+    def _rays(self, free: np.ndarray, unknown: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Passable length of every ray (robot-wide) and the unknown length crossed before it ends."""
+        cells, inside = self._ray_cells(self.size, self.resolution)
+        is_free = free[cells[..., 0], cells[..., 1]]
+        is_unknown = unknown[cells[..., 0], cells[..., 1]]
+        blocked = (~is_free & ~is_unknown).any(axis=2) | ~inside  # (angles, steps)
+        n_steps = blocked.shape[1]
+        first = np.where(blocked.any(axis=1), blocked.argmax(axis=1), n_steps)  # steps before the end
+        reach = np.arange(n_steps)[None, :] < first[:, None]
+        lengths = np.where(first < n_steps, (first + 1) * self.resolution, MAX_RANGE)
+        unknown_length = (is_unknown.mean(axis=2) * reach).sum(axis=1) * self.resolution
+        return lengths, unknown_length
 
     def predict(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         free, unknown = self._classify(observation["coarse_map"])
-        runs = [self._ray(free, unknown, a) for a in RAY_ANGLES]
-        scores = np.array([length + UNKNOWN_WEIGHT * new - STRAIGHT_PREFERENCE * abs(a) for (length, new), a in zip(runs, RAY_ANGLES)])
+        lengths, unknown_length = self._rays(free, unknown)
+        scores = lengths + UNKNOWN_WEIGHT * unknown_length - STRAIGHT_PREFERENCE * np.abs(RAY_ANGLES)
         angle = float(RAY_ANGLES[int(np.argmax(scores))])
-        ahead = runs[len(RAY_ANGLES) // 2][0]
+        ahead = float(lengths[len(RAY_ANGLES) // 2])
         # positive angle = to the left (counter-clockwise) -> positive w
         w = float(np.clip(TURN_GAIN * angle, -1.0, 1.0))
         v = float(np.clip((ahead - CLEAR_AHEAD) / CLEAR_AHEAD, 0.0, 1.0)) * max(0.0, np.cos(angle))

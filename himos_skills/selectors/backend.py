@@ -1,0 +1,49 @@
+"""The interface every selector backend implements (cf. habitat-lab's HighLevelPolicy).
+
+A backend is built once per tree (``__init__(**config)``, validated by its ``Config``),
+reset at each episode with its own seeded generator, and asked for one action per
+decision, given the context and the valid-action mask. It may observe the outcome of what it
+chose. It never sees an invalid action chosen for it: the node only runs valid ones.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import ValidationError
+
+from himos_skills.selectors.actions import ActionSet
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.contract import SkillArgumentError
+from himos_skills.skills.outcome import SkillOutcome
+from himos_skills.skills.skill import SkillConfig
+
+
+class SelectorConfig(SkillConfig):
+    """Base of a backend's configuration (unknown keys are errors)."""
+
+
+class SelectorBackend:
+    """Chooses the next high-level action among the valid ones."""
+
+    name: ClassVar[str] = ""
+    Config: ClassVar[type[SelectorConfig]] = SelectorConfig
+
+    def __init__(self, **config: Any) -> None:
+        try:
+            self.config = self.Config(**config)
+        except ValidationError as exc:
+            problems = "; ".join(f"'{'.'.join(str(p) for p in e['loc'])}': {e['msg'].lower()}" for e in exc.errors())
+            raise SkillArgumentError(f"selector '{self.name}': bad configuration: {problems}") from None
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
+        """A new episode starts; ``rng`` is the episode's generator for this backend."""
+        self.rng = rng
+
+    def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def observe(self, action: int, outcome: SkillOutcome) -> None:
+        """What happened with the chosen action (optional)."""

@@ -1,0 +1,74 @@
+"""Greedy (paper Sec. V-B): go for every newly mapped object, else explore at random."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, ActionSet
+from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import FailureReason, SkillOutcome
+
+
+class Greedy(SelectorBackend):
+    """Drives to any newly mapped task object (door, container, target) as soon as one is valid,
+    in the order they were mapped, and otherwise picks local or frontier exploration with
+    equal probability. An opening that failed in execution (the 15% magic failure) is tried
+    again up to ``retries`` times before the object is given up.
+
+    In a tree::
+
+        selector:
+          backend: greedy
+          retries: 2
+    """
+
+    name = "greedy"
+
+    class Config(SelectorConfig):
+        retries: int = Field(2, ge=0, le=10, description="extra tries for an object whose opening failed")
+
+    def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
+        super().reset(ctx, actions, rng)
+        self._queued: set[int] = set()
+        self._queue: list[int] = []
+        self._failures: dict[int, int] = {}
+        self._blocked: list[int] = []  # unreachable when tried (a closed door): retried once a door opens
+        self._doors_open = 0
+
+    def _enqueue_new(self, ctx: SkillContext) -> None:
+        for mapped in sorted(ctx.registry.mapped(), key=lambda m: (m.first_mapped_step, m.slot)):
+            if mapped.slot not in self._queued:
+                self._queued.add(mapped.slot)
+                self._queue.append(mapped.slot)
+
+    def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
+        self._enqueue_new(ctx)
+        doors_open = sum(d.is_open for d in ctx.world.doors)
+        if doors_open != self._doors_open:
+            self._doors_open = doors_open
+            self._queue += self._blocked
+            self._blocked = []
+        while self._queue:
+            action = FIRST_INSTANCE_ACTION + self._queue[0]
+            if mask[action]:
+                return action
+            self._queue.pop(0)  # found, opened or otherwise no longer valid
+        explore = [a for a in (LOCAL_EXPLORATION, FRONTIER_EXPLORATION) if mask[a]]
+        if explore:
+            return int(self.rng.choice(explore))
+        return int(np.flatnonzero(mask)[0])
+
+    def observe(self, action: int, outcome: SkillOutcome) -> None:
+        if action < FIRST_INSTANCE_ACTION or not self._queue or self._queue[0] != action - FIRST_INSTANCE_ACTION:
+            return
+        slot = self._queue[0]
+        if outcome.succeeded:
+            self._queue.pop(0)
+        elif outcome.reason == FailureReason.EXECUTION and self._failures.get(slot, 0) < self.config.retries:
+            self._failures[slot] = self._failures.get(slot, 0) + 1  # stays first: try again
+        elif outcome.reason == FailureReason.PLANNING:
+            self._blocked.append(self._queue.pop(0))
+        else:
+            self._queue.pop(0)

@@ -1,0 +1,77 @@
+"""SGoLAM+ (paper Sec. V-B, after Kim et al. 2021): frontier exploration until a target is
+localised, then plan to it; open doors and containers on the way. No learned component."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import Field
+
+from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, ActionSet
+from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import FailureReason, SkillOutcome
+
+
+class SGoLAM(SelectorBackend):
+    """In order of priority:
+
+    1. a localised (mapped) target not yet found: plan to it (the nearest first);
+    2. a mapped container not yet opened: open it (targets hide there; "open cabinets when
+       applicable");
+    3. a closed door within ``door_radius``: open it (it is on the way);
+    4. frontier exploration while a frontier exists;
+    5. the nearest closed door anywhere (the frontier is exhausted behind closed doors);
+    6. local exploration as the last resort.
+
+    Each object is given up after ``retries`` failed attempts, so a locked door does not
+    trap it.
+
+    In a tree::
+
+        selector:
+          backend: sgolam
+          door_radius: 2.5
+    """
+
+    name = "sgolam"
+
+    class Config(SelectorConfig):
+        door_radius: float = Field(2.5, gt=0.0, description="metres within which a closed door counts as on the way")
+        retries: int = Field(2, ge=0, le=10, description="failed attempts after which an object is given up")
+
+    def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
+        super().reset(ctx, actions, rng)
+        self._failures: dict[int, int] = {}
+
+    def _candidates(self, ctx: SkillContext, mask: np.ndarray, kind: SemanticClass) -> list[tuple[float, int]]:
+        found = []
+        for mapped in ctx.registry.mapped(kind):
+            action = FIRST_INSTANCE_ACTION + mapped.slot
+            if mask[action] and self._failures.get(mapped.slot, 0) <= self.config.retries:
+                x, y = ctx.registry.position(mapped)
+                found.append((math.hypot(x - ctx.pose.x, y - ctx.pose.y), action))
+        return sorted(found)
+
+    def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
+        for kind in (SemanticClass.TARGET, SemanticClass.CONTAINER):
+            candidates = self._candidates(ctx, mask, kind)
+            if candidates:
+                return candidates[0][1]
+        doors = self._candidates(ctx, mask, SemanticClass.DOOR)
+        if doors and doors[0][0] <= self.config.door_radius:
+            return doors[0][1]
+        if mask[FRONTIER_EXPLORATION]:
+            return FRONTIER_EXPLORATION
+        if doors:
+            return doors[0][1]
+        if mask[LOCAL_EXPLORATION]:
+            return LOCAL_EXPLORATION
+        return int(np.flatnonzero(mask)[0])
+
+    def observe(self, action: int, outcome: SkillOutcome) -> None:
+        if action >= FIRST_INSTANCE_ACTION and not outcome.succeeded and outcome.reason != FailureReason.PRECONDITION:
+            slot = action - FIRST_INSTANCE_ACTION
+            self._failures[slot] = self._failures.get(slot, 0) + 1

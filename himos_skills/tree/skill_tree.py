@@ -1,0 +1,55 @@
+"""A built skill tree: a py_trees root, its runtime, and running it for an episode."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import py_trees
+from py_trees.common import Status as TreeStatus
+
+from himos_skills.skills.context import SkillContext
+from himos_skills.tree.behaviours import TreeRuntime
+
+
+@dataclass
+class SkillTree:
+    """A tree ready to run episodes. Build it once; run many episodes with it."""
+
+    name: str
+    root: py_trees.behaviour.Behaviour
+    runtime: TreeRuntime
+    source: Path | None = None
+    blackboard: dict[str, Any] = field(default_factory=dict)
+    mode: str = "eval"  # the skill context mode the tree is meant for
+
+    def begin_episode(self, ctx: SkillContext) -> None:
+        """Attach an episode: resets every node, the statistics and the blackboard."""
+        self.root.stop(TreeStatus.INVALID)
+        self.runtime.begin_episode(ctx)
+        self.runtime.set_initial(self.blackboard)
+
+    def tick(self) -> TreeStatus:
+        self.root.tick_once()
+        return self.root.status
+
+    def run_episode(self, ctx: SkillContext, max_ticks: int | None = None) -> TreeStatus:
+        """Tick until the root returns or the episode ends; one tick is one low-level step."""
+        self.begin_episode(ctx)
+        limit = max_ticks if max_ticks is not None else ctx.task.max_steps + 1
+        status = TreeStatus.RUNNING
+        for _ in range(limit):
+            status = self.tick()
+            if status != TreeStatus.RUNNING or ctx.done:
+                break
+        if status == TreeStatus.RUNNING:  # the episode ended between two decisions
+            status = TreeStatus.SUCCESS if ctx.task.success else TreeStatus.FAILURE
+        self.root.stop(TreeStatus.INVALID)
+        return status
+
+    def ascii(self) -> str:
+        return py_trees.display.unicode_tree(self.root, show_status=False)
+
+    def dot(self) -> str:
+        return py_trees.display.dot_tree(self.root).to_string()
