@@ -1,0 +1,1 @@
+"""Running and evaluating trees: single episodes, the paper's protocol, results tables."""
