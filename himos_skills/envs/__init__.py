@@ -9,7 +9,10 @@ Importing this package registers them::
 
 from gymnasium.envs.registration import register, registry
 
-ENV_IDS = {"himos/InteractiveSearch-v0": "himos_skills.envs.interactive_search:InteractiveSearchEnv"}
+ENV_IDS = {
+    "himos/InteractiveSearch-v0": "himos_skills.envs.interactive_search:InteractiveSearchEnv",
+    "himos/HighLevel-v0": "himos_skills.envs.high_level:HighLevelEnv",
+}
 
 for env_id, entry_point in ENV_IDS.items():
     if env_id not in registry:

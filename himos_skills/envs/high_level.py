@@ -1,0 +1,179 @@
+"""``himos/HighLevel-v0``: the selector's SMDP, one step per high-level decision.
+
+What the HIMOS policy learns on (paper Sec. IV-C): 12 discrete actions (local exploration,
+frontier exploration, ten instance slots); the observation is the coarse egocentric map,
+the goal vector, the valid-action vector and a 22-d robot state; the reward of a step is the
+sum of the rewards collected while the chosen skill ran, and ``info["duration"]`` is the
+skill's duration in low-level steps, for adaptive discounting. The valid-action mask comes
+from the skills' preconditions, through ``action_masks()`` as sb3-contrib's MaskablePPO
+expects. Without masking (an ablation) an invalid choice costs -2.5 and one idle step.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from skimage.transform import resize
+
+from himos_skills.evaluation.episode import WorldCache
+from himos_skills.mapping.config import MapConfig
+from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
+from himos_skills.sim.apartment import list_apartments
+from himos_skills.sim.episode import sample_episode
+from himos_skills.skills.builtin import FrontierExploration, LocalExploration, NavigateToInstance, OpenInstance
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import RewardComponent
+from himos_skills.task.config import TaskConfig
+
+HISTORY = 16  # Sec. IV-C: normalised history of the last 16 high-level actions
+ROBOT_STATE_SIZE = 22  # velocities (2), last action (2), collisions (1), flag (1), history (16)
+INVALID_ACTION_PENALTY = -2.5  # Sec. V-B, "w/o IAM"
+NUM_CATEGORIES = 6
+
+
+def default_actions(mode: str, no_frontier: bool = False, no_local: bool = False, frontier_strategy: str = "nearest") -> ActionSet:
+    """The paper's subpolicies, or an ablation without one of them."""
+    return ActionSet(
+        local_exploration=None if no_local else LocalExploration(),
+        frontier_exploration=None if no_frontier else FrontierExploration(strategy=frontier_strategy),
+        navigate=NavigateToInstance(),
+        open=OpenInstance(),
+    )
+
+
+class HighLevelEnv(gym.Env):
+    """One step = one selector decision, run to completion."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(
+        self,
+        scenes: str | list[str] | None = None,
+        split: Literal["seen", "unseen"] = "seen",
+        robot: str = "tiago",
+        mode: Literal["train", "eval"] = "train",
+        num_objects: int | None = None,
+        actions: ActionSet | None = None,
+        masking: bool = True,
+        map_size: int = MapConfig().coarse_size,
+        no_frontier: bool = False,
+        no_local: bool = False,
+        frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest",
+        task_config: TaskConfig = TaskConfig(),
+        render_mode: str | None = None,
+    ) -> None:
+        if isinstance(scenes, str):
+            scenes = [scenes]
+        self.scenes = scenes or list_apartments(split=split)
+        self.robot = robot
+        self.mode = mode
+        self.num_objects = num_objects
+        self.actions = actions or default_actions(mode, no_frontier, no_local, frontier_strategy)
+        self.masking = masking
+        self.map_size = map_size
+        self.task_config = task_config
+        self.render_mode = render_mode
+        self.worlds = WorldCache()
+        self.ctx: SkillContext | None = None
+        self._history: list[int] = []
+        self._mask = np.zeros(NUM_ACTIONS, dtype=bool)
+        self.action_space = spaces.Discrete(NUM_ACTIONS)
+        self.observation_space = spaces.Dict(
+            {
+                "coarse_map": spaces.Box(0, 255, shape=(map_size, map_size, 3), dtype=np.uint8),
+                "goal": spaces.Box(0.0, 1.0, shape=(NUM_CATEGORIES,), dtype=np.float32),
+                "valid": spaces.Box(0.0, 1.0, shape=(NUM_ACTIONS,), dtype=np.float32),
+                "robot_state": spaces.Box(-1.0, 1.0, shape=(ROBOT_STATE_SIZE,), dtype=np.float32),
+            }
+        )
+
+    # ------------------------------------------------------------------ observation
+    def _robot_state(self) -> np.ndarray:
+        ctx = self.ctx
+        assert ctx is not None
+        command, action = ctx.last_command, ctx.last_action
+        history = np.full(HISTORY, -1.0, dtype=np.float32)  # -1: no decision yet
+        recent = self._history[-HISTORY:]
+        if recent:
+            history[-len(recent) :] = np.array(recent, dtype=np.float32) / (NUM_ACTIONS - 1)
+        collisions = ctx.recent_collisions
+        state = [command[0], command[-1], action[0], action[-1], sum(collisions) / 10.0, float(collisions[-1]) if collisions else 0.0]
+        return np.clip(np.concatenate([np.array(state, dtype=np.float32), history]), -1.0, 1.0)
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        ctx = self.ctx
+        assert ctx is not None
+        ctx.update_frontier()  # drawn on the map before the decision
+        self._mask = self.actions.mask(ctx)
+        coarse = ctx.coarse_map()
+        if self.map_size != coarse.shape[0]:
+            coarse = (resize(coarse, (self.map_size, self.map_size), order=0, preserve_range=True, anti_aliasing=False)).astype(np.uint8)
+        return {
+            "coarse_map": coarse,
+            "goal": ctx.task.goal_vector(ctx.world.catalog.categories),
+            "valid": self._mask.astype(np.float32),
+            "robot_state": self._robot_state(),
+        }
+
+    def action_masks(self) -> np.ndarray:
+        """The valid actions now (sb3-contrib MaskablePPO); all True in the no-masking ablation."""
+        return self._mask.copy() if self.masking else np.ones(NUM_ACTIONS, dtype=bool)
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed)
+        options = options or {}
+        scene = options.get("scene") or self.scenes[int(self.np_random.integers(len(self.scenes)))]
+        episode_seed = int(options.get("episode_seed", self.np_random.integers(2**31 - 1)))
+        world = self.worlds.get(scene, self.robot)
+        layout = sample_episode(
+            world.apartment, world.catalog, episode_seed, world.robot.spec.base_radius, mode=self.mode, num_objects=options.get("num_objects", self.num_objects), task=self.task_config
+        )
+        self.ctx = SkillContext.start(world, layout, mode=self.mode, seed=episode_seed, task_config=self.task_config)
+        self.actions.prepare(self.ctx)
+        self._history = []
+        obs = self._observation()
+        return obs, {"scene": scene, "episode_seed": episode_seed, "categories": layout.categories}
+
+    def step(self, action: int) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        ctx = self.ctx
+        if ctx is None:
+            raise RuntimeError("call reset() before step()")
+        action = int(action)
+        self._history.append(action)
+        info: dict[str, Any] = {"action": action}
+        if not self._mask[action]:
+            ctx.wait()  # nothing runs; time passes so an episode always ends
+            reward = INVALID_ACTION_PENALTY + 0.0
+            info.update(duration=1, skill=None, status="invalid", rewards={RewardComponent.INVALID_ACTION.value: INVALID_ACTION_PENALTY})
+        else:
+            invocation = self.actions.invocation(ctx, action)
+            assert invocation is not None
+            outcome = invocation.skill.run(ctx, **invocation.arguments)
+            reward = outcome.reward
+            info.update(
+                duration=max(1, outcome.duration),
+                skill=invocation.label,
+                status=outcome.status.value,
+                reason=outcome.reason.value if outcome.reason else None,
+                rewards={k.value: v for k, v in outcome.rewards.items()},
+                found=outcome.found,
+            )
+        obs = self._observation()
+        terminated = ctx.task.success
+        truncated = not terminated and (ctx.steps_left == 0 or not self._mask.any())
+        if terminated or truncated:
+            info.update(ctx.task.summary())
+        return obs, float(reward), terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode == "rgb_array" and self.ctx is not None:
+            return self.ctx.map_rgb(robot=True)[::-1]
+        return None
+
+    def close(self) -> None:
+        self.worlds.close()
+        self.ctx = None
