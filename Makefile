@@ -8,12 +8,14 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: install demo test bench clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml examples/himos_example_plugin/pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	# torch first and pinned: the CPU wheel, never the CUDA build
 	$(BIN)/pip install -q torch==2.13.0
 	$(BIN)/pip install -q -e '.[test]'
+	# the example plug-in, so its entry points (a skill and a selector) are registered
+	$(BIN)/pip install -q --no-deps -e examples/himos_example_plugin
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -1,0 +1,42 @@
+"""The plug-in selector only picks valid actions and prefers the nearest target."""
+
+import numpy as np
+
+from himos_skills.selectors.actions import ActionSet
+from himos_skills.skills.builtin import FrontierExploration, LocalExploration, NavigateToInstance, OpenInstance
+from himos_skills.skills.check import default_context_factory
+from himos_skills.tree.behaviours import SelectorNode, TreeRuntime
+from himos_skills.tree.registry import selector_class
+from himos_skills.tree.skill_tree import SkillTree
+
+from himos_example_plugin.nearest_first import NearestFirst
+
+
+def test_runs_an_episode_with_valid_choices_only() -> None:
+    make = default_context_factory(scene="seen_01", num_objects=1)
+    runtime = TreeRuntime("plugin")
+    actions = ActionSet(LocalExploration(), FrontierExploration(), NavigateToInstance(), OpenInstance())
+    tree = SkillTree("plugin", SelectorNode("decide", NearestFirst(), actions, runtime), runtime)
+    ctx = make(2)
+    tree.run_episode(ctx)  # a backend choosing an invalid action raises: reaching here means none did
+    assert runtime.statistics.decisions
+    assert ctx.task.success or ctx.steps_left == 0 or runtime.stalled
+
+
+def test_prefers_a_mapped_target() -> None:
+    make = default_context_factory(scene="seen_01", num_objects=3)
+    actions = ActionSet(LocalExploration(), FrontierExploration(), NavigateToInstance(), OpenInstance())
+    for seed in range(6):
+        ctx = make(seed)
+        selector = NearestFirst()
+        selector.reset(ctx, actions, np.random.default_rng(0))
+        mask = actions.mask(ctx)
+        choice = selector.select(ctx, actions, mask)
+        assert mask[choice]
+        targets = [m for m in ctx.registry.mapped() if m.kind_name == "target" and mask[2 + m.slot]]
+        if targets:
+            assert ctx.instance(choice - 2).kind_name == "target"
+
+
+def test_resolvable_by_module_path() -> None:
+    assert selector_class("himos_example_plugin.nearest_first:NearestFirst") is NearestFirst
