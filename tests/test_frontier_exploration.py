@@ -37,14 +37,6 @@ CLEARANCE = 0.35  # m: TIAGo's base radius plus a margin, as in the issue
 NEIGHBOURHOOD = 5  # map cells: a 2-cell neighbourhood either side
 # (apartment, episode seed): seeded episodes whose start view holds a frontier at all
 EPISODES = [("seen_02", 0), ("unseen_07", 0), ("seen_03", 1), ("unseen_03", 0), ("seen_06", 0), ("seen_01", 1)]
-# Known to fall short with doors open: the skill stops FRONTIER_REACH (0.5 m) from the frontier
-# point and looks at it, but TIAGo's head camera first meets the floor about 0.8 m ahead of the
-# base, so it sees nothing of it; the point is then marked visited and the unknown space within
-# 0.5 m of it masked, which cuts off the upper room here (85% mapped). Looking from about 1 m
-# (the frontier goal's tolerance) maps every episode above. Strict: remove once fixed.
-SHORT_VIEW = {("seen_01", 1)}
-
-
 @dataclass
 class Exploration:
     ctx: SkillContext
@@ -104,10 +96,8 @@ def start(world: World, seed: int) -> SkillContext:
     return SkillContext.start(world, layout, "train", seed, task_config=TaskConfig(train_max_steps=10 * STEP_BUDGET))
 
 
-def test_frontier_exploration_maps_the_apartment_with_doors_open(episode: tuple[World, int], request: pytest.FixtureRequest) -> None:
+def test_frontier_exploration_maps_the_apartment_with_doors_open(episode: tuple[World, int]) -> None:
     world, seed = episode
-    if (world.apartment.name, seed) in SHORT_VIEW:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="frontiers are looked at from inside the camera's blind zone"))
     ctx = start(world, seed)
     for door in world.doors:
         world.set_open(door)  # locked doors refuse, and stay closed in the ground truth too

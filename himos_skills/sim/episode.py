@@ -20,7 +20,7 @@ from skimage.draw import polygon
 
 from himos_skills.errors import HimosError
 from himos_skills.sim.apartment import Apartment
-from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners
+from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners, target_footprint
 from himos_skills.sim.occupancy import Grid, rasterize, traversable
 from himos_skills.task.config import TaskConfig
 from himos_skills.task.geodesic import GeodesicMap
@@ -28,6 +28,8 @@ from himos_skills.task.spl import shortest_visiting_length
 
 MAX_TRIES = 200  # rejection-sampling attempts per object before the episode is redrawn
 MAX_EPISODE_REDRAWS = 20
+APPROACH_SNAP = 0.3  # m: a container's approach point must be this close to a reachable cell
+FOUND_MARGIN = 0.3  # m inside the found distance where the robot must be able to stand
 
 
 @dataclass(frozen=True)
@@ -130,6 +132,32 @@ def container_approach_point(c: ContainerPlacement, catalog: ObjectCatalog) -> t
     return catalog.containers[c.kind].approach_point(c.x, c.y, c.yaw)
 
 
+def _solvable_geodesic(
+    ctx: _Context, containers: list[ContainerPlacement], targets: list[TargetPlacement], start: tuple[float, float, float], approach: list[tuple[float, float]]
+) -> GeodesicMap | None:
+    """The geodesic map with every obstacle of the episode, if the episode is solvable on it.
+
+    Free targets are obstacles too: one in a narrow corridor could cut the apartment in two.
+    Every free target must then be reachable within the found distance (less a margin) and
+    every container's approach point at all, from the start, with the doors open.
+    """
+    footprints = container_footprints(containers, ctx.catalog)
+    footprints += [target_footprint(ctx.catalog.target(t.category), t.x, t.y) for t in targets if t.container is None]
+    grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", extra_footprints=footprints)
+    free = traversable(grid, ctx.clearance)
+    components, _ = ndimage.label(free, structure=np.ones((3, 3)))
+    r, c = grid.world_to_cell(start[0], start[1])
+    if not free[r, c]:
+        return None
+    geodesic = GeodesicMap(components == components[r, c], grid)
+    if any(geodesic.snap_distance(pt) > APPROACH_SNAP for pt in approach):
+        return None
+    reach = ctx.task.found_distance - FOUND_MARGIN
+    if any(geodesic.snap_distance((t.x, t.y)) > reach for t in targets if t.container is None):
+        return None
+    return geodesic
+
+
 def sample_episode(
     apartment: Apartment,
     catalog: ObjectCatalog,
@@ -166,7 +194,7 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
     reachable = components == largest
     geodesic = GeodesicMap(reachable, grid)
     approach = [container_approach_point(c, ctx.catalog) for c in containers]
-    if any(geodesic.snap_distance(pt) > 0.3 for pt in approach):
+    if any(geodesic.snap_distance(pt) > APPROACH_SNAP for pt in approach):
         return None  # a container whose front cannot be reached
     cells = np.argwhere(reachable)
     r, c = cells[int(ctx.rng.integers(len(cells)))]
@@ -204,7 +232,10 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
             break
         else:
             return None
-    shortest = shortest_visiting_length(geodesic.pairwise([start[:2], *goal_points]))
+    final = _solvable_geodesic(ctx, containers, targets, start, approach)
+    if final is None:
+        return None
+    shortest = shortest_visiting_length(final.pairwise([start[:2], *goal_points]))
     if not math.isfinite(shortest):
         return None
     return EpisodeLayout(

@@ -382,6 +382,15 @@ class TargetBody:
         self.client.resetBasePositionAndOrientation(self.body, position.tolist(), orientation)
 
 
+TARGET_FOOTPRINT_MARGIN = 0.02  # m around a free target's base
+
+
+def target_footprint(model: TargetModel, x: float, y: float) -> np.ndarray:
+    """The square a free-standing target blocks on the floor (for planning and sampling)."""
+    size = (2 * model.size[0] if model.shape == "cylinder" else max(model.size[:2])) + TARGET_FOOTPRINT_MARGIN
+    return box_corners(x, y, 0.0, size, size)
+
+
 def spawn_target(client: BulletClient, model: TargetModel) -> TargetBody:
     if model.shape == "cylinder":
         radius, length = model.size[0], model.size[1]

@@ -40,6 +40,9 @@ COARSE_HALF_EXTENT = MapConfig().coarse_size * MapConfig().coarse_resolution / 2
 FRONTIER_CIRCLE_MARGIN = 0.3  # m inside the coarse map's edge where far frontiers are drawn
 FRONTIER_VISITED_RADIUS = 0.5  # m around a visited frontier goal where no frontier is chosen again
 FRONTIER_REACH = 0.5  # m: a frontier counts as reachable if the robot can stand this close to it
+# m: the frontier skill stops this far from the point and looks at it: TIAGo's camera first
+# sees the floor about 0.8 m ahead of the base, so stopping closer would see nothing new
+FRONTIER_STANDOFF = 1.0
 HOLE_KERNEL = np.ones((3, 3), dtype=bool)
 HOLE_CLOSING_ITERATIONS = 2  # closes unobserved pinholes up to ~4 cells (13 cm) inside free floor
 
@@ -221,18 +224,23 @@ class SkillContext:
         unknown = ~(free | occupied) & ~self._visited_frontier_mask()
         clusters = frontier_clusters(free, occupied, unknown)
         r, c = self.semantic_map.world_to_cell(self.pose.x, self.pose.y)
+        reach = self._reachability_on_map()
         chosen = choose_frontier(
             clusters,
             (int(r), int(c)),
             self.frontier_strategy,
-            distance_field=self._reachability_on_map(),
+            distance_field=reach,
             resolution=self.semantic_map.resolution,
             min_distance=0.0,  # a frontier at the robot's feet is explored by turning to look at it
         )
         if chosen is None:
             self.frontier = None
             return None
-        x, y = self.semantic_map.cell_to_world(*chosen.point_cell)
+        point = chosen.point_cell
+        if not np.isfinite(reach[point]):  # go to the cluster's nearest reachable cell instead
+            distances = reach[chosen.cells[:, 0], chosen.cells[:, 1]]
+            point = tuple(int(v) for v in chosen.cells[int(np.argmin(distances))])
+        x, y = self.semantic_map.cell_to_world(*point)
         drawn, projected = project_to_circle((self.pose.x, self.pose.y), (float(x), float(y)), COARSE_HALF_EXTENT - FRONTIER_CIRCLE_MARGIN)
         self.frontier = Frontier(point=(float(x), float(y)), drawn=drawn, projected=projected, size=chosen.size)
         return self.frontier
@@ -263,8 +271,10 @@ class SkillContext:
         assert self.traversability is not None
         traversable, grid = self.traversability.get()
         field = distance_field(traversable, grid, (self.pose.x, self.pose.y))
-        window = 2 * int(round(FRONTIER_REACH / grid.resolution)) + 1
-        field = ndimage.minimum_filter(field, size=window, mode="constant", cval=np.inf)
+        radius = int(round(FRONTIER_REACH / grid.resolution))
+        footprint = np.zeros((2 * radius + 1, 2 * radius + 1), dtype=bool)
+        footprint[disk((radius, radius), radius + 0.5, shape=footprint.shape)] = True  # round, as the planner's tolerance
+        field = ndimage.minimum_filter(field, footprint=footprint, mode="constant", cval=np.inf)
         rows, cols = np.indices(self.semantic_map.shape)
         x, y = self.semantic_map.cell_to_world(rows, cols)
         nav_rows, nav_cols = grid.world_to_cell(x, y)

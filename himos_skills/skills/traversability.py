@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from himos_skills.sim.objects import DoorBody, box_corners
+from himos_skills.sim.objects import DoorBody, target_footprint
 from himos_skills.sim.occupancy import Grid, door_box, rasterize, segment_box, traversable
 from himos_skills.sim.world import World
 
@@ -24,7 +24,6 @@ RESOLUTION = 0.05  # m per cell of the navigation grid
 # a cell centre may lie up to half a diagonal (3.5 cm) off the true pose, and the world's
 # collision margin is 5 mm: waypoints must be collision-free for the real footprint
 GRID_MARGIN = 0.75 * RESOLUTION + 0.005
-TARGET_FOOTPRINT_MARGIN = 0.02  # m around a free target's base
 LEAF_THICKNESS = 0.06  # m: the 4 cm leaf and its handles
 
 
@@ -59,10 +58,7 @@ class TraversabilityCache:
             extra += [door_box(d.spec, world.apartment.wall_thickness) for d in world.doors if not d.is_open]
             extra += [leaf_footprint(d) for d in world.doors if d.joint_position > LEAF_MOVED]
             extra += [c.open_part_footprint() for c in world.containers if c.joint_position > LEAF_MOVED]
-            for t in world.targets:
-                if t.container is None:
-                    size = max(t.model.size[:2]) * (2 if t.model.shape == "cylinder" else 1) + TARGET_FOOTPRINT_MARGIN
-                    extra.append(box_corners(float(t.position[0]), float(t.position[1]), 0.0, size, size))
+            extra += [target_footprint(t.model, float(t.position[0]), float(t.position[1])) for t in world.targets if t.container is None]
             self._grid = rasterize(world.apartment, RESOLUTION, doors="open", extra_footprints=extra)
             self._traversable = traversable(self._grid, self.inflation)
             self._key = key

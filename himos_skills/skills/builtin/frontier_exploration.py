@@ -7,7 +7,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from himos_skills.skills import conditions as C
-from himos_skills.skills.context import FRONTIER_REACH, SkillContext
+from himos_skills.skills.context import FRONTIER_STANDOFF, SkillContext
 from himos_skills.skills.contract import Contract
 from himos_skills.skills.motion import Goal, NavigationMode, go_to
 from himos_skills.skills.outcome import FailureReason, Status
@@ -51,8 +51,8 @@ class FrontierExploration(Skill):
         frontier = ctx.update_frontier()
         if frontier is None:  # checked by the precondition; the map cannot shrink in between
             return Execution.failure(FailureReason.PRECONDITION, "no frontier left")
-        # as close as the robot may stand: the reach the frontier was chosen with
-        goal = Goal(frontier.point, FRONTIER_REACH, look_at=frontier.point)
+        # stop where the camera sees the frontier, and look at it
+        goal = Goal(frontier.point, FRONTIER_STANDOFF, look_at=frontier.point)
         result = yield from go_to(ctx, goal, self.config.mode, self.config.max_steps)
         # reached and looked at, or not reachable: either way never this frontier again
         if result.status == Status.SUCCESS or result.reason in (FailureReason.PLANNING, FailureReason.EXECUTION):
