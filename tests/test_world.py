@@ -99,3 +99,19 @@ def test_semantic_labels_distinguish_each_instance(world) -> None:
     assert len(set(labels)) == len(labels)
     _, semantic = world.render()
     assert SemanticClass.FLOOR in semantic and SemanticClass.WALL in semantic
+
+
+def test_every_wall_of_a_large_apartment_collides() -> None:
+    """PyBullet drops compound shapes past 16: each wall box must still stop the robot."""
+    from himos_skills.sim.apartment import apartment_path, load_apartment
+    from himos_skills.sim.occupancy import wall_boxes
+
+    apartment = load_apartment(apartment_path("seen_05"))
+    assert len(apartment.walls) > 16
+    with World(apartment) as world:
+        shapes = sum(len(world.client.getCollisionShapeData(body, -1)) for body in world.walls)
+        assert shapes == len(wall_boxes(apartment.walls, apartment.wall_thickness))
+        for corners in wall_boxes(apartment.walls, apartment.wall_thickness):
+            centre = corners.mean(axis=0)
+            world.robot.set_pose(BasePose(float(centre[0]), float(centre[1]), 0.0))
+            assert world.robot_in_collision(), f"no collision inside the wall at {centre}"

@@ -44,7 +44,8 @@ FLOOR_RGBA = [0.86, 0.84, 0.78, 1.0]
 WALL_RGBA = [0.93, 0.93, 0.95, 1.0]
 FURNITURE_RGBA = [0.45, 0.5, 0.58, 1.0]
 SETTLED_VELOCITY = 1e-3  # rad/s or m/s: slower joints count as still
-COLLISION_MARGIN = 0.005  # m: a robot link closer than this to an obstacle is in collision
+COLLISION_MARGIN = 0.005
+MAX_COMPOUND_SHAPES = 16  # PyBullet's MAX_COMPOUND_COLLISION_SHAPES  # m: a robot link closer than this to an obstacle is in collision
 
 
 @dataclass(frozen=True)
@@ -89,7 +90,7 @@ class World:
         self.floor = self._build_floor()
         self.walls = self._build_boxes(self._wall_boxes(), WALL_RGBA, SemanticClass.WALL)
         furniture = [((f.center[0], f.center[1], f.size[2] / 2), (f.size[0] / 2, f.size[1] / 2, f.size[2] / 2), f.yaw) for f in apartment.furniture]
-        self.furniture = self._build_boxes(furniture, FURNITURE_RGBA, SemanticClass.OBSTACLE) if furniture else None
+        self.furniture = self._build_boxes(furniture, FURNITURE_RGBA, SemanticClass.OBSTACLE) if furniture else []
         self.doors: list[DoorBody] = [spawn_door(self.client, d, self.catalog) for d in apartment.doors]
         self.container_pool: list[ContainerBody] = [
             spawn_container(self.client, kind, self.catalog) for kind in self.catalog.containers for _ in range(CONTAINERS_PER_KIND)
@@ -99,7 +100,7 @@ class World:
         self.camera = Camera(self.client, camera)
         self.containers: list[ContainerBody] = []
         self.targets: list[TargetBody] = []
-        self._static_obstacles = {self.walls, *( [self.furniture] if self.furniture is not None else [] ), *(d.body for d in self.doors)}
+        self._static_obstacles = {*self.walls, *self.furniture, *(d.body for d in self.doors)}
         self._obstacles: set[int] = set(self._static_obstacles)
         self._index_instances()
 
@@ -126,8 +127,15 @@ class World:
             boxes.append(((float(centre[0]), float(centre[1]), h / 2), (length / 2, width / 2, h / 2), yaw))
         return boxes
 
-    def _build_boxes(self, boxes: list, rgba: list[float], kind: SemanticClass) -> int:
-        """One static body made of many boxes: few bodies keep TinyRenderer fast."""
+    def _build_boxes(self, boxes: list, rgba: list[float], kind: SemanticClass) -> list[int]:
+        """Few static bodies made of many boxes: few bodies keep TinyRenderer fast.
+
+        PyBullet keeps at most ``MAX_COMPOUND_SHAPES`` shapes of one compound and silently
+        drops the rest (a wall that is drawn but does not collide), so boxes go in chunks.
+        """
+        return [self._build_compound(boxes[i : i + MAX_COMPOUND_SHAPES], rgba, kind) for i in range(0, len(boxes), MAX_COMPOUND_SHAPES)]
+
+    def _build_compound(self, boxes: list, rgba: list[float], kind: SemanticClass) -> int:
         positions = [list(b[0]) for b in boxes]
         halves = [list(b[1]) for b in boxes]
         orientations = [list(self.client.getQuaternionFromEuler([0, 0, b[2]])) for b in boxes]
@@ -191,9 +199,9 @@ class World:
 
     def body_name(self, body: int) -> str:
         """A readable name of an obstacle body, for messages."""
-        if body == self.walls:
+        if body in self.walls:
             return "a wall"
-        if body == self.furniture:
+        if body in self.furniture:
             return "furniture"
         for door in self.doors:
             if door.body == body:

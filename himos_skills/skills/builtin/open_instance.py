@@ -28,7 +28,7 @@ def _touches_something(world: World, body: Articulated) -> bool:
 
     Walls are left out: a door's leaf sits against its jambs by construction.
     """
-    others = [world.robot.body, *([world.furniture] if world.furniture is not None else []), *(c.body for c in world.containers if c.body != body.body)]
+    others = [world.robot.body, *world.furniture, *(c.body for c in world.containers if c.body != body.body)]
     return any(world.client.getClosestPoints(other, body.body, CLEARANCE) for other in others)
 
 
