@@ -48,9 +48,14 @@ CONDITION_PARAMETERS: dict[str, Parameter] = {SLOT.name: SLOT}
 
 
 class TreeFileError(InputFileError):
-    """Problems in a tree file *and the files it includes*: each names its own file and line."""
+    """Problems in a tree file *and the files it includes*: each names its own file and line.
+
+    Listed file by file (in the order the files were read), by line within a file.
+    """
 
     def __init__(self, source: Path, located: list[tuple[str, Problem]]) -> None:
+        files = list(dict.fromkeys(where for where, _ in located))
+        located = sorted(located, key=lambda item: (files.index(item[0]), item[1].line or 0))
         super().__init__(source, [problem for _, problem in located])
         self.located = located
         self.args = ("\n".join(problem.render(where) for where, problem in located),)
@@ -184,13 +189,13 @@ def _validate_model(doc: YamlDocument, prefix: str, model: type[BaseModel], data
         for error in exc.errors():
             loc = [str(p) for p in error["loc"]]
             info = model.model_fields.get(loc[0]) if loc else None
-            expected = f" (expected {_type_name(info.annotation)})" if info is not None else ""
             if error["type"] == "extra_forbidden":
                 message = f"is not a configuration key of {what}; known: {', '.join(model.model_fields) or '(none)'}"
             elif error["type"] == "missing":
+                expected = f" (expected {_type_name(info.annotation)})" if info is not None else ""
                 message = f"is required by {what}{expected}"
-            else:
-                message = f"{error['msg'].lower()}{expected}; got {error.get('input')!r}"
+            else:  # pydantic's message names the expected type or values
+                message = f"{error['msg'][0].lower()}{error['msg'][1:]}; got {error.get('input')!r}"
             load.add(doc, _join(prefix, ".".join(loc)), message)
         return False
 
@@ -250,10 +255,15 @@ def _bind(doc: YamlDocument, prefix: str, parameters: tuple[Parameter, ...], arg
 
 
 def _resolve_skill_leaf(node: _Node, load: _Load) -> None:
-    skill = _make_skill(node.doc, f"{node.key}.skill", f"{node.key}.config", node.values["skill"], node.values["config"], load)
-    if skill is not None:
-        args = _bind(node.doc, f"{node.key}.args", skill.contract.parameters, node.values["args"], f"skill '{skill.name}'", load)
-        node.resolved = {"skill": skill, "args": args}
+    doc, key, values = node.doc, node.key, node.values
+    cls = _resolve_class(doc, f"{key}.skill", values["skill"], registry.skill_class, Skill, load)
+    if cls is None:
+        return
+    what = f"skill '{cls.name or values['skill']}'"
+    config_ok = _validate_model(doc, f"{key}.config", cls.Config, values["config"], what, load)
+    args = _bind(doc, f"{key}.args", cls.contract.parameters, values["args"], what, load)  # checked even if the config is bad
+    skill = _construct(doc, f"{key}.config", cls, values["config"], load) if config_ok else None
+    node.resolved = {"skill": skill, "args": args}
 
 
 def _resolve_condition(node: _Node, load: _Load) -> None:

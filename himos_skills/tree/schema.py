@@ -17,6 +17,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from himos_skills.skills.contract import Parameter
 from himos_skills.tree import registry
 from himos_skills.tree.loader import condition_parameters, known_conditions
 from himos_skills.tree.spec import ACTION_KINDS, NODE_KINDS, TOP_LEVEL, Key
@@ -76,7 +77,10 @@ def _skill_rules(defs: dict[str, Any]) -> tuple[list[dict[str, Any]], list[dict[
         config = _model_schema(cls.Config, f"skill.{name}", defs)
         defs[f"skill.{name}.config"] = config
         defs[f"skill.{name}.args"] = cls.contract.json_schema()
-        leaf_rules.append(_named("skill", name, {"properties": {"config": {"$ref": f"#/$defs/skill.{name}.config"}, "args": {"$ref": f"#/$defs/skill.{name}.args"}}}))
+        then: dict[str, Any] = {"properties": {"config": {"$ref": f"#/$defs/skill.{name}.config"}, "args": {"$ref": f"#/$defs/skill.{name}.args"}}}
+        if any(p.required for p in cls.contract.parameters):
+            then["required"] = ["args"]
+        leaf_rules.append(_named("skill", name, then))
         flat = {"skill": {"const": name}, **config.get("properties", {})}
         action_rules.append(_named("skill", name, {"properties": flat, "additionalProperties": False}))
     return leaf_rules, action_rules
@@ -103,6 +107,14 @@ def _actions(action_rules: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _condition_rule(name: str, parameters: tuple[Parameter, ...]) -> dict[str, Any]:
+    args = {"type": "object", "properties": {p.name: p.json_schema() for p in parameters}, "required": [p.name for p in parameters if p.required], "additionalProperties": False}
+    then: dict[str, Any] = {"properties": {"args": args}}
+    if any(p.required for p in parameters):
+        then["required"] = ["args"]
+    return _named("condition", name, then)
+
+
 def _node_body(kind: str, defs: dict[str, Any], leaf_rules: list[dict[str, Any]]) -> dict[str, Any]:
     spec = NODE_KINDS[kind]
     body = _object(spec.keys)
@@ -112,10 +124,7 @@ def _node_body(kind: str, defs: dict[str, Any], leaf_rules: list[dict[str, Any]]
     elif kind == "condition":
         conditions = known_conditions()
         body["properties"]["condition"] = {"enum": sorted(conditions), "description": "a condition name"}
-        body["allOf"] = [
-            _named("condition", name, {"properties": {"args": {"type": "object", "properties": {p.name: p.json_schema() for p in params}, "required": [p.name for p in params if p.required], "additionalProperties": False}}})
-            for name, params in ((n, condition_parameters(c)) for n, c in sorted(conditions.items()))
-        ]
+        body["allOf"] = [_condition_rule(name, condition_parameters(c)) for name, c in sorted(conditions.items())]
     elif kind == "selector_node":
         rules = []
         for name, cls in sorted(registry.known_selectors().items()):
