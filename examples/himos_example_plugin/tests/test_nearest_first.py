@@ -40,3 +40,13 @@ def test_prefers_a_mapped_target() -> None:
 
 def test_resolvable_by_module_path() -> None:
     assert selector_class("himos_example_plugin.nearest_first:NearestFirst") is NearestFirst
+
+
+def test_the_plugin_tree_loads_and_runs_an_episode() -> None:
+    from pathlib import Path
+
+    from himos_skills.evaluation.episode import EpisodeSpec, run_episode
+
+    tree_file = Path(__file__).parents[1] / "trees" / "plugin.yaml"
+    result = run_episode(EpisodeSpec(tree=str(tree_file), split="seen", scene="seen_01", num_objects=1, episode=0))
+    assert result.steps > 0 and result.skills
