@@ -7,7 +7,7 @@ import sys
 
 import typer
 
-from himos_skills.cli import demo, scenes, skills, tree
+from himos_skills.cli import demo, evaluate, scenes, skills, tree
 from himos_skills.errors import HimosError
 
 app = typer.Typer(help="himos-skills: interactive multi-object search with behaviour-tree skills.", no_args_is_help=True, add_completion=False)
@@ -16,6 +16,7 @@ app.add_typer(tree.app, name="tree")
 app.add_typer(skills.app, name="skills")
 app.add_typer(skills.selectors_app, name="selectors")
 app.command(name="demo")(demo.demo)
+app.add_typer(evaluate.app)  # eval, eval-table, run at the top level
 
 
 def main() -> None:

@@ -1,0 +1,100 @@
+"""``himos eval``, ``himos eval-table`` and ``himos run``: the paper's protocol from the shell.
+
+This module's Typer app is added to ``himos`` without a group name, so its commands sit at
+the top level (``himos eval ...``, not ``himos evaluate eval ...``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from himos_skills.cli import run as run_cli
+from himos_skills.errors import HimosError
+from himos_skills.evaluation.protocol import EPISODES_PER_APARTMENT, TRAINING_SEEDS, EvaluationPlan, evaluate
+from himos_skills.evaluation.summary import PAPER_KS, SPLIT_ORDER, Summary, load_summary, markdown_table, plot_summaries
+
+DEFAULT_OUT = Path("out/eval")
+BOTH = "both"
+
+app = typer.Typer()
+app.command(name="run")(run_cli.run)
+
+
+def _int_list(text: str, what: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(part) for part in text.split(",") if part.strip())
+    except ValueError as exc:
+        raise HimosError(f"--{what}: expected comma-separated integers like 1,2,3 (got '{text}')") from exc
+    if not values:
+        raise HimosError(f"--{what}: empty list")
+    return values
+
+
+def _splits(text: str) -> tuple[str, ...]:
+    if text == BOTH:
+        return SPLIT_ORDER
+    if text not in SPLIT_ORDER:
+        raise HimosError(f"--split: one of {', '.join(SPLIT_ORDER)}, {BOTH} (got '{text}')")
+    return (text,)
+
+
+@app.command(name="eval")
+def eval_command(
+    tree_file: Annotated[Path, typer.Argument(help="the tree YAML file", metavar="TREE.yaml")],
+    out: Annotated[Path | None, typer.Option(help="evaluation folder (default out/eval/<tree name>); an existing one is resumed")] = None,
+    split: Annotated[str, typer.Option(help="seen, unseen or both")] = BOTH,
+    objects: Annotated[str, typer.Option(help="numbers of targets k, comma-separated")] = ",".join(map(str, PAPER_KS)),
+    episodes: Annotated[int, typer.Option(help="episodes per apartment per k")] = EPISODES_PER_APARTMENT,
+    seeds: Annotated[str, typer.Option(help="training seeds, comma-separated")] = ",".join(map(str, TRAINING_SEEDS)),
+    workers: Annotated[int, typer.Option(help="parallel worker processes (1 = in this process)")] = 1,
+    backend: Annotated[str, typer.Option(help="processes or ray")] = "processes",
+    robot: Annotated[str, typer.Option(help="robot name")] = "tiago",
+    scenes: Annotated[str | None, typer.Option(help="apartments to use instead of all of each split, comma-separated")] = None,
+    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+) -> None:
+    """Evaluate a tree with the paper's protocol (resumable) and print Table I."""
+    if not tree_file.is_file():
+        raise HimosError(f"tree file {tree_file} does not exist")
+    plan = EvaluationPlan(
+        tree=str(tree_file),
+        splits=_splits(split),
+        ks=_int_list(objects, "objects"),
+        episodes=episodes,
+        seeds=_int_list(seeds, "seeds"),
+        robot=robot,
+        scenes=tuple(s.strip() for s in scenes.split(",") if s.strip()) if scenes else None,
+    )
+    out_dir = out if out is not None else DEFAULT_OUT / tree_file.stem
+    summary = evaluate(plan, out_dir, workers=workers, backend=backend, progress=not quiet)  # type: ignore[arg-type]
+    typer.echo(markdown_table({summary.tree: summary}))
+    typer.echo(f"\nresults: {out_dir}/summary.json, table.md, plot.png, episodes.jsonl")
+
+
+def _named(dirs: list[Path]) -> dict[str, Summary]:
+    """Summaries by tree name; folders of the same tree keep their folder name to stay apart."""
+    named: dict[str, Summary] = {}
+    for directory in dirs:
+        summary = load_summary(directory)
+        name = summary.tree if summary.tree not in named else f"{summary.tree} ({directory.name})"
+        named[name] = summary
+    return named
+
+
+@app.command(name="eval-table")
+def eval_table_command(
+    dirs: Annotated[list[Path], typer.Argument(help="evaluation folders (himos eval --out)", metavar="DIR...")],
+    out: Annotated[Path | None, typer.Option(help="also write the table to this markdown file")] = None,
+    plot: Annotated[Path | None, typer.Option(help="also plot success and SPL against k for all trees (PNG)")] = None,
+) -> None:
+    """Combine several evaluation folders into one Table I, a row per tree."""
+    summaries = _named(dirs)
+    table = markdown_table(summaries)
+    typer.echo(table)
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(table + "\n")
+    if plot is not None:
+        plot_summaries(summaries, plot)

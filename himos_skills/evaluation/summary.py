@@ -1,0 +1,337 @@
+"""Summaries of an evaluation: the paper's numbers from the episode lines, as JSON, Table I and a plot.
+
+The paper reports, per split (seen / unseen apartments) and number of targets k, the
+success rate and SPL over all episodes of that cell (25 per apartment per k, 3 training
+seeds), and an "Avg 1-6" column that is the mean of the six per-k means, not the mean over
+all episodes (the cells weigh equally even if some hold fewer episodes). We compute
+exactly that, and add standard errors so a reader can tell a real gap from noise.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from himos_skills.errors import HimosError
+from himos_skills.tree.statistics import SkillStats
+
+PAPER_KS: tuple[int, ...] = (1, 2, 3, 4, 5, 6)  # Table I's columns
+SPLIT_ORDER: tuple[str, ...] = ("seen", "unseen")
+AVG_KEY = "avg"
+PERCENT = 100.0
+SUMMARY_FILE = "summary.json"
+TABLE_FILE = "table.md"
+PLOT_FILE = "plot.png"
+EPISODES_FILE = "episodes.jsonl"
+PLOT_DPI = 110
+PLOT_SIZE = (10.0, 4.0)  # inches: success and SPL side by side
+MISSING = "–"
+
+
+# --------------------------------------------------------------------------- reading
+def read_episodes(path: Path) -> tuple[list[dict[str, Any]], bool]:
+    """The episode records of a JSONL file, and whether its last line was cut off.
+
+    A run killed while writing leaves at most one partial line, the last one; that line is
+    dropped (the episode is simply run again). A bad line anywhere else is not what a kill
+    does, so it is an error rather than something to skip silently.
+    """
+    if not path.exists():
+        return [], False
+    raw = path.read_bytes()
+    lines = raw.split(b"\n")
+    records: list[dict[str, Any]] = []
+    truncated = False
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            if not isinstance(record, dict) or "key" not in record:
+                raise ValueError("not an episode record")
+        except ValueError as exc:
+            is_last = all(not rest.strip() for rest in lines[number:])
+            if is_last:
+                truncated = True
+                break
+            raise HimosError(f"{path}:{number}: not a valid episode line ({exc}); only a cut-off last line is tolerated") from exc
+        records.append(record)
+    return records, truncated
+
+
+# --------------------------------------------------------------------------- numbers
+def _mean_se(values: Sequence[float]) -> tuple[float | None, float | None]:
+    """Mean and standard error of the mean (None where undefined: no or a single value)."""
+    if not values:
+        return None, None
+    array = np.asarray(values, dtype=np.float64)
+    mean = float(array.mean())
+    if len(array) < 2:
+        return mean, None
+    return mean, float(array.std(ddof=1) / math.sqrt(len(array)))
+
+
+@dataclass
+class Cell:
+    """One (split, k) cell of Table I: means in [0, 1] over its episodes, with standard errors."""
+
+    episodes: int
+    success: float | None
+    spl: float | None
+    success_se: float | None = None
+    spl_se: float | None = None
+    steps: float | None = None  # mean low-level steps
+    path_length: float | None = None  # mean metres driven
+    collisions: float | None = None  # mean collisions
+    stalled: int = 0  # episodes where the tree stopped deciding before the end
+    per_seed: dict[str, dict[str, float]] = field(default_factory=dict)  # seed -> {"episodes", "success", "spl"}
+    ks: list[int] | None = None  # only for the average: which k it averages
+
+    @classmethod
+    def of(cls, records: Sequence[dict[str, Any]]) -> "Cell":
+        success, success_se = _mean_se([float(r["success"]) for r in records])
+        spl, spl_se = _mean_se([float(r["spl"]) for r in records])
+        by_seed: dict[str, list[dict[str, Any]]] = {}
+        for r in records:
+            by_seed.setdefault(str(r["seed"]), []).append(r)
+        per_seed = {
+            seed: {"episodes": len(rs), "success": float(np.mean([r["success"] for r in rs])), "spl": float(np.mean([r["spl"] for r in rs]))}
+            for seed, rs in sorted(by_seed.items(), key=lambda item: int(item[0]))
+        }
+        return cls(
+            episodes=len(records),
+            success=success,
+            spl=spl,
+            success_se=success_se,
+            spl_se=spl_se,
+            steps=_mean_se([r["steps"] for r in records])[0],
+            path_length=_mean_se([r["path_length"] for r in records])[0],
+            collisions=_mean_se([r["collisions"] for r in records])[0],
+            stalled=sum(bool(r.get("stalled", False)) for r in records),
+            per_seed=per_seed,
+        )
+
+    @classmethod
+    def average(cls, cells: dict[int, "Cell"]) -> "Cell":
+        """The paper's "Avg 1-6": the mean of the per-k means (each k weighs the same).
+
+        Its standard error treats the cells as independent: sqrt(sum se_k^2) / K.
+        """
+        ks = sorted(k for k, c in cells.items() if c.success is not None)
+        if not ks:
+            return cls(episodes=0, success=None, spl=None, ks=[])
+
+        def combine(name: str) -> tuple[float, float | None]:
+            means = [getattr(cells[k], name) for k in ks]
+            errors = [getattr(cells[k], f"{name}_se") for k in ks]
+            se = math.sqrt(sum(e * e for e in errors)) / len(ks) if all(e is not None for e in errors) else None
+            return float(np.mean(means)), se
+
+        success, success_se = combine("success")
+        spl, spl_se = combine("spl")
+        return cls(
+            episodes=sum(cells[k].episodes for k in ks),
+            success=success,
+            spl=spl,
+            success_se=success_se,
+            spl_se=spl_se,
+            stalled=sum(cells[k].stalled for k in ks),
+            ks=ks,
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        data = asdict(self)
+        if self.ks is None:
+            data.pop("ks")
+        return data
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "Cell":
+        return cls(**data)
+
+
+@dataclass
+class Summary:
+    """An evaluation's results: per split, a cell per k (keys "1".."6") plus "avg"; per-skill statistics."""
+
+    tree: str
+    splits: dict[str, dict[str, Cell]]
+    skills: dict[str, dict[str, Any]]
+    episodes: int
+
+    def cell(self, split: str, k: int | str) -> Cell | None:
+        return self.splits.get(split, {}).get(str(k))
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "tree": self.tree,
+            "episodes": self.episodes,
+            "splits": {split: {key: cell.to_json() for key, cell in cells.items()} for split, cells in self.splits.items()},
+            "skills": self.skills,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "Summary":
+        splits = {split: {key: Cell.from_json(cell) for key, cell in cells.items()} for split, cells in data["splits"].items()}
+        return cls(tree=data["tree"], splits=splits, skills=data.get("skills", {}), episodes=int(data.get("episodes", 0)))
+
+    def write(self, out_dir: Path) -> None:
+        """summary.json, table.md and plot.png in ``out_dir``."""
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / SUMMARY_FILE).write_text(json.dumps(self.to_json(), indent=2) + "\n")
+        (out_dir / TABLE_FILE).write_text(markdown_table({self.tree: self}) + "\n")
+        plot_summaries({self.tree: self}, out_dir / PLOT_FILE)
+
+
+def summarize(records: Iterable[dict[str, Any]], tree: str) -> Summary:
+    """Group episode records by split and k and compute every cell, the averages and the skill totals."""
+    records = list(records)
+    grouped: dict[str, dict[int, list[dict[str, Any]]]] = {}
+    skills: dict[str, SkillStats] = {}
+    for r in records:
+        grouped.setdefault(r["split"], {}).setdefault(int(r["num_objects"]), []).append(r)
+        for name, data in r.get("skills", {}).items():
+            skills.setdefault(name, SkillStats()).merge(SkillStats.from_dict(data))
+    splits: dict[str, dict[str, Cell]] = {}
+    for split in sorted(grouped, key=_split_rank):
+        cells = {k: Cell.of(rs) for k, rs in sorted(grouped[split].items())}
+        splits[split] = {str(k): c for k, c in cells.items()}
+        splits[split][AVG_KEY] = Cell.average(cells)
+    return Summary(tree=tree, splits=splits, skills={name: s.to_dict() for name, s in sorted(skills.items())}, episodes=len(records))
+
+
+def summarize_dir(out_dir: Path, tree: str | None = None) -> Summary:
+    """The summary of an evaluation folder's episodes.jsonl (tree name from plan.json unless given)."""
+    path = out_dir / EPISODES_FILE
+    if not path.exists():
+        raise HimosError(f"{out_dir}: no {EPISODES_FILE}; is this an evaluation folder (himos eval --out)?")
+    records, _ = read_episodes(path)
+    if tree is None:
+        plan = out_dir / "plan.json"
+        tree = Path(json.loads(plan.read_text())["tree"]).stem if plan.exists() else out_dir.name
+    return summarize(records, tree)
+
+
+def load_summary(out_dir: Path) -> Summary:
+    """An evaluation folder's summary: recomputed from its episodes (a partial run counts what it has)."""
+    if (out_dir / EPISODES_FILE).exists():
+        return summarize_dir(out_dir)
+    if (out_dir / SUMMARY_FILE).exists():
+        return Summary.from_json(json.loads((out_dir / SUMMARY_FILE).read_text()))
+    raise HimosError(f"{out_dir}: neither {EPISODES_FILE} nor {SUMMARY_FILE}; run himos eval --out {out_dir} first")
+
+
+def _split_rank(split: str) -> tuple[int, str]:
+    return (SPLIT_ORDER.index(split) if split in SPLIT_ORDER else len(SPLIT_ORDER), split)
+
+
+# --------------------------------------------------------------------------- table
+def _splits_of(summaries: dict[str, Summary]) -> list[str]:
+    present = {split for s in summaries.values() for split in s.splits}
+    return sorted(set(SPLIT_ORDER) | present, key=_split_rank) if present - set(SPLIT_ORDER) else list(SPLIT_ORDER)
+
+
+def _percent(value: float | None) -> str:
+    return MISSING if value is None else f"{value * PERCENT:.1f}"
+
+
+def markdown_table(summaries: dict[str, Summary]) -> str:
+    """The paper's Table I for one or more trees: rows = trees, Success block then SPL block.
+
+    Columns are 1-obj .. 6-obj and Avg 1-6 for each split, in percent with one decimal; the
+    best value of a column is bold when several trees are compared. Lines below the table
+    say how many episodes stand behind each cell, and flag averages over fewer than six k.
+    """
+    splits = _splits_of(summaries)
+    header = ["", "Model"]
+    for split in splits:
+        header += [f"{split.capitalize()} {k}-obj" for k in PAPER_KS] + [f"{split.capitalize()} Avg 1-6"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---", "---"] + ["---:"] * (len(header) - 2)) + "|"]
+    columns = [(split, str(k)) for split in splits for k in [*PAPER_KS, AVG_KEY]]
+    for metric, label in (("success", "Success"), ("spl", "SPL")):
+        best: dict[tuple[str, str], float] = {}
+        if len(summaries) > 1:
+            for column in columns:
+                values = [getattr(c, metric) for s in summaries.values() if (c := s.cell(*column)) is not None and getattr(c, metric) is not None]
+                if values:
+                    best[column] = round(max(values) * PERCENT, 1)
+        for row, (name, summary) in enumerate(summaries.items()):
+            cells = [f"**{label}**" if row == 0 else "", name]
+            for column in columns:
+                cell = summary.cell(*column)
+                value = getattr(cell, metric) if cell is not None else None
+                text = _percent(value)
+                if value is not None and column in best and round(value * PERCENT, 1) == best[column]:
+                    text = f"**{text}**"
+                if column[1] == AVG_KEY and cell is not None and cell.ks is not None and cell.ks and cell.ks != list(PAPER_KS):
+                    text += "*"
+                cells.append(text)
+            lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("Success rate and SPL in percent. " + _episode_note(summaries, splits))
+    partial = [f"{name} ({split}: k = {', '.join(map(str, cell.ks))})" for name, s in summaries.items() for split in splits if (cell := s.cell(split, AVG_KEY)) is not None and cell.ks and cell.ks != list(PAPER_KS)]
+    if partial:
+        lines.append("")
+        lines.append("\\* average over the evaluated k only: " + "; ".join(partial) + ".")
+    return "\n".join(lines)
+
+
+def _episode_note(summaries: dict[str, Summary], splits: list[str]) -> str:
+    """"episodes per cell: ..." with one number per split when all k agree, else one per k."""
+    parts = []
+    for name, summary in summaries.items():
+        per_split = []
+        for split in splits:
+            counts = {k: c.episodes for k in PAPER_KS if (c := summary.cell(split, k)) is not None}
+            if not counts:
+                continue
+            if len(set(counts.values())) == 1 and len(counts) == len(PAPER_KS):
+                per_split.append(f"{split} {next(iter(counts.values()))}")
+            else:
+                per_split.append(f"{split} " + ", ".join(f"k{k}: {n}" for k, n in counts.items()))
+        parts.append(f"{name}: {'; '.join(per_split) or 'none'}")
+    return "Episodes per cell: " + " | ".join(parts) + "."
+
+
+# --------------------------------------------------------------------------- plot
+def plot_summaries(summaries: dict[str, Summary], path: Path) -> None:
+    """Success and SPL (percent) against k, a line per (tree, split) with standard-error bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=PLOT_SIZE, sharex=True)
+    styles = {"seen": "-", "unseen": "--"}
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for index, (name, summary) in enumerate(summaries.items()):
+        colour = colours[index % len(colours)]
+        for split in sorted(summary.splits, key=_split_rank):
+            ks = [k for k in PAPER_KS if (c := summary.cell(split, k)) is not None and c.success is not None]
+            if not ks:
+                continue
+            label = f"{name} {split}" if len(summaries) > 1 else split
+            for ax, metric in zip(axes, ("success", "spl")):
+                cells = [summary.cell(split, k) for k in ks]
+                values = [getattr(c, metric) * PERCENT for c in cells]
+                errors = [(getattr(c, f"{metric}_se") or 0.0) * PERCENT for c in cells]
+                ax.errorbar(ks, values, yerr=errors, color=colour, linestyle=styles.get(split, ":"), marker="o", capsize=3, label=label)
+    for ax, title in zip(axes, ("Success rate", "SPL")):
+        ax.set_title(title)
+        ax.set_xlabel("number of targets k")
+        ax.set_ylabel("%")
+        ax.set_xticks(list(PAPER_KS))
+        ax.set_ylim(0, PERCENT + 2)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="lower left", fontsize="small")
+    fig.suptitle(", ".join(summaries) if summaries else "no results")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=PLOT_DPI)
+    plt.close(fig)

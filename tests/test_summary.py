@@ -1,0 +1,93 @@
+"""Summaries as the paper computes them: per-cell means, Avg 1-6 as the mean of per-k means."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from himos_skills.evaluation.summary import Summary, markdown_table, plot_summaries, summarize
+
+
+def record(split: str, k: int, episode: int, success: bool, spl: float, seed: int = 0, skills: dict[str, Any] | None = None) -> dict[str, Any]:
+    return {
+        "key": f"{split}/x/k{k}/e{episode}/s{seed}", "split": split, "scene": "x", "num_objects": k, "episode": episode, "seed": seed,
+        "robot": "tiago", "success": success, "spl": spl if success else 0.0, "steps": 100, "path_length": 5.0, "shortest_path": 4.0,
+        "collisions": 1, "found": k if success else 0, "stalled": False, "wall_time": 1.0, "skills": skills or {},
+    }
+
+
+def skill(calls: int, successes: int, steps: int, failures: dict[str, int]) -> dict[str, Any]:
+    return {"calls": calls, "successes": successes, "steps": steps, "path_length": 1.0, "reward": 0.5, "failures": failures}
+
+
+def test_average_is_the_mean_of_the_per_k_means_not_of_all_episodes() -> None:
+    # k = 1: 4 episodes, all successes; k = 2: 1 failure. Pooled mean would be 0.8; the paper's is 0.5.
+    records = [record("seen", 1, e, True, 1.0) for e in range(4)] + [record("seen", 2, 0, False, 0.0)]
+    summary = summarize(records, "t")
+    assert summary.cell("seen", 1).success == 1.0 and summary.cell("seen", 2).success == 0.0
+    assert summary.cell("seen", "avg").success == pytest.approx(0.5)
+    assert summary.cell("seen", "avg").ks == [1, 2] and summary.cell("seen", "avg").episodes == 5
+
+
+def test_standard_errors() -> None:
+    spls = [0.2, 0.4, 0.6, 0.8]
+    records = [record("unseen", 3, e, True, s) for e, s in enumerate(spls)] + [record("unseen", 3, 9, False, 0.0)]
+    cell = summarize(records, "t").cell("unseen", 3)
+    values = spls + [0.0]
+    mean = sum(values) / 5
+    se = math.sqrt(sum((v - mean) ** 2 for v in values) / 4) / math.sqrt(5)
+    assert cell.spl == pytest.approx(mean) and cell.spl_se == pytest.approx(se)
+    assert cell.success == pytest.approx(0.8) and cell.success_se == pytest.approx(math.sqrt(0.8 * 0.2 * 5 / 4) / math.sqrt(5))
+    single = summarize([record("seen", 1, 0, True, 1.0)], "t").cell("seen", 1)
+    assert single.success_se is None  # undefined from one episode, not zero
+
+
+def test_seeds_and_skills_are_merged() -> None:
+    records = [
+        record("seen", 1, 0, True, 0.5, seed=0, skills={"open": skill(2, 1, 10, {"execution": 1})}),
+        record("seen", 1, 0, False, 0.0, seed=1, skills={"open": skill(3, 2, 20, {"planning": 1}), "nav": skill(1, 1, 5, {})}),
+    ]
+    summary = summarize(records, "t")
+    assert summary.cell("seen", 1).per_seed == {"0": {"episodes": 1, "success": 1.0, "spl": 0.5}, "1": {"episodes": 1, "success": 0.0, "spl": 0.0}}
+    opened = summary.skills["open"]
+    assert (opened["calls"], opened["successes"], opened["mean_duration"]) == (5, 3, 6.0)
+    assert opened["failures"] == {"execution": 1, "planning": 1}
+    assert Summary.from_json(summary.to_json()).to_json() == summary.to_json()
+
+
+def full(name: str, value: float) -> Summary:
+    records = [record(split, k, e, e < 4, value) for split in ("seen", "unseen") for k in range(1, 7) for e in range(5)]
+    return summarize(records, name)
+
+
+def test_table_has_the_paper_layout() -> None:
+    table = markdown_table({"greedy": full("greedy", 0.5), "sgolam": full("sgolam", 0.25)})
+    header = table.splitlines()[0]
+    for split in ("Seen", "Unseen"):
+        for k in range(1, 7):
+            assert f"{split} {k}-obj" in header
+        assert f"{split} Avg 1-6" in header
+    rows = [line for line in table.splitlines() if line.startswith("| ") and ("greedy" in line or "sgolam" in line)]
+    assert len(rows) == 4
+    assert rows[0].startswith("| **Success** | greedy") and rows[2].startswith("| **SPL** | greedy")
+    cells = [c.strip() for c in rows[2].strip("|").split("|")]
+    assert len(cells) == 2 + 2 * 7
+    assert cells[2] == "**40.0**"  # greedy's SPL 0.5 x 80 % success = 40.0 %, best in its column
+    assert [c.strip() for c in rows[3].strip("|").split("|")][2] == "20.0"
+    assert "Episodes per cell: greedy: seen 5; unseen 5" in table
+    assert "*" not in rows[0].replace("**", "")  # all six k present: no partial-average mark
+
+
+def test_partial_evaluations_are_marked(tmp_path: Path) -> None:
+    summary = summarize([record("seen", 1, 0, True, 1.0), record("seen", 2, 0, True, 0.5)], "t")
+    table = markdown_table({"t": summary})
+    assert "75.0*" in table and "average over the evaluated k only" in table and "seen k1: 1, k2: 1" in table
+    assert "| – |" in table  # missing cells
+    summary.write(tmp_path)
+    for name in ("summary.json", "table.md", "plot.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    plot_summaries({"a": summary, "b": full("b", 0.3)}, tmp_path / "both.png")
+    assert (tmp_path / "both.png").read_bytes()[:4] == b"\x89PNG"
