@@ -28,12 +28,14 @@ def main() -> None:
         sys.exit(2)
     except (typer.Exit, SystemExit) as exc:
         sys.exit(getattr(exc, "exit_code", getattr(exc, "code", 0)) or 0)
-    except Exception as exc:  # click's usage errors
-        import click
+    except Exception as exc:  # usage errors of the click that typer bundles
+        from typer._click import ClickException, exceptions
 
-        if isinstance(exc, click.ClickException):
+        if isinstance(exc, ClickException):
             exc.show()
             sys.exit(exc.exit_code)
+        if isinstance(exc, exceptions.Abort):
+            sys.exit(1)
         raise
 
 

@@ -73,7 +73,8 @@ class LocalExploration(Skill):
     training and 20 in evaluation, and each invocation costs -0.05.
 
     Any object with ``predict(observation) -> action`` works as the policy (an SB3 model's
-    ``predict`` returning ``(action, state)`` does too). In a tree::
+    ``predict`` returning ``(action, state)`` does too); a ``reset()`` method, if it has one,
+    is called at the start of every invocation. In a tree::
 
         - skill: local_exploration
           policy: himos_skills.skills.policies.reactive_explorer:ReactiveExplorer
@@ -105,6 +106,9 @@ class LocalExploration(Skill):
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         ctx.reward(RewardComponent.EXPLORATION, EXPLORATION_PENALTY)
+        reset = getattr(self.policy, "reset", None)
+        if callable(reset):  # a stateful policy starts each invocation fresh: episodes stay independent
+            reset()
         steps = self.config.steps_train if ctx.mode == "train" else self.config.steps_eval
         for i in range(steps):
             if ctx.steps_left == 0:

@@ -50,6 +50,10 @@ class ReactiveExplorer:
         self.size = map_config.coarse_size
         self._turning = 0.0  # while blocked, keep turning one way (no left-right dithering)
 
+    def reset(self) -> None:
+        """Forget the turning direction: each invocation (and episode) starts fresh."""
+        self._turning = 0.0
+
     def _classify(self, crop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         codes = _pack(crop)
         return np.isin(codes, FREE_CODES), codes == 0
