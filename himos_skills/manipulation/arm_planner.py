@@ -1,0 +1,250 @@
+"""Collision-free arm motions: OMPL RRTConnect (BiRRT, paper supplementary) over torso + arm.
+
+The state space is the 8 joints of :class:`ArmKinematics` with their URDF limits. A state
+is valid when, with those joints set in PyBullet, no moving robot link comes within
+``WORLD_MARGIN`` of an obstacle and no arm link touches a non-adjacent robot link. Motions
+are checked at ``CHECK_RESOLUTION`` of the space's extent (design.md section 6: coarser
+checks let the executed path clip through thin panels). Queries use ``getClosestPoints``
+between link pairs whose bounding boxes overlap, which keeps one check near a millisecond.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet as p
+
+from himos_skills.manipulation.kinematics import ArmKinematics
+from himos_skills.sim.world import World
+
+CHECK_RESOLUTION = 0.002  # of the space's maximum extent, per motion check (design.md section 6)
+# the search itself checks motions at a 5x coarser resolution (5x fewer checks); the final
+# path is then re-checked at CHECK_RESOLUTION and the search repeated at it if that fails
+SEARCH_RESOLUTION = 0.01
+PLAN_TIME_LIMIT = 1.0  # s for RRTConnect
+SIMPLIFY_TIME_LIMIT = 0.3  # s of path shortcutting
+WORLD_MARGIN = 0.005  # m: a robot link closer than this to an obstacle collides (as the base check)
+SELF_MARGIN = 0.0  # m: robot links collide with each other only when they interpenetrate
+ADJACENCY_HOPS = 2  # links this close in the kinematic tree overlap at their joints by design
+EXECUTION_STEP = 0.12  # rad (or m) at most per joint per low-level step of execution (~1.2 rad/s at 10 Hz)
+
+try:  # OMPL's console logging drowns test output; warnings and errors still show
+    from ompl import util as _ompl_util
+
+    _ompl_util.setLogLevel(_ompl_util.LOG_WARN)
+except ImportError:  # pragma: no cover - OMPL is a dependency, but keep kinematics importable
+    pass
+
+
+@dataclass
+class CollisionChecker:
+    """Robot-vs-world and arm self-collision checks for arm configurations.
+
+    ``ignored`` holds (robot link, body) pairs that may touch: the gripper and the handle it
+    holds while pushing. ``check_base`` also checks the links that the arm joints do not
+    move (the base), needed when the base itself moves.
+    """
+
+    world: World
+    kinematics: ArmKinematics
+    ignored: set[tuple[int, int]] = field(default_factory=set)
+    checks: int = 0
+
+    def __post_init__(self) -> None:
+        robot = self.world.robot
+        client, body = robot.client, robot.body
+        parents = {j: client.getJointInfo(body, j)[16] for j in range(client.getNumJoints(body))}
+        with_shape = [link for link in range(-1, client.getNumJoints(body)) if client.getCollisionShapeData(body, link)]
+        torso = robot.joints[self.kinematics.joint_names[0]]
+        first_arm = robot.joints[self.kinematics.joint_names[1]]
+        self.moving = [link for link in with_shape if self._below(link, torso, parents)]
+        arm = {link for link in with_shape if self._below(link, first_arm, parents)}
+        self.all_links = with_shape
+        self.gripper = set(self.kinematics.descendant_links(self.kinematics.spec.end_effector_link))
+        # self-collision pairs: an arm link and any robot link not near it in the tree and
+        # not already touching in the rest configuration (the tuck rests on the body)
+        saved = self.kinematics.read_pybullet()
+        self.kinematics.write_pybullet(self.kinematics.rest)
+        pairs = []
+        for a, b in itertools.product(sorted(arm), with_shape):
+            if b in arm and b <= a:
+                continue
+            if self._hops(a, b, parents) <= ADJACENCY_HOPS:
+                continue
+            if client.getClosestPoints(body, body, SELF_MARGIN, linkIndexA=a, linkIndexB=b):
+                continue
+            pairs.append((a, b))
+        self.kinematics.write_pybullet(saved)
+        self.self_pairs = pairs
+        row = {link: i for i, link in enumerate(with_shape)}
+        self._links_array = np.array(with_shape)
+        self._all_rows = np.arange(len(with_shape))
+        self._moving_rows = np.array([row[link] for link in self.moving])
+        self._pair_rows = np.array([(row[a], row[b]) for a, b in pairs]).reshape(-1, 2)
+
+    @staticmethod
+    def _below(link: int, joint: int, parents: dict[int, int]) -> bool:
+        while link >= 0:
+            if link == joint:
+                return True
+            link = parents[link]
+        return False
+
+    @staticmethod
+    def _hops(a: int, b: int, parents: dict[int, int]) -> int:
+        def chain(link: int) -> list[int]:
+            out = [link]
+            while link >= 0:
+                link = parents[link]
+                out.append(link)
+            return out
+
+        ca, cb = chain(a), chain(b)
+        common = next(x for x in ca if x in cb)
+        return ca.index(common) + cb.index(common)
+
+    def obstacles(self) -> set[int]:
+        """Bodies the robot must not touch: walls, furniture, doors, containers, free targets."""
+        w = self.world
+        return {*w.walls, *w.furniture, *(d.body for d in w.doors), *(c.body for c in w.containers), *(t.body for t in w.targets if t.container is None)}
+
+    def _aabbs(self) -> np.ndarray:
+        body, cid = self.world.robot.body, self.world.client._client
+        return np.array([p.getAABB(body, link, physicsClientId=cid) for link in self.all_links]).reshape(-1, 6)
+
+    def collisions(self, q: np.ndarray | None = None, check_base: bool = False, first_only: bool = True) -> list[str]:
+        """What the robot touches at arm configuration ``q`` (set in PyBullet): readable names.
+
+        Bounding boxes prune first (vectorised), exact distances run only on overlapping pairs.
+        """
+        self.checks += 1
+        if q is not None:
+            self.kinematics.write_pybullet(q)
+        body, cid = self.world.robot.body, self.world.client._client  # raw calls: see write_pybullet
+        boxes = self._aabbs()
+        rows = self._all_rows if check_base else self._moving_rows
+        links = self._links_array[rows]
+        lo, hi = boxes[rows, :3].min(axis=0) - WORLD_MARGIN, boxes[rows, 3:].max(axis=0) + WORLD_MARGIN
+        obstacles = self.obstacles()
+        found: list[str] = []
+        for other, other_link in p.getOverlappingObjects(lo.tolist(), hi.tolist(), physicsClientId=cid) or []:
+            if other not in obstacles:
+                continue
+            olo, ohi = (np.array(v) for v in p.getAABB(other, other_link, physicsClientId=cid))
+            near = np.all(boxes[rows, :3] - WORLD_MARGIN <= ohi, axis=1) & np.all(boxes[rows, 3:] + WORLD_MARGIN >= olo, axis=1)
+            for link in links[near]:
+                link = int(link)
+                if (link, other) in self.ignored or (link in self.gripper and (-1, other) in self.ignored):
+                    continue
+                if p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexA=link, linkIndexB=other_link, physicsClientId=cid):
+                    found.append(f"{self.world.body_name(other)} (robot link {link})")
+                    if first_only:
+                        return found
+        a, b = boxes[self._pair_rows[:, 0]], boxes[self._pair_rows[:, 1]]
+        overlap = np.all(a[:, :3] <= b[:, 3:], axis=1) & np.all(b[:, :3] <= a[:, 3:], axis=1)
+        for i in np.flatnonzero(overlap):
+            la, lb = self.self_pairs[i]
+            if p.getClosestPoints(body, body, SELF_MARGIN, linkIndexA=la, linkIndexB=lb, physicsClientId=cid):
+                found.append(f"the robot itself (links {la} and {lb})")
+                if first_only:
+                    return found
+        return found
+
+    def valid(self, q: np.ndarray) -> bool:
+        return not self.collisions(q)
+
+    def ignore_gripper_contacts(self, bodies: Iterable[int]) -> None:
+        """Let the gripper touch these bodies (the handle's object while grasping)."""
+        for other in bodies:
+            self.ignored.add((-1, other))  # -1 = any gripper link, see collisions()
+
+
+@dataclass(frozen=True)
+class ArmPlan:
+    """A planned arm motion, or why there is none."""
+
+    path: np.ndarray | None  # (n, dof) waypoints from start to goal, or None
+    status: str
+    seconds: float
+    checks: int
+
+    @property
+    def found(self) -> bool:
+        return self.path is not None
+
+
+def plan_arm_motion(
+    checker: CollisionChecker,
+    start: np.ndarray,
+    goal: np.ndarray,
+    time_limit: float = PLAN_TIME_LIMIT,
+) -> ArmPlan:
+    """RRTConnect from ``start`` to ``goal`` (joint vectors), simplified; the PyBullet joints end at ``start``.
+
+    Only an exact solution counts: an approximate one stops short of the handle.
+    """
+
+    kinematics = checker.kinematics
+    began, checks_before = time.perf_counter(), checker.checks
+    path, status = None, "not run"
+    for resolution in (SEARCH_RESOLUTION, CHECK_RESOLUTION):
+        path, status, extent = _rrt_connect(checker, start, goal, time_limit, resolution)
+        if path is None:
+            break  # a finer search will not find what the coarse one missed in time
+        step = CHECK_RESOLUTION * extent
+        if all(segment_valid(checker, a, b, step) for a, b in zip(path[:-1], path[1:])):
+            break
+        path, status = None, "the coarse path clipped an obstacle at the fine resolution"
+    kinematics.write_pybullet(start)
+    return ArmPlan(path=path, status=status, seconds=time.perf_counter() - began, checks=checker.checks - checks_before)
+
+
+def _rrt_connect(
+    checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, resolution: float
+) -> tuple[np.ndarray | None, str, float]:
+    """One RRTConnect query; returns the simplified path (or None), the status and the space's extent."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    kinematics = checker.kinematics
+    dof = len(start)
+    space = ob.RealVectorStateSpace(dof)
+    bounds = ob.RealVectorBounds(dof)
+    for i in range(dof):
+        bounds.setLow(i, float(kinematics.lower[i]))
+        bounds.setHigh(i, float(kinematics.upper[i]))
+    space.setBounds(bounds)
+    space.setLongestValidSegmentFraction(resolution)
+    setup = og.SimpleSetup(space)
+    setup.setStateValidityChecker(lambda s: checker.valid(np.array([s[i] for i in range(dof)])))
+    a, b = space.allocState(), space.allocState()
+    for i in range(dof):
+        a[i], b[i] = float(start[i]), float(goal[i])
+    setup.setStartAndGoalStates(a, b)
+    setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
+    status = setup.solve(time_limit)
+    path = None
+    if status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION:  # an approximate one stops short
+        setup.simplifySolution(SIMPLIFY_TIME_LIMIT)
+        solution = setup.getSolutionPath()
+        path = np.array([[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())])
+    return path, str(status), float(space.getMaximumExtent())
+
+
+def interpolate(path: np.ndarray, max_step: float = EXECUTION_STEP) -> np.ndarray:
+    """Waypoints for execution: no joint moves more than ``max_step`` between consecutive ones."""
+    points = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil(np.abs(b - a).max() / max_step)))
+        points += [a + (b - a) * k / n for k in range(1, n + 1)]
+    return np.array(points)
+
+
+def segment_valid(checker: CollisionChecker, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
+    """Whether the straight joint-space segment a-b is collision-free at the given resolution."""
+    n = max(1, int(np.ceil(np.linalg.norm(b - a) / resolution)))
+    return all(checker.valid(a + (b - a) * k / n) for k in range(1, n + 1))
