@@ -1,5 +1,5 @@
 # Two commands do all the set-up on a fresh machine (see README.md):
-#   make demo   installs into .venv, then runs the main job
+#   make demo   installs into .venv, then runs the main job (an evaluation of a shipped tree)
 #   make test   installs into .venv, then runs the tests
 PYTHON ?= python3.11
 VENV   ?= .venv
@@ -20,14 +20,17 @@ $(STAMP): pyproject.toml examples/himos_example_plugin/pyproject.toml
 
 install: $(STAMP)
 
+# The main job: the Greedy tree on the unseen apartments, k = 1..3, one episode each, in two
+# worker processes; resumable (run it again and it continues), table printed at the end.
 demo: $(STAMP)
-	$(BIN)/himos demo --out out/demo
+	$(BIN)/himos eval trees/greedy.yaml --split unseen --objects 1,2,3 --episodes 1 --seeds 0 --workers 2 --out out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_world.py
+	$(BIN)/python benchmarks/bench_mapping.py
 
 clean:
 	rm -rf $(VENV) out
