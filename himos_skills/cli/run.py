@@ -37,8 +37,8 @@ def _scale_to_height(image: np.ndarray, height: int) -> np.ndarray:
 class EpisodeRecorder:
     """Collects what the pictures need while the episode runs: poses, and GIF frames if asked."""
 
-    def __init__(self, gif: bool, every: int = GIF_EVERY, height: int = GIF_HEIGHT) -> None:
-        self.gif, self.every, self.height = gif, every, height
+    def __init__(self, gif: bool, every: int = GIF_EVERY, height: int = GIF_HEIGHT, third_person: bool = False) -> None:
+        self.gif, self.every, self.height, self.third_person = gif, every, height, third_person
         self.poses: list[tuple[float, float]] = []
         self.frames: list[np.ndarray] = []
         self.ctx: SkillContext | None = None
@@ -56,10 +56,13 @@ class EpisodeRecorder:
             self.frames.append(self.frame(ctx))
 
     def frame(self, ctx: SkillContext) -> np.ndarray:
-        """Map (y up, robot drawn) and first-person RGB side by side."""
+        """Map (y up, robot drawn) and first-person RGB side by side (and the robot from behind)."""
         top_down = np.flipud(ctx.map_rgb(robot=True))
         camera = ctx.world.render()[0].rgb[..., :3]
-        return np.concatenate([_scale_to_height(top_down, self.height), _scale_to_height(camera, self.height)], axis=1)
+        panels = [_scale_to_height(top_down, self.height), _scale_to_height(camera, self.height)]
+        if self.third_person:
+            panels.append(_scale_to_height(ctx.world.third_person_image(), self.height))
+        return np.concatenate(panels, axis=1)
 
     def write_gif(self, path: Path) -> None:
         import imageio.v3 as iio
@@ -120,9 +123,10 @@ def run_one(
     echo: Callable[[str], Any] = typer.echo,
     picture: Path | None = None,
     gif: Path | None = None,
+    third_person: bool = False,
 ) -> EpisodeResult:
     """Run one episode, echoing a line per skill invocation; write the picture/GIF if asked."""
-    recorder = EpisodeRecorder(gif=gif is not None)
+    recorder = EpisodeRecorder(gif=gif is not None, third_person=third_person)
 
     def listener(node: str, invocation: Any, outcome: Any) -> None:
         end = recorder.ctx.steps if recorder.ctx is not None else 0
@@ -155,10 +159,11 @@ def run(
     robot: Annotated[str, typer.Option(help="robot name")] = "tiago",
     picture: Annotated[Path | None, typer.Option(help="write the trajectory on the final semantic map here (PNG)")] = None,
     gif: Annotated[Path | None, typer.Option(help="write map + camera frames here (GIF)")] = None,
+    third_person: Annotated[bool, typer.Option("--third-person", help="add a view of the robot from behind to the GIF (slower)")] = False,
 ) -> None:
     """Run one episode of a tree and tell what each skill did."""
     from himos_skills.tree.loader import load_tree
 
     tree = load_tree(tree_file)
     spec = EpisodeSpec(str(tree_file), scene_split(scene), scene, objects, episode=0, seed=seed, robot=robot)
-    run_one(tree, spec, picture=picture, gif=gif)
+    run_one(tree, spec, picture=picture, gif=gif, third_person=third_person)

@@ -45,7 +45,14 @@ WALL_RGBA = [0.93, 0.93, 0.95, 1.0]
 FURNITURE_RGBA = [0.45, 0.5, 0.58, 1.0]
 SETTLED_VELOCITY = 1e-3  # rad/s or m/s: slower joints count as still
 COLLISION_MARGIN = 0.005
-MAX_COMPOUND_SHAPES = 16  # PyBullet's MAX_COMPOUND_COLLISION_SHAPES  # m: a robot link closer than this to an obstacle is in collision
+MAX_COMPOUND_SHAPES = 16
+# the third-person picture: a camera behind and above the robot, looking past it
+THIRD_PERSON_SIZE = 192
+THIRD_PERSON_BACK = 1.6  # m behind the base
+THIRD_PERSON_HEIGHT = 2.2  # m above the floor
+THIRD_PERSON_AHEAD = 0.8  # m ahead of the base, where it looks
+THIRD_PERSON_TARGET_HEIGHT = 0.6
+THIRD_PERSON_FOV = 70.0  # PyBullet's MAX_COMPOUND_COLLISION_SHAPES  # m: a robot link closer than this to an obstacle is in collision
 
 
 @dataclass(frozen=True)
@@ -279,6 +286,26 @@ class World:
         position, rotation = self.robot.camera_pose()
         frame = self.camera.render(position, rotation)
         return frame, self.semantics.labels(frame.body)
+
+    def third_person_image(self, size: int = THIRD_PERSON_SIZE) -> np.ndarray:
+        """An RGB picture from behind and above the robot, with the robot shown.
+
+        The head camera never sees the robot (it is transparent to it, design.md section 6);
+        this view is for people watching an arm open a door. It is slow with TIAGo's meshes
+        (about 40 ms), so pictures take it every few steps, never the policy.
+        """
+        pose = self.robot.pose
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw), 0.0])
+        eye = np.array([pose.x, pose.y, THIRD_PERSON_HEIGHT]) - THIRD_PERSON_BACK * heading
+        target = np.array([pose.x, pose.y, THIRD_PERSON_TARGET_HEIGHT]) + THIRD_PERSON_AHEAD * heading
+        view = self.client.computeViewMatrix(eye.tolist(), target.tolist(), [0, 0, 1])
+        projection = self.client.computeProjectionMatrixFOV(THIRD_PERSON_FOV, 1.0, 0.05, 15.0)
+        self.robot.set_visible(True)
+        try:
+            _, _, rgba, _, _ = self.client.getCameraImage(size, size, view, projection, renderer=p.ER_TINY_RENDERER)
+        finally:
+            self.robot.set_visible(False)
+        return np.asarray(rgba, dtype=np.uint8).reshape(size, size, 4)[:, :, :3]
 
     # ----------------------------------------------------------------- objects
     def set_open(self, obj: Articulated, position: float | None = None) -> bool:
