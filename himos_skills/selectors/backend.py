@@ -11,13 +11,10 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-from pydantic import ValidationError
-
 from himos_skills.selectors.actions import ActionSet
 from himos_skills.skills.context import SkillContext
-from himos_skills.skills.contract import SkillArgumentError
 from himos_skills.skills.outcome import SkillOutcome
-from himos_skills.skills.skill import SkillConfig
+from himos_skills.skills.skill import SkillConfig, validated_config
 
 
 class SelectorConfig(SkillConfig):
@@ -31,11 +28,7 @@ class SelectorBackend:
     Config: ClassVar[type[SelectorConfig]] = SelectorConfig
 
     def __init__(self, **config: Any) -> None:
-        try:
-            self.config = self.Config(**config)
-        except ValidationError as exc:
-            problems = "; ".join(f"'{'.'.join(str(p) for p in e['loc'])}': {e['msg'].lower()}" for e in exc.errors())
-            raise SkillArgumentError(f"selector '{self.name}': bad configuration: {problems}") from None
+        self.config = validated_config(self.Config, f"selector '{self.name}'", config)
         self.rng = np.random.default_rng(0)
 
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:

@@ -48,6 +48,15 @@ class SkillConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+def validated_config(model: type[SkillConfig], owner: str, config: dict[str, Any]) -> Any:
+    """Build a configuration model; every problem names its key (for skills and selectors)."""
+    try:
+        return model(**config)
+    except ValidationError as exc:
+        problems = "; ".join(f"'{'.'.join(str(p) for p in e['loc'])}': {e['msg'].lower()}" for e in exc.errors())
+        raise SkillArgumentError(f"{owner}: bad configuration: {problems}") from None
+
+
 @dataclass(frozen=True)
 class Execution:
     """What a skill's behaviour reports before the effects are checked."""
@@ -76,11 +85,7 @@ class Skill:
     Config: ClassVar[type[SkillConfig]] = SkillConfig
 
     def __init__(self, **config: Any) -> None:
-        try:
-            self.config = self.Config(**config)
-        except ValidationError as exc:
-            problems = "; ".join(f"'{'.'.join(str(p) for p in e['loc'])}': {e['msg'].lower()}" for e in exc.errors())
-            raise SkillArgumentError(f"skill '{self.name}': bad configuration: {problems}") from None
+        self.config = validated_config(self.Config, f"skill '{self.name}'", config)
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:  # pragma: no cover - abstract
         raise NotImplementedError(f"skill '{self.name}' must implement execute()")

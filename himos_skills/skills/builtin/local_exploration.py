@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import importlib
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from himos_skills.errors import HimosError
+from himos_skills.tree.registry import import_path
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract
 from himos_skills.skills.outcome import FailureReason, RewardComponent
@@ -27,16 +27,7 @@ class LocalPolicy(Protocol):
 
 def load_object(path: str) -> Any:
     """Import ``module:Name`` (no eval) and instantiate it if it is a class."""
-    module_name, _, attribute = path.partition(":")
-    if not module_name or not attribute:
-        raise HimosError(f"'{path}' is not of the form module:Name")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise HimosError(f"cannot import module '{module_name}' for '{path}': {exc}") from None
-    if not hasattr(module, attribute):
-        raise HimosError(f"module '{module_name}' has no '{attribute}' (from '{path}')")
-    obj = getattr(module, attribute)
+    obj = import_path(path)
     return obj() if isinstance(obj, type) else obj
 
 
