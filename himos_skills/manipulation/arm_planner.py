@@ -29,6 +29,7 @@ PLAN_TIME_LIMIT = 1.0  # s for RRTConnect
 SIMPLIFY_TIME_LIMIT = 0.3  # s of path shortcutting
 WORLD_MARGIN = 0.005  # m: a robot link closer than this to an obstacle collides (as the base check)
 SELF_MARGIN = 0.0  # m: robot links collide with each other only when they interpenetrate
+REST_CONTACT_MARGIN = 0.001  # m: pairs this close in the rest configuration are never checked (the tuck)
 ADJACENCY_HOPS = 2  # links this close in the kinematic tree overlap at their joints by design
 EXECUTION_STEP = 0.12  # rad (or m) at most per joint per low-level step of execution (~1.2 rad/s at 10 Hz)
 
@@ -70,12 +71,13 @@ class CollisionChecker:
         saved = self.kinematics.read_pybullet()
         self.kinematics.write_pybullet(self.kinematics.rest)
         pairs = []
+        controlled = set(self.kinematics.pybullet_joints)
         for a, b in itertools.product(sorted(arm), with_shape):
             if b in arm and b <= a:
                 continue
-            if self._hops(a, b, parents) <= ADJACENCY_HOPS:
+            if self._hops(a, b, parents) <= ADJACENCY_HOPS or not self._moves_between(a, b, parents, controlled):
                 continue
-            if client.getClosestPoints(body, body, SELF_MARGIN, linkIndexA=a, linkIndexB=b):
+            if client.getClosestPoints(body, body, REST_CONTACT_MARGIN, linkIndexA=a, linkIndexB=b):
                 continue
             pairs.append((a, b))
         self.kinematics.write_pybullet(saved)
@@ -93,6 +95,22 @@ class CollisionChecker:
                 return True
             link = parents[link]
         return False
+
+    @staticmethod
+    def _moves_between(a: int, b: int, parents: dict[int, int], controlled: set[int]) -> bool:
+        """Whether a controlled joint lies on the tree path between links a and b (else they never move relative to each other)."""
+
+        def chain(link: int) -> list[int]:
+            out = [link]
+            while link >= 0:
+                link = parents[link]
+                out.append(link)
+            return out
+
+        ca, cb = chain(a), chain(b)
+        common = next(x for x in ca if x in cb)
+        path = ca[: ca.index(common)] + cb[: cb.index(common)]  # links whose parent joint lies between
+        return any(link in controlled for link in path)
 
     @staticmethod
     def _hops(a: int, b: int, parents: dict[int, int]) -> int:

@@ -25,6 +25,7 @@ from himos_skills.sim.robot import BasePose, Robot
 from himos_skills.sim.robots import RobotSpec, resolved_urdf
 
 IK_MAX_ITERATIONS = 80
+RESTART_ITERATIONS = 200  # from a far seed the solver needs more iterations than warm-started
 IK_DAMPING = 0.05  # damped least squares: keeps steps bounded near singularities
 IK_MAX_STEP = 0.25  # rad (or m for the torso) per iteration: keeps the linearisation valid
 IK_POSITION_TOLERANCE = 0.005  # m: a grasp point within 5 mm counts as reached
@@ -180,6 +181,7 @@ class ArmKinematics:
         base: BasePose,
         axis_weight: float = 0.5,
         require_axis: bool = True,
+        iterations: int = IK_MAX_ITERATIONS,
     ) -> IKResult:
         """Damped-least-squares IK: bring the grasp point to ``point`` with the approach axis along ``axis``.
 
@@ -194,7 +196,7 @@ class ArmKinematics:
         q = self.clip(np.asarray(q0, dtype=float).copy())
         model, data = self.model, self.data
         position_error, axis_error = math.inf, 0.0
-        for _ in range(IK_MAX_ITERATIONS):
+        for _ in range(iterations):
             pq = self.to_pinocchio(q)
             pin.computeJointJacobians(model, data, pq)
             pin.updateFramePlacements(model, data)
@@ -246,7 +248,7 @@ class ArmKinematics:
         best: IKResult | None = None
         seeds = [np.asarray(q0, dtype=float)] + [rng.uniform(self.lower, self.upper) for _ in range(restarts)]
         for seed in seeds:
-            result = self.solve(seed, point, axis, base)
+            result = self.solve(seed, point, axis, base, iterations=RESTART_ITERATIONS)
             if result.success and (accept is None or accept(result.q)):
                 return result
             if best is None or result.position_error < best.position_error:

@@ -7,6 +7,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field
 
+from himos_skills.manipulation.opening import OpeningFailure, open_physically
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.world import World
 from himos_skills.sim.semantics import SemanticClass
@@ -20,6 +21,14 @@ from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerat
 
 MAGIC_FAILURE_PROBABILITY = 0.15  # paper supplementary Sec. B
 DOOR_REWARD = 3.0  # paper Sec. IV-C: +3 per door opened
+# typed failures of the physical opening as the skill's failure reasons
+PHYSICAL_FAILURES = {
+    OpeningFailure.NO_PLAN: FailureReason.PLANNING,
+    OpeningFailure.IK_FAILURE: FailureReason.PLANNING,
+    OpeningFailure.LOST_GRASP: FailureReason.EXECUTION,
+    OpeningFailure.COLLISION: FailureReason.EXECUTION,
+    OpeningFailure.JOINT_LIMIT: FailureReason.EXECUTION,
+}
 CLEARANCE = 0.01  # m: the opening stops before the moving part would touch the robot
 
 
@@ -44,7 +53,7 @@ class OpenInstance(Skill):
     In a tree::
 
         - skill: open_instance
-          opening: magic            # magic (training); physical arrives with the manipulation skills
+          opening: magic            # magic (training) or physical (OMPL arm plan, grasp, push/pull with IK)
           failure_probability: 0.15
           navigation: teleport
 
@@ -57,11 +66,11 @@ class OpenInstance(Skill):
         preconditions=(C.INSTANCE_MAPPED, C.INSTANCE_OPENABLE, C.INSTANCE_CLOSED),
         effects=(C.INSTANCE_OPEN, C.CONTAINER_SEARCHED),
         failures=(FailureReason.PRECONDITION, FailureReason.PLANNING, FailureReason.EXECUTION, FailureReason.TIMEOUT),
-        notes="EXECUTION failures: the magic opening failed (p = 0.15), the door is locked, or the robot blocks the swing.",
+        notes="EXECUTION failures: the magic opening failed (p = 0.15), the door is locked, or the robot blocks the swing; physical opening: lost grasp, collision or joint limit (EXECUTION), no arm plan or IK failure (PLANNING).",
     )
 
     class Config(SkillConfig):
-        opening: Literal["magic"] = Field("magic", description="how the joint is moved")
+        opening: Literal["magic", "physical"] = Field("magic", description="how the joint is moved: magic (set it) or physical (plan, grasp, push or pull)")
         failure_probability: float = Field(MAGIC_FAILURE_PROBABILITY, ge=0.0, le=1.0, description="chance that a magic opening leaves the object untouched")
         steps: int = Field(8, ge=1, le=100, description="low-level steps the opening motion takes")
         navigation: NavigationMode = Field("teleport", description="how the robot gets in front of the object")
@@ -75,20 +84,47 @@ class OpenInstance(Skill):
             return approach
         body = ctx.registry.body_of(mapped)
         assert body is not None
-        if isinstance(body, DoorBody) and body.locked:
+        if self.config.opening == "physical":
+            result = yield from self._physical_open(ctx, body)
+            if result.status != Status.SUCCESS:
+                return result
+        elif isinstance(body, DoorBody) and body.locked:
             for _ in range(min(self.config.steps, ctx.steps_left)):
                 ctx.wait()
                 yield
             return Execution.failure(FailureReason.EXECUTION, f"{mapped.name} is locked")
-        failed = ctx.rng.random() < self.config.failure_probability
-        result = yield from self._magic_open(ctx, body, failed)
-        if result.status != Status.SUCCESS:
-            return result
+        else:
+            failed = ctx.rng.random() < self.config.failure_probability
+            result = yield from self._magic_open(ctx, body, failed)
+            if result.status != Status.SUCCESS:
+                return result
         if mapped.kind == SemanticClass.DOOR:
             ctx.reward(RewardComponent.DOOR_OPENED, DOOR_REWARD)
             ctx.traversability.invalidate()  # type: ignore[union-attr]
         else:
             ctx.mark_searched(mapped)
+        return Execution.success()
+
+    def _physical_open(self, ctx: SkillContext, body: Articulated) -> StepGenerator:
+        """The arm really opens it (himos_skills.manipulation.opening); a locked door is found locked by pushing."""
+        world = ctx.world
+        steps = open_physically(world, body, rng=np.random.default_rng(int(ctx.rng.integers(1 << 31))))
+        while True:
+            try:
+                next(steps)
+            except StopIteration as stop:
+                outcome = stop.value
+                break
+            if ctx.steps_left == 0:
+                steps.close()
+                return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while opening")
+            if world.is_settled():
+                world.step_physics(force=True)  # the grasp moved: physics must run even though nothing moves yet
+            ctx.wait()
+            yield
+        if outcome.failure is not None or not body.is_open:
+            reason = outcome.failure or OpeningFailure.JOINT_LIMIT
+            return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}")
         return Execution.success()
 
     def _magic_open(self, ctx: SkillContext, body: Articulated, failed: bool) -> StepGenerator:

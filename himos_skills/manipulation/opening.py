@@ -1,0 +1,470 @@
+"""Physical opening (paper supplementary, "Motion planning"): plan, grasp, push or pull, release.
+
+1. The grasp point is on the handle's side facing the robot, the approach from the handle's
+   outward normal; the pre-grasp pose is ``pregrasp_distance`` out along it.
+2. An OMPL RRTConnect plan takes the torso and arm there from where they are (the tuck);
+   the path is executed waypoint by waypoint, one low-level step each.
+3. The gripper moves straight in to the grasp point (IK steps) and the handle is attached to
+   it by a point-to-point constraint: physics then drags the door or drawer, against the
+   hold torque that keeps it shut, wherever the gripper goes.
+4. The gripper follows the object's own motion, read from its joint in PyBullet: an arc
+   around the hinge axis (doors, cabinets) or a line along the slide (drawers), in small
+   increments each solved by pinocchio IK. When the arm cannot follow (IK fails or the
+   reach is exceeded) the kinematic base moves a little in the direction the arm needs
+   (forward or back for the differential TIAGo, any direction for the omnidirectional
+   TIAGo Pro), collision-checked, and the increment is tried again.
+5. Release, back off along the approach axis, plan back to the rest configuration.
+
+Whether the object opened is read from its joint at the end, never assumed. Failures carry
+a typed :class:`OpeningFailure`. The routine is a generator: it yields after every low-level
+step (the distance the base moved in it), and whoever drives it advances the world by one
+control step per yield (:func:`step_world`, or the skill's ``ctx.wait()``).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable, Generator
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from himos_skills.manipulation.arm_planner import CollisionChecker, interpolate, plan_arm_motion
+from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
+from himos_skills.sim.objects import Articulated
+from himos_skills.sim.robot import BasePose
+from himos_skills.sim.world import World
+
+HANDLE_INSET = 0.015  # m inside the handle's outer face where the grasp point lies
+APPROACH_STEP = 0.01  # m per IK solve on the straight approach to the handle
+APPROACH_STEPS_PER_TICK = 3  # IK solves per low-level step on the approach (3 cm per 0.1 s)
+COMFORT_REACH = 0.55  # m, horizontal shoulder-to-grasp distance the base moves towards
+MAX_REACH = 0.80  # m, horizontal shoulder-to-grasp distance beyond which the base must follow
+JOINT_LIMIT_MARGIN = 0.02  # rad or m below the object's upper joint limit where the push stops
+SETTLE_TICKS = 2
+ARM_HOLD_FORCE = 1000.0  # N m of the position motors that keep the kinematic arm where it was set
+GOAL_TOLERANCE = 0.5  # of an increment: the object lags the gripper a little, this close is there
+STALL_TICKS = 8  # low-level steps without progress after which the push stops  # low-level steps after the last increment for the object to catch up
+
+
+class OpeningFailure(enum.Enum):
+    """Why a physical opening failed."""
+
+    NO_PLAN = "no_plan"  # no collision-free arm path to the pre-grasp pose or back to the rest
+    IK_FAILURE = "ik_failure"  # no arm configuration for the pre-grasp, the approach or an increment
+    LOST_GRASP = "lost_grasp"  # the handle stayed behind the gripper (locked door, object blocked)
+    COLLISION = "collision"  # the next arm or base motion would hit something
+    JOINT_LIMIT = "joint_limit"  # the object or an arm joint hit its limit before the object was open
+
+
+@dataclass(frozen=True)
+class OpeningConfig:
+    """Parameters of the physical opening (docs/manipulation.md)."""
+
+    pregrasp_distance: float = 0.12  # m out from the grasp point along the handle's normal
+    door_increment: float = 0.04  # rad of the object's joint per IK solve (doors and cabinets)
+    drawer_increment: float = 0.015  # m of the drawer's slide per IK solve
+    door_margin: float = 0.25  # rad past the open threshold to aim for (doors and cabinets)
+    drawer_margin: float = 0.08  # m past the open threshold to aim for (drawers)
+    base_step: float = 0.05  # m the base moves per correction
+    base_tries: int = 4  # base corrections per increment before giving up
+    grasp_force: float = 400.0  # N the grasp constraint may exert (hold torques are 5 N m; locked ones 1e5)
+    lost_grasp_distance: float = 0.04  # m between gripper and handle that counts as a lost grasp
+    plan_time: float = 1.0  # s per RRTConnect query
+    ik_restarts: int = 16  # random IK seeds for the pre-grasp pose
+    max_ticks: int = 300  # low-level steps the whole opening may take
+
+
+@dataclass(frozen=True)
+class OpeningResult:
+    """What happened: ``opened`` is read from the object's joint."""
+
+    opened: bool
+    failure: OpeningFailure | None
+    message: str
+    joint_position: float
+    ticks: int
+    base_travel: float  # m the base moved while opening
+
+
+OpeningSteps = Generator[float, None, OpeningResult]
+
+
+def step_world(world: World) -> None:
+    """One control step of physics, forced: the grasp constraint moves even when all is still."""
+    world.step_physics(force=True)
+
+
+def run_opening(steps: OpeningSteps, advance: Callable[[], None]) -> OpeningResult:
+    """Drive an opening to its end, calling ``advance`` once per low-level step."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value
+        advance()
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    axis = axis / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+
+
+@dataclass
+class _ObjectJoint:
+    """The object's opening joint in the world: how a point on the moving part travels."""
+
+    world: World
+    body: Articulated
+
+    def __post_init__(self) -> None:
+        client = self.world.client
+        info = client.getJointInfo(self.body.body, self.body.joint)
+        self.revolute = info[2] == p.JOINT_REVOLUTE
+        self.local_axis = np.array(info[13], dtype=float)
+        self.upper = float(info[9])
+
+    def frame(self) -> tuple[np.ndarray, np.ndarray]:
+        state = self.world.client.getLinkState(self.body.body, self.body.joint, computeForwardKinematics=True)
+        return np.array(state[4]), np.array(self.world.client.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+
+    def axis(self) -> np.ndarray:
+        return self.frame()[1] @ self.local_axis
+
+    def move_point(self, point: np.ndarray, delta: float) -> np.ndarray:
+        """Where a point on the moving part goes when the joint advances by ``delta``."""
+        origin, rotation = self.frame()
+        axis = rotation @ self.local_axis
+        if self.revolute:
+            return origin + _rotation(axis, delta) @ (point - origin)
+        return point + delta * axis
+
+    def move_direction(self, direction: np.ndarray, delta: float) -> np.ndarray:
+        return _rotation(self.axis(), delta) @ direction if self.revolute else direction
+
+
+def _handle_frame(world: World, body: Articulated) -> tuple[np.ndarray, np.ndarray]:
+    state = world.client.getLinkState(body.body, body.handle_link, computeForwardKinematics=True)
+    return np.array(state[4]), np.array(world.client.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+
+
+def _part_frame(world: World, body: Articulated) -> tuple[np.ndarray, np.ndarray]:
+    """The centre-of-mass frame of the moving part (door leaf, drawer), in which constraint pivots are given.
+
+    The grasp constraint attaches to this link, not to the handle: PyBullet does not pass a
+    constraint on a fixed-jointed child link (the handle) on to the joint that moves.
+    """
+    state = world.client.getLinkState(body.body, body.joint, computeForwardKinematics=True)
+    return np.array(state[0]), np.array(world.client.getMatrixFromQuaternion(state[1])).reshape(3, 3)
+
+
+def grasp_geometry(world: World, body: Articulated, joint: _ObjectJoint) -> tuple[np.ndarray, np.ndarray]:
+    """The grasp point on the handle and the handle's outward normal on the robot's side.
+
+    Drawers: the normal is the slide axis. Hinged parts: the normal of the plane through
+    the hinge axis and the handle. Its sign faces the robot; the grasp point sits just
+    inside the handle's outer face along it (a door's handle sticks out of both faces).
+    """
+    centre, _ = _handle_frame(world, body)
+    robot_xy = world.robot.pose.xy
+    if joint.revolute:
+        origin, _ = joint.frame()
+        radial = centre - origin
+        radial[2] = 0.0
+        normal = np.cross(joint.axis(), radial)
+        normal[2] = 0.0
+    else:
+        normal = joint.axis().copy()
+        normal[2] = 0.0
+    normal /= np.linalg.norm(normal)
+    if float(np.dot(robot_xy - centre[:2], normal[:2])) < 0:
+        normal = -normal
+    lo, hi = (np.array(v) for v in world.client.getAABB(body.body, body.handle_link))
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    outer = float(((corners - centre) @ normal).max())
+    return centre + normal * max(0.0, outer - HANDLE_INSET), normal
+
+
+class _Opening:
+    """State of one physical opening (see the module docstring for the phases)."""
+
+    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator) -> None:
+        self.world, self.body, self.config, self.rng = world, body, config, rng
+        self.kinematics = ArmKinematics(world.robot)
+        self.checker = CollisionChecker(world, self.kinematics)
+        self.joint = _ObjectJoint(world, body)
+        self.constraint: int | None = None
+        self.handle_point_local = np.zeros(3)
+        self.ticks = 0
+        self.base_travel = 0.0
+        self.start_position = body.joint_position
+        self.q_exec = self.kinematics.read_pybullet()
+        self.execute(self.q_exec)
+
+    # ----------------------------------------------------------------- helpers
+    def result(self, failure: OpeningFailure | None, message: str) -> OpeningResult:
+        return OpeningResult(
+            opened=self.body.is_open and failure is None,
+            failure=failure,
+            message=message,
+            joint_position=self.body.joint_position,
+            ticks=self.ticks,
+            base_travel=self.base_travel,
+        )
+
+    def tick(self, moved: float = 0.0) -> Generator[float, None, None]:
+        self.ticks += 1
+        self.base_travel += moved
+        self.restore()
+        yield moved
+        self.restore()  # the arm is kinematic: whatever physics did to it is undone
+
+    @property
+    def out_of_time(self) -> bool:
+        return self.ticks >= self.config.max_ticks
+
+    def q(self) -> np.ndarray:
+        """The executed arm configuration (collision checks set others in PyBullet and restore this)."""
+        return self.q_exec.copy()
+
+    def execute(self, q: np.ndarray) -> None:
+        """Set the arm kinematically and hold it there with stiff position motors.
+
+        The robot's multibody is simulated too: without motors holding them, the arm
+        joints would sag under gravity during every physics step.
+        """
+        self.q_exec = np.asarray(q, dtype=float).copy()
+        self.kinematics.write_pybullet(self.q_exec)
+        joints = self.kinematics.pybullet_joints
+        self.world.client.setJointMotorControlArray(
+            self.world.robot.body, joints, p.POSITION_CONTROL, targetPositions=self.q_exec.tolist(), forces=[ARM_HOLD_FORCE] * len(joints)
+        )
+
+    def restore(self) -> None:
+        self.kinematics.write_pybullet(self.q_exec)
+
+    def base(self) -> BasePose:
+        return self.world.robot.pose
+
+    def ik(self, point: np.ndarray, axis: np.ndarray, require_axis: bool) -> IKResult:
+        return self.kinematics.solve(self.q(), point, axis, self.base(), axis_weight=0.5 if require_axis else 0.15, require_axis=require_axis)
+
+    def base_correction(self, point: np.ndarray) -> BasePose | None:
+        """A base pose ``base_step`` closer to a comfortable reach of ``point`` (None if no move helps)."""
+        pose = self.base()
+        shoulder = self.kinematics.shoulder(pose)
+        offset = point[:2] - shoulder[:2]
+        distance = float(np.linalg.norm(offset))
+        if distance < 1e-6:
+            return None
+        move = offset / distance * (distance - COMFORT_REACH)
+        if self.world.robot.spec.drive == "differential":
+            heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+            move = heading * float(move @ heading)
+        length = float(np.linalg.norm(move))
+        if length < 1e-3:
+            return None
+        move *= min(1.0, self.config.base_step / length)
+        return BasePose(pose.x + float(move[0]), pose.y + float(move[1]), pose.yaw)
+
+    def try_base(self, pose: BasePose) -> bool:
+        """Move the base kinematically if the whole robot stays collision-free there."""
+        before = self.base()
+        self.world.robot.set_pose(pose)
+        self.restore()
+        if self.checker.collisions(check_base=True):
+            self.world.robot.set_pose(before)
+            return False
+        return True
+
+    def handle_point(self) -> np.ndarray:
+        """Where the grasped point of the handle is now (it moves with the object)."""
+        centre, rotation = _part_frame(self.world, self.body)
+        return centre + rotation @ self.handle_point_local
+
+    # ----------------------------------------------------------------- phases
+    def run(self) -> OpeningSteps:
+        grasp, normal = grasp_geometry(self.world, self.body, self.joint)
+        pre = grasp + normal * self.config.pregrasp_distance
+        # 1. an arm configuration at the pre-grasp pose, moving the base closer if needed
+        target = None
+        for attempt in range(self.config.base_tries + 1):
+            solution = self.kinematics.solve_with_restarts(
+                self.q(), pre, -normal, self.base(), self.rng, self.config.ik_restarts, accept=self.checker.valid
+            )
+            self.restore()  # accept() left its last test configuration set
+            if solution.success:
+                target = solution.q
+                break
+            correction = self.base_correction(pre)
+            if attempt == self.config.base_tries or correction is None:
+                break
+            before = self.base()
+            if not self.try_base(correction):
+                break
+            yield from self.tick(float(np.linalg.norm(self.base().xy - before.xy)))
+        self.restore()
+        if target is None:
+            return self.result(OpeningFailure.IK_FAILURE, f"no collision-free arm configuration in front of the handle ({solution.position_error:.2f} m short)")
+        # 2. plan and execute the arm motion there
+        plan = plan_arm_motion(self.checker, self.q(), target, self.config.plan_time)
+        if not plan.found:
+            return self.result(OpeningFailure.NO_PLAN, f"no arm path to the pre-grasp pose ({plan.status})")
+        for q in interpolate(plan.path)[1:]:
+            self.execute(q)
+            yield from self.tick()
+        # 3. straight in to the handle, the gripper allowed to touch the object
+        self.checker.ignore_gripper_contacts([self.body.body])
+        n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP)))
+        for k in range(1, n + 1):
+            point = pre + (grasp - pre) * k / n
+            solution = self.ik(point, -normal, require_axis=True)
+            if not solution.success:
+                return (yield from self.fail_and_retract(OpeningFailure.IK_FAILURE, f"the straight approach to the handle left the arm's reach {k * APPROACH_STEP:.2f} m in"))
+            hit = self.checker.collisions(solution.q)
+            if hit:
+                self.restore()
+                return (yield from self.fail_and_retract(OpeningFailure.COLLISION, f"the approach to the handle would hit {hit[0]}"))
+            self.execute(solution.q)
+            if k % APPROACH_STEPS_PER_TICK == 0 or k == n:
+                yield from self.tick()
+        # 4. grasp: the handle is attached to the gripper's grasp point
+        point, _ = self.kinematics.forward(self.q(), self.base())
+        centre, rotation = _part_frame(self.world, self.body)
+        self.handle_point_local = rotation.T @ (point - centre)
+        self.constraint = self.world.client.createConstraint(
+            self.body.body, self.body.joint, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], self.handle_point_local.tolist(), point.tolist()
+        )
+        self.world.client.changeConstraint(self.constraint, point.tolist(), maxForce=self.config.grasp_force)
+        # the cabinet template's door reaches down to z = 0 and rests on the floor box, whose
+        # contact friction would hold it shut against any pull: the moving part skips the floor
+        self.world.client.setCollisionFilterPair(self.world.floor, self.body.body, -1, self.body.joint, 0)
+        yield from self.tick()
+        # 5. push or pull along the object's own motion
+        failure = yield from self.push(normal)
+        self.release()
+        if failure is not None and not self.body.is_open:
+            return (yield from self.fail_and_retract(*failure))
+        # 6. back off and go back to the rest configuration
+        retracted = yield from self.retract()
+        if retracted is not None:
+            return self.result(*retracted)
+        if not self.body.is_open:
+            return self.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {self.body.joint_position:.2f}, short of {self.body.open_threshold:.2f}")
+        return self.result(None, f"opened to {self.body.joint_position:.2f}")
+
+    def push(self, normal: np.ndarray) -> Generator[float, None, tuple[OpeningFailure, str] | None]:
+        """Move the grasp point with the object's joint until it is past its goal."""
+        body, config = self.body, self.config
+        threshold = body.open_threshold
+        margin, increment = (config.door_margin, config.door_increment) if self.joint.revolute else (config.drawer_margin, config.drawer_increment)
+        goal = min(threshold + margin, self.joint.upper - JOINT_LIMIT_MARGIN)
+        axis = -normal
+        stalled = 0
+        while body.joint_position < goal - GOAL_TOLERANCE * increment:
+            if self.out_of_time:
+                return (OpeningFailure.JOINT_LIMIT, "the opening ran out of steps")
+            position = body.joint_position
+            delta = min(increment, goal - position)
+            handle = self.handle_point()
+            gripper, _ = self.kinematics.forward(self.q(), self.base())
+            if float(np.linalg.norm(handle - gripper)) > config.lost_grasp_distance:
+                return (OpeningFailure.LOST_GRASP, f"the handle is {np.linalg.norm(handle - gripper):.2f} m from the gripper (the object at {position:.2f} did not follow)")
+            target = self.joint.move_point(handle, delta)
+            wanted = self.joint.move_direction(axis, position - self.start_position + delta)
+            solution = None
+            moved = 0.0
+            for _ in range(config.base_tries + 1):
+                reach = float(np.linalg.norm(target[:2] - self.kinematics.shoulder(self.base())[:2]))
+                candidate = self.ik(target, wanted, require_axis=False)
+                if candidate.success and reach <= MAX_REACH:
+                    hit = self.checker.collisions(candidate.q)
+                    self.restore()
+                    if not hit:
+                        solution = candidate
+                        break
+                    failure = (OpeningFailure.COLLISION, f"pushing on would hit {hit[0]}")
+                else:
+                    failure = (
+                        OpeningFailure.JOINT_LIMIT if candidate.at_limit else OpeningFailure.IK_FAILURE,
+                        f"the arm cannot follow the handle at {position:.2f} ({candidate.position_error:.3f} m off{', an arm joint at its limit' if candidate.at_limit else ''})",
+                    )
+                correction = self.base_correction(target)
+                before = self.base()
+                if correction is None or not self.try_base(correction):
+                    break
+                moved += float(np.linalg.norm(self.base().xy - before.xy))
+            if solution is None:
+                return failure
+            self.execute(solution.q)
+            point, _ = self.kinematics.forward(solution.q, self.base())
+            self.world.client.changeConstraint(self.constraint, point.tolist(), maxForce=config.grasp_force)
+            yield from self.tick(moved)
+            if body.joint_position <= position + 1e-4:
+                stalled += 1
+                if body.joint_position >= self.joint.upper - JOINT_LIMIT_MARGIN:
+                    return (OpeningFailure.JOINT_LIMIT, f"the object is at its joint limit {self.joint.upper:.2f}")
+            else:
+                stalled = 0
+            if stalled >= STALL_TICKS:
+                if body.is_open:
+                    break  # open already: stop pushing against whatever holds it
+                return (OpeningFailure.LOST_GRASP, f"the object stopped following the gripper at {body.joint_position:.2f}")
+        for _ in range(SETTLE_TICKS):
+            yield from self.tick()
+        return None
+
+    def release(self) -> None:
+        if self.constraint is not None:
+            self.world.client.removeConstraint(self.constraint)
+            self.constraint = None
+        self.body.hold()
+
+    def retract(self) -> Generator[float, None, tuple[OpeningFailure, str] | None]:
+        """Back off along the gripper's approach axis, then plan to the rest configuration."""
+        _, axis = self.kinematics.forward(self.q(), self.base())
+        start, _ = self.kinematics.forward(self.q(), self.base())
+        n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP)))
+        for k in range(1, n + 1):
+            solution = self.ik(start - axis * self.config.pregrasp_distance * k / n, axis, require_axis=False)
+            if not solution.success or self.checker.collisions(solution.q):
+                self.restore()
+                break
+            self.execute(solution.q)
+            if k % APPROACH_STEPS_PER_TICK == 0 or k == n:
+                yield from self.tick()
+        self.checker.ignored.clear()
+        for attempt in range(self.config.base_tries):
+            plan = plan_arm_motion(self.checker, self.q(), self.kinematics.rest, self.config.plan_time)
+            if plan.found:
+                for q in interpolate(plan.path)[1:]:
+                    self.execute(q)
+                    yield from self.tick()
+                return None
+            pose = self.base()  # step back from the object and try again
+            back = BasePose(pose.x - self.config.base_step * math.cos(pose.yaw), pose.y - self.config.base_step * math.sin(pose.yaw), pose.yaw)
+            if not self.try_base(back):
+                break
+            yield from self.tick(self.config.base_step)
+        return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {self.body.joint_position:.2f})")
+
+    def fail_and_retract(self, failure: OpeningFailure, message: str) -> OpeningSteps:
+        """Report a failure after bringing the arm back (a robot must not drive off with it out)."""
+        self.release()
+        retracted = yield from self.retract()
+        suffix = "" if retracted is None else "; " + retracted[1]
+        return self.result(failure, message + suffix)
+
+
+def open_physically(
+    world: World, body: Articulated, config: OpeningConfig = OpeningConfig(), rng: np.random.Generator | None = None
+) -> OpeningSteps:
+    """The physical opening of a door, cabinet or drawer from where the robot stands (a generator).
+
+    Yields after every low-level step (the base distance moved in it); the caller advances
+    the world once per yield. Returns an :class:`OpeningResult` read from the object's joint.
+    """
+    return _Opening(world, body, config, rng if rng is not None else np.random.default_rng(0)).run()
