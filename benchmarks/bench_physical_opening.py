@@ -1,0 +1,85 @@
+"""Success rate of the physical opening per object kind, from the poses navigation delivers.
+
+Each attempt places the object (seeded jitter along its wall), starts the robot nearby
+(seeded), and runs ``OpenInstance(opening="physical")``, which navigates to the approach
+pose itself and then plans, grasps and pushes or pulls. Success is read from the joint.
+Prints a markdown table: kind, attempts, success rate, median seconds per attempt, and the
+failure reasons seen.
+
+    python benchmarks/bench_physical_opening.py --attempts 30 --robot tiago
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from himos_skills.sim.apartment import load_apartment
+from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout, TargetPlacement
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.sim.world import World
+from himos_skills.skills.builtin import OpenInstance
+from himos_skills.skills.context import SkillContext
+
+APARTMENT = Path(__file__).parent.parent / "tests" / "data" / "two_rooms.yaml"
+PLACEMENT_JITTER = 0.4  # m along the wall for containers
+START_JITTER = 0.3  # m of the start position
+KINDS = ("door", "cabinet", "drawer")
+
+
+def attempt(world: World, kind: str, seed: int) -> tuple[bool, str, float]:
+    rng = np.random.default_rng(seed)
+    target = [TargetPlacement("vase", 7.3, 3.3)]
+    if kind == "door":
+        containers = []
+        start = (2.6 + rng.uniform(-START_JITTER, START_JITTER), 2.0 + rng.uniform(-START_JITTER, START_JITTER), rng.uniform(-0.5, 0.5))
+    else:
+        containers = [ContainerPlacement(kind, 2.0 + rng.uniform(-PLACEMENT_JITTER, PLACEMENT_JITTER), 0.31, math.pi / 2)]
+        start = (2.0 + rng.uniform(-START_JITTER, START_JITTER), 1.8 + rng.uniform(-START_JITTER, START_JITTER), -math.pi / 2 + rng.uniform(-0.5, 0.5))
+    layout = EpisodeLayout("two_rooms", seed, containers, target, start, shortest_path=math.inf)
+    ctx = SkillContext.start(world, layout, mode="eval", seed=seed)
+    wanted = SemanticClass.DOOR if kind == "door" else SemanticClass.CONTAINER
+    mapped = ctx.registry.mapped(wanted)
+    if not mapped:
+        return False, "not mapped from the start pose", 0.0
+    began = time.perf_counter()
+    outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
+    seconds = time.perf_counter() - began
+    body = world.doors[0] if kind == "door" else world.containers[0]
+    opened = body.is_open  # read from the joint, whatever the skill said
+    reason = "" if opened else (outcome.message.split(":")[0] if outcome.message else str(outcome.reason))
+    return opened, reason, seconds
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--attempts", type=int, default=100, help="attempts per object kind")
+    parser.add_argument("--robot", default="tiago")
+    parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    args = parser.parse_args()
+    apartment = load_apartment(APARTMENT)
+    rows = []
+    with World(apartment, robot=args.robot) as world:
+        for kind in args.kinds:
+            successes, times, reasons = 0, [], collections.Counter()
+            for seed in range(args.attempts):
+                opened, reason, seconds = attempt(world, kind, seed)
+                successes += opened
+                times.append(seconds)
+                if reason:
+                    reasons[reason] += 1
+            rows.append((kind, args.attempts, successes / args.attempts, statistics.median(times), reasons))
+    print(f"| robot | kind | attempts | success | median s/attempt | failures |\n|---|---|---|---|---|---|")
+    for kind, n, rate, median, reasons in rows:
+        failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
+        print(f"| {args.robot} | {kind} | {n} | {rate:.0%} | {median:.2f} | {failures} |")
+
+
+if __name__ == "__main__":
+    main()
