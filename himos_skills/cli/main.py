@@ -7,7 +7,7 @@ import sys
 
 import typer
 
-from himos_skills.cli import demo, evaluate, scenes, skills, tree
+from himos_skills.cli import demo, evaluate, scenes, skills, train, tree
 from himos_skills.errors import HimosError
 
 app = typer.Typer(help="himos-skills: interactive multi-object search with behaviour-tree skills.", no_args_is_help=True, add_completion=False)
@@ -17,6 +17,7 @@ app.add_typer(skills.app, name="skills")
 app.add_typer(skills.selectors_app, name="selectors")
 app.command(name="demo")(demo.demo)
 app.add_typer(evaluate.app)  # eval, eval-table, run at the top level
+app.add_typer(train.app, name="train")
 
 
 def main() -> None:

@@ -1,0 +1,32 @@
+"""``himos train selector``: train the HIMOS selector from a YAML config, resumable.
+
+Imports of torch, stable-baselines3 and PyBullet wait until the command runs, so ``himos
+--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+app = typer.Typer(help="Train learned components (the HIMOS selector).", no_args_is_help=True)
+
+
+@app.command(name="selector")
+def selector(
+    config: Annotated[Path, typer.Option("--config", help="training config YAML (see policies/configs/selector_small.yaml)", metavar="FILE")],
+    resume: Annotated[bool, typer.Option("--resume", help="continue from the latest checkpoint in the config's out folder")] = False,
+    timesteps: Annotated[int | None, typer.Option("--timesteps", help="train until this many timesteps (overrides total_timesteps)", min=1)] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
+) -> None:
+    """Train the selector with adaptive-discount MaskablePPO; checkpoints, card.json and logs go to the config's out."""
+    from himos_skills.learning.config import load_config
+    from himos_skills.learning.train_selector import train_selector
+
+    loaded = load_config(config)
+    if timesteps is not None:
+        loaded = loaded.model_copy(update={"total_timesteps": timesteps})
+    result = train_selector(loaded, resume=resume, progress=not quiet)
+    typer.echo(f"{result.num_timesteps} timesteps; checkpoint {result.checkpoint}; card {result.out / 'card.json'}")

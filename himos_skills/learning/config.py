@@ -1,0 +1,157 @@
+"""The selector's training configuration: a YAML file checked with file, line and key in errors.
+
+Defaults are the paper's (supplementary "Training Details", Table "Hyperparameters"): PPO with
+clip 0.1, 4 epochs, 128 minibatches, entropy 0.005, learning rate 5e-4 and Adam (SB3's
+optimizer), the rest at stable-baselines3's defaults as the authors left them; adaptive
+discounting with n = 7 (10 without local exploration). What a CPU can afford is set in
+``policies/configs/selector_small.yaml``, not here, so that a bare config means "the paper".
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from himos_skills.errors import InputFileError, Problem
+from himos_skills.io.yaml_source import load_yaml, validate
+from himos_skills.learning.adaptive_discount import GAMMA, default_discount_n
+from himos_skills.learning.encoders import DEFAULT_FEATURES, EncoderName
+from himos_skills.mapping.config import MapConfig
+
+CLIP_RANGE = 0.1  # Supp. Table "Hyperparameters": clip param
+N_EPOCHS = 4  # Supp. Table "Hyperparameters": ppo epoch
+N_MINIBATCHES = 128  # Supp. Table "Hyperparameters": num mini batch
+ENT_COEF = 0.005  # Supp. Table "Hyperparameters": entropy coef
+LEARNING_RATE = 5e-4  # Supp. Table "Hyperparameters": learning rate (Adam)
+SB3_N_STEPS = 2048  # Supp. "Training Details": unlisted parameters at SB3's defaults
+SB3_GAE_LAMBDA = 0.95
+SB3_VF_COEF = 0.5
+SB3_MAX_GRAD_NORM = 0.5
+ACTOR_CRITIC_LAYERS = (64, 64)  # Supp. "Network architectures": two-layer MLPs of 64 units
+MIN_MAP_SIZE = 36  # ours: the smallest map the 8/4/3-kernel CNN still has a pixel left for
+# keys that may change between a run and its resumption: they set where training stops and
+# how often it saves, not what it learns
+RESUMABLE_KEYS = frozenset({"total_timesteps", "checkpoint_every"})
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class EnvOptions(_Strict):
+    """Options of ``himos/HighLevel-v0`` (its constructor's keywords, ablations apart)."""
+
+    scenes: list[str] | None = Field(None, description="apartments; default: all of the split")
+    split: Literal["seen", "unseen"] = "seen"
+    robot: str = "tiago"
+    mode: Literal["train", "eval"] = "train"  # Sec. IV-D: teleporting navigation, magic opening
+    num_objects: int | None = Field(None, ge=1, description="targets per episode; default: drawn per episode")
+    map_size: int = Field(MapConfig().coarse_size, ge=MIN_MAP_SIZE, description="coarse map side in pixels")
+    frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest"
+
+
+class Ablation(_Strict):
+    """The paper's ablations (Sec. V-B): without masking, frontier or local exploration."""
+
+    masking: bool = True
+    no_frontier: bool = False
+    no_local: bool = False
+
+    @model_validator(mode="after")
+    def _keeps_an_exploration(self) -> Ablation:
+        if self.no_frontier and self.no_local:
+            raise ValueError("no_frontier and no_local together leave the selector no way to explore")
+        return self
+
+
+class PPOOptions(_Strict):
+    """PPO hyperparameters; ``n_minibatches`` splits each rollout of ``n_steps * n_envs`` samples."""
+
+    learning_rate: float = Field(LEARNING_RATE, gt=0)
+    n_steps: int = Field(SB3_N_STEPS, ge=1, description="steps per environment per rollout")
+    n_minibatches: int = Field(N_MINIBATCHES, ge=1)
+    n_epochs: int = Field(N_EPOCHS, ge=1)
+    clip_range: float = Field(CLIP_RANGE, gt=0)
+    ent_coef: float = Field(ENT_COEF, ge=0)
+    gamma: float = Field(GAMMA, gt=0, le=1, description="discount of a decision of average duration n")
+    gae_lambda: float = Field(SB3_GAE_LAMBDA, ge=0, le=1)
+    vf_coef: float = Field(SB3_VF_COEF, ge=0)
+    max_grad_norm: float = Field(SB3_MAX_GRAD_NORM, gt=0)
+    discount_n: float | None = Field(None, gt=0, description="n of gamma ** (duration / n); default 7, 10 with no_local")
+
+
+class PolicyOptions(_Strict):
+    """Network: the coarse-map encoder, the fused feature width and the actor/critic layers."""
+
+    encoder: EncoderName = "small_cnn"
+    features_dim: int = Field(DEFAULT_FEATURES, ge=1)
+    net_arch: list[int] = Field(list(ACTOR_CRITIC_LAYERS), min_length=1)
+
+
+class TrainConfig(_Strict):
+    """One training run of the HIMOS selector."""
+
+    env: EnvOptions = EnvOptions()
+    ablation: Ablation = Ablation()
+    ppo: PPOOptions = PPOOptions()
+    policy: PolicyOptions = PolicyOptions()
+    total_timesteps: int = Field(..., ge=1, description="high-level decisions to train for, over all envs")
+    n_envs: int = Field(1, ge=1, description="environments in worker processes (1: in this process)")
+    seed: int = 0
+    checkpoint_every: int = Field(..., ge=1, description="timesteps between checkpoints")
+    out: Path = Field(..., description="folder for checkpoints, card.json and logs (relative: to the working directory)")
+    device: str = "auto"
+
+    @model_validator(mode="after")
+    def _minibatches_fit(self) -> TrainConfig:
+        samples = self.ppo.n_steps * self.n_envs
+        if samples % self.ppo.n_minibatches:
+            raise ValueError(f"ppo.n_steps * n_envs = {samples} samples do not split into ppo.n_minibatches = {self.ppo.n_minibatches} equal minibatches")
+        if samples // self.ppo.n_minibatches < 2:
+            raise ValueError(f"ppo.n_minibatches = {self.ppo.n_minibatches} leaves fewer than 2 samples per minibatch (advantage normalisation needs 2)")
+        return self
+
+    @property
+    def batch_size(self) -> int:
+        """SB3's ``batch_size``: samples per minibatch."""
+        return self.ppo.n_steps * self.n_envs // self.ppo.n_minibatches
+
+    @property
+    def discount_n(self) -> float:
+        """The adaptive discount's n: as given, else the paper's value for this ablation."""
+        return self.ppo.discount_n if self.ppo.discount_n is not None else float(default_discount_n(self.ablation.no_local))
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``HighLevelEnv``."""
+        kwargs = self.env.model_dump()
+        kwargs.update(self.ablation.model_dump())
+        return kwargs
+
+    def identity(self) -> dict[str, Any]:
+        """The config as JSON data, for card.json and the resume check."""
+        return self.model_dump(mode="json")
+
+
+def load_config(path: Path | str) -> TrainConfig:
+    """Read and validate a training config; problems name the file, the line and the key."""
+    document = load_yaml(path)
+    if not isinstance(document.data, dict):
+        raise InputFileError(document.source, [Problem("", "must be a mapping of training options (total_timesteps, out, ...)", document.line_of(""))])
+    return validate(document, TrainConfig)
+
+
+def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(data, dict):
+        flat: dict[str, Any] = {}
+        for key, value in data.items():
+            flat.update(_flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+        return flat
+    return {prefix: data}
+
+
+def config_differences(stored: dict[str, Any], current: dict[str, Any], ignore: frozenset[str] = RESUMABLE_KEYS) -> list[str]:
+    """Dotted keys whose values differ between two configs' JSON data (``ignore`` left out)."""
+    a, b = _flatten(stored), _flatten(current)
+    return sorted(k for k in a.keys() | b.keys() if k not in ignore and a.get(k, "<absent>") != b.get(k, "<absent>"))
