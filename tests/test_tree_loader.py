@@ -355,10 +355,10 @@ def test_include_cycle_shows_the_chain(tmp_path: Path) -> None:
 
 
 def test_errors_in_an_included_file_name_that_file(tmp_path: Path) -> None:
-    inner = write(tmp_path, "inner.yaml", SELECTOR_NODE.replace("{skill: open_instance}", "{skill: open_instance, opening: physical}"))
+    inner = write(tmp_path, "inner.yaml", SELECTOR_NODE.replace("{skill: open_instance}", "{skill: open_instance, opening: telekinesis}"))
     outer = write(tmp_path, "outer.yaml", "tree: outer\nroot:\n  sequence:\n    children:\n      - include: inner.yaml\n      - bogus: {}\n")
     error = load_error(outer)
-    assert_reported(error, inner, 10, "root.selector_node.actions.open.opening", "'magic'", "physical")
+    assert_reported(error, inner, 10, "root.selector_node.actions.open.opening", "'magic'", "telekinesis")
     assert_reported(error, outer, 6, "root.sequence.children.1.bogus", "unknown node kind")
     broken = write(tmp_path, "broken.yaml", "tree: [unclosed\n")
     user = write(tmp_path, "user.yaml", "tree: u\nroot:\n  include: broken.yaml\n")

@@ -27,6 +27,7 @@ from himos_skills.sim.apartment import Door
 
 ContainerKind = Literal["cabinet", "drawer"]
 PARKED_Z = -20.0  # unused pooled bodies wait far below the floor, out of every view
+DOOR_STOP_OVERLAP = 0.03  # m the drawn leaf reaches past each end of the colliding one
 DRAWER_HANDLE_REACH = 0.06  # m the handle stands out of a drawer's front
 PARKING_SPACING = 5.0  # m between parked bodies: overlapping ones would cost contact solving
 
@@ -192,6 +193,7 @@ def spawn_door(client: BulletClient, door: Door, catalog: ObjectCatalog) -> Door
             "axis_sign": f"{door.swing_sign:+.0f}",
             "max_angle": model.max_angle,
             "leaf": leaf,
+            "visual_leaf": leaf + 2 * DOOR_STOP_OVERLAP,
             "half_leaf": leaf / 2 + 0.01,
             "thickness": model.thickness,
             "height": model.height,

@@ -32,6 +32,10 @@ GOAL_TOLERANCE = 0.2  # m: at a door's or container's approach point
 # clear of the 0.88 m leaf sweeping around the hinge 0.45 m off the doorway's centre
 DOOR_APPROACH_FAR = 1.35
 DOOR_APPROACH_NEAR = 0.6  # m from the doorway on the other side
+# m an untraversable goal may move: a target stands in an obstacle-free spot near furniture,
+# but where the robot opens a door or container it must not drift towards the moving part
+TARGET_SNAP = 0.6
+APPROACH_SNAP = 0.3  # as the episode sampler guarantees (himos_skills.sim.episode.APPROACH_SNAP)
 TARGET_STANDOFF = 0.2  # m inside the 1.3 m found radius where navigation to a target stops
 DRIVE_STEPS_PER_METRE = 40  # driving budget: generous for a 0.6 m/s base at 10 Hz
 DRIVE_STUCK_COLLISIONS = 8  # consecutive collisions after which driving gives up
@@ -45,6 +49,7 @@ class Goal:
     point: tuple[float, float]
     tolerance: float
     look_at: tuple[float, float] | None = None
+    snap_radius: float = TARGET_SNAP  # how far an untraversable goal may move to a reachable cell
 
 
 def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
@@ -56,12 +61,12 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
         side = 1.0 if float(np.dot(ctx.pose.xy - c, n)) > 0 else -1.0
         distance = DOOR_APPROACH_FAR if side > 0 else DOOR_APPROACH_NEAR
         point = c + side * distance * n
-        return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(c[0]), float(c[1])))
+        return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(c[0]), float(c[1])), APPROACH_SNAP)
     if mapped.kind == SemanticClass.CONTAINER:
         container = world.containers[mapped.index]
         x, y = container.approach_point()
         cx, cy, _ = container.pose
-        return Goal((x, y), GOAL_TOLERANCE, (cx, cy))
+        return Goal((x, y), GOAL_TOLERANCE, (cx, cy), APPROACH_SNAP)
     target = world.targets[mapped.index].position[:2]
     tolerance = ctx.task.config.found_distance - TARGET_STANDOFF
     return Goal((float(target[0]), float(target[1])), tolerance, (float(target[0]), float(target[1])))
@@ -88,12 +93,16 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
     if math.dist(start, goal.point) <= goal.tolerance:
         yield from _face(ctx, goal.look_at)
         return Execution.success("already there")
-    plan = plan_path(traversable, grid, start, goal.point, goal_tolerance=goal.tolerance)
+    plan = plan_path(traversable, grid, start, goal.point, goal_tolerance=goal.tolerance, snap_radius=goal.snap_radius)
     if not plan.reached_goal:
         return Execution.failure(FailureReason.PLANNING, f"no path to ({goal.point[0]:.2f}, {goal.point[1]:.2f}) on the traversability map")
     points = waypoints(plan.points, WAYPOINT_SPACING)
     end_error = float(math.dist(plan.points[-1], goal.point))
     if len(points) == 0:
+        if end_error <= goal.tolerance + goal.snap_radius:  # already as close as the robot can stand
+            ctx.navigation_goal = (goal.point, end_error + 1e-3)
+            yield from _face(ctx, goal.look_at)
+            return Execution.success("as close as it gets")
         return Execution.failure(FailureReason.PLANNING, f"cannot get closer than {end_error:.2f} m to ({goal.point[0]:.2f}, {goal.point[1]:.2f})")
     # a goal inside an obstacle was snapped to the nearest reachable cell: that is the goal now
     ctx.navigation_goal = (goal.point, max(goal.tolerance, end_error + 1e-3))

@@ -35,6 +35,18 @@ def leaf_footprint(door: DoorBody) -> np.ndarray:
     return segment_box(np.asarray(spec.hinge, dtype=float), np.asarray(tip, dtype=float), LEAF_THICKNESS)
 
 
+def grow_box(corners: np.ndarray, margin: float) -> np.ndarray:
+    """A rectangle's corners (4, 2) moved ``margin`` outwards along both of its axes."""
+    centre = corners.mean(axis=0)
+    along = (corners[1] - corners[0]) / max(np.linalg.norm(corners[1] - corners[0]), 1e-9)
+    across = (corners[3] - corners[0]) / max(np.linalg.norm(corners[3] - corners[0]), 1e-9)
+    grown = []
+    for corner in corners:
+        offset = corner - centre
+        grown.append(corner + margin * (np.sign(offset @ along) * along + np.sign(offset @ across) * across))
+    return np.array(grown)
+
+
 class TraversabilityCache:
     """Recomputes the grid only when the set of closed doors changes."""
 
@@ -56,8 +68,10 @@ class TraversabilityCache:
         if key != self._key or self._grid is None or self._traversable is None:
             extra = [c.footprint() for c in world.containers]
             extra += [door_box(d.spec, world.apartment.wall_thickness) for d in world.doors if not d.is_open]
-            extra += [leaf_footprint(d) for d in world.doors if d.joint_position > LEAF_MOVED]
-            extra += [c.open_part_footprint() for c in world.containers if c.joint_position > LEAF_MOVED]
+            # thin moving parts are grown by half a cell: the raster marks cells whose centres lie
+            # inside a polygon, and a 4 cm leaf between two centres would mark none
+            extra += [grow_box(leaf_footprint(d), RESOLUTION / 2) for d in world.doors if d.joint_position > LEAF_MOVED]
+            extra += [grow_box(c.open_part_footprint(), RESOLUTION / 2) for c in world.containers if c.joint_position > LEAF_MOVED]
             extra += [target_footprint(t.model, float(t.position[0]), float(t.position[1])) for t in world.targets if t.container is None]
             self._grid = rasterize(world.apartment, RESOLUTION, doors="open", extra_footprints=extra)
             self._traversable = traversable(self._grid, self.inflation)

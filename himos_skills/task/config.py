@@ -31,5 +31,7 @@ class TaskConfig:
     reward_collision: float = -0.1
     # Ours: geodesic grid resolution for start/target sampling and SPL.
     geodesic_resolution: float = 0.05
-    # Clearance added to the robot's base radius when deciding where it can stand.
-    standing_margin: float = 0.03
+    # Clearance added to the robot's base radius when deciding where it can stand: the
+    # navigation grid's own margin (half a 5 cm cell's diagonal plus the 5 mm collision margin),
+    # so every episode the sampler accepts is solvable on the navigation map.
+    standing_margin: float = 0.045

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 import numpy as np
@@ -9,6 +10,7 @@ from pydantic import Field
 
 from himos_skills.manipulation.opening import OpeningFailure, open_physically
 from himos_skills.sim.objects import Articulated, DoorBody
+from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills import conditions as C
@@ -30,6 +32,8 @@ PHYSICAL_FAILURES = {
     OpeningFailure.JOINT_LIMIT: FailureReason.EXECUTION,
 }
 CLEARANCE = 0.01  # m: the opening stops before the moving part would touch the robot
+SWING_BACKOFF = 0.1  # m the base backs away per step when the part would hit it
+SWING_BACKOFF_STEPS = 5
 
 
 def _touches_something(world: World, body: Articulated) -> bool:
@@ -39,6 +43,33 @@ def _touches_something(world: World, body: Articulated) -> bool:
     """
     others = [world.robot.body, *world.furniture, *(c.body for c in world.containers if c.body != body.body)]
     return any(world.client.getClosestPoints(other, body.body, CLEARANCE) for other in others)
+
+
+def _swing_hits_robot(world: World, body: Articulated) -> bool:
+    """Whether the moving part, fully opened, would touch the robot where it stands."""
+    before = body.joint_position
+    body.set_joint_position(body.magic_open_position)
+    hit = bool(world.client.getClosestPoints(world.robot.body, body.body, CLEARANCE))
+    body.set_joint_position(before)
+    return hit
+
+
+def _clear_the_swing(ctx: SkillContext, body: Articulated) -> StepGenerator:
+    """Back the base away (one step each) until the opening part has room to swing or slide.
+
+    Mobility-aware: the approach delivers a pose near the object; where the door or drawer
+    would hit the robot, the base moves back rather than the opening failing.
+    """
+    world = ctx.world
+    for _ in range(SWING_BACKOFF_STEPS):
+        if not _swing_hits_robot(world, body) or ctx.steps_left == 0:
+            break
+        pose = ctx.pose
+        back = BasePose(pose.x - SWING_BACKOFF * math.cos(pose.yaw), pose.y - SWING_BACKOFF * math.sin(pose.yaw), pose.yaw)
+        if not ctx.teleport(back):
+            break  # nowhere to go: the opening will stop where the part meets the robot
+        yield
+    return Execution.success()
 
 
 class OpenInstance(Skill):

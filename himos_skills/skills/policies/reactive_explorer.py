@@ -25,6 +25,9 @@ UNKNOWN_WEIGHT = 1.5  # score per metre of unknown space a ray crosses (where th
 STRAIGHT_PREFERENCE = 0.4  # score lost per radian of turn
 ROBOT_RADIUS = 0.3  # m: rays are checked this far to each side (the robot's body)
 TURN_GAIN = 1.5
+ESCAPE_STEPS = 6  # after a collision: back away, then turn
+ESCAPE_BACK_STEPS = 3
+ESCAPE_SPEED = -0.5  # normalised, backwards
 MIN_FORWARD = 0.1  # normalised speed below which the robot turns in place instead
 FREE_COLOURS = np.array([palette.FREE, palette.TRACE, palette.FRONTIER, palette.FRONTIER_PROJECTED, palette.ROBOT])
 
@@ -49,10 +52,12 @@ class ReactiveExplorer:
         self.resolution = map_config.coarse_resolution
         self.size = map_config.coarse_size
         self._turning = 0.0  # while blocked, keep turning one way (no left-right dithering)
+        self._escape = 0  # steps left of backing away after a collision
 
     def reset(self) -> None:
         """Forget the turning direction: each invocation (and episode) starts fresh."""
         self._turning = 0.0
+        self._escape = 0
 
     def _classify(self, crop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         codes = _pack(crop)
@@ -86,6 +91,17 @@ class ReactiveExplorer:
         return lengths, unknown_length
 
     def predict(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        collided = bool(observation["robot_state"][-1] > 0.5)
+        if collided and self._escape == 0:
+            # bumped into something the map does not show (the blind spot, the arm on a turn):
+            # back away for a few steps, then turn the other way than before
+            self._escape = ESCAPE_STEPS
+            self._turning = -self._turning if self._turning else 1.0
+        if self._escape > 0:
+            self._escape -= 1
+            if self._escape >= ESCAPE_STEPS - ESCAPE_BACK_STEPS:
+                return np.array([ESCAPE_SPEED, 0.0], dtype=np.float32)
+            return np.array([0.0, self._turning], dtype=np.float32)
         free, unknown = self._classify(observation["coarse_map"])
         lengths, unknown_length = self._rays(free, unknown)
         scores = lengths + UNKNOWN_WEIGHT * unknown_length - STRAIGHT_PREFERENCE * np.abs(RAY_ANGLES)
