@@ -163,8 +163,10 @@ class HighLevelEnv(gym.Env):
                 found=outcome.found,
             )
         obs = self._observation()
-        terminated = ctx.task.success
-        truncated = not terminated and (ctx.steps_left == 0 or not self._mask.any())
+        # success, or no action left at all (nothing can follow: a true end, valued 0);
+        # the step limit is a truncation (the state itself could go on)
+        terminated = ctx.task.success or not self._mask.any()
+        truncated = not terminated and ctx.steps_left == 0
         if terminated or truncated:
             info.update(ctx.task.summary())
         return obs, float(reward), terminated, truncated, info
