@@ -58,3 +58,15 @@ def test_placement_rules(two_rooms) -> None:
             t.container is not None for t in layout.targets
         )
         assert math.isfinite(layout.shortest_path) and layout.shortest_path > 0
+
+
+def test_the_robot_never_starts_in_a_doorway() -> None:
+    from himos_skills.sim.apartment import apartment_path, load_apartment
+    from himos_skills.sim.world import World
+
+    apartment = load_apartment(apartment_path("seen_04"))
+    with World(apartment) as world:
+        for seed in range(12):
+            layout = sample_episode(apartment, CATALOG, seed, world.robot.spec.base_radius, mode="eval", num_objects=2)
+            world.apply_layout(layout)  # every door closed, as at an episode's start
+            assert not world.robot_in_collision(), f"seed {seed}: starts in collision at {layout.start}"

@@ -20,7 +20,7 @@ from skimage.draw import polygon
 
 from himos_skills.errors import HimosError
 from himos_skills.sim.apartment import Apartment
-from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners, target_footprint
+from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners, grow_box, open_part_footprint, target_footprint
 from himos_skills.sim.occupancy import Grid, rasterize, traversable
 from himos_skills.task.config import TaskConfig
 from himos_skills.task.geodesic import GeodesicMap
@@ -28,6 +28,7 @@ from himos_skills.task.spl import shortest_visiting_length
 
 MAX_TRIES = 200  # rejection-sampling attempts per object before the episode is redrawn
 MAX_EPISODE_REDRAWS = 20
+OPENING_SAMPLES = 5  # positions of the moving part checked between closed and open
 APPROACH_SNAP = 0.3  # m: a container's approach point must be this close to a reachable cell
 FOUND_MARGIN = 0.3  # m inside the found distance where the robot must be able to stand
 
@@ -108,13 +109,26 @@ def _sample_containers(ctx: _Context, base: Grid) -> list[ContainerPlacement] | 
             if len(doors) and np.min(np.hypot(*(doors - [x, y]).T)) < ctx.task.container_min_door_distance:
                 continue
             corners = box_corners(x, y, area.facing, model.depth * 0.95, model.width * 0.95)
-            if _footprint_hits(base, corners):
+            if _footprint_hits(base, corners) or not _opens_freely(base, kind, model, x, y, area.facing):
                 continue
             placed.append(ContainerPlacement(kind, x, y, area.facing))
             break
         else:
             return None
     return placed
+
+
+def _opens_freely(grid: Grid, kind: ContainerKind, model, x: float, y: float, yaw: float) -> bool:  # noqa: ANN001
+    """Whether the door or drawer can open all the way without meeting a wall or furniture.
+
+    A cabinet whose door swings into a sofa could never be opened, and the target inside
+    it never found (the magic opening stops at the largest collision-free position).
+    """
+    for q in np.linspace(model.open_threshold / OPENING_SAMPLES, model.magic_open_position, OPENING_SAMPLES):
+        part = grow_box(open_part_footprint(kind, model, x, y, yaw, float(q)), grid.resolution / 2)
+        if _footprint_hits(grid, part):
+            return False
+    return True
 
 
 def _footprint_hits(grid: Grid, corners: np.ndarray) -> bool:
@@ -197,7 +211,12 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
     if any(geodesic.snap_distance(pt) > APPROACH_SNAP for pt in approach):
         return None  # a container whose front cannot be reached
     cells = np.argwhere(reachable)
-    r, c = cells[int(ctx.rng.integers(len(cells)))]
+    # the robot starts with every door closed: never inside a doorway
+    closed = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="closed", extra_footprints=container_footprints(containers, ctx.catalog))
+    standable = cells[traversable(closed, ctx.clearance)[cells[:, 0], cells[:, 1]]]
+    if len(standable) == 0:
+        return None
+    r, c = standable[int(ctx.rng.integers(len(standable)))]
     sx, sy = grid.cell_to_world(int(r), int(c))
     start = (float(sx), float(sy), float(ctx.rng.uniform(-math.pi, math.pi)))
     from_start = geodesic.distances_from(start[:2])

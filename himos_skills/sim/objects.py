@@ -28,7 +28,8 @@ from himos_skills.sim.apartment import Door
 ContainerKind = Literal["cabinet", "drawer"]
 PARKED_Z = -20.0  # unused pooled bodies wait far below the floor, out of every view
 DOOR_STOP_OVERLAP = 0.03  # m the drawn leaf reaches past each end of the colliding one
-DRAWER_HANDLE_REACH = 0.06  # m the handle stands out of a drawer's front
+DRAWER_HANDLE_REACH = 0.06
+CABINET_DOOR_THICKNESS = 0.04  # m, as cabinet.urdf.in  # m the handle stands out of a drawer's front
 PARKING_SPACING = 5.0  # m between parked bodies: overlapping ones would cost contact solving
 
 
@@ -249,20 +250,7 @@ class ContainerBody(Articulated):
 
     def open_part_footprint(self) -> np.ndarray:
         """Footprint of the moving part where it stands now (an open cabinet door, a pulled drawer)."""
-        x, y, yaw = self.pose
-        q = self.joint_position
-        c, s = math.cos(yaw), math.sin(yaw)
-        front = self.model.depth / 2
-        if self.kind == "drawer":
-            out = q + DRAWER_HANDLE_REACH  # the part of the drawer outside the carcass, handle included
-            centre = front + out / 2
-            return box_corners(x + centre * c, y + centre * s, yaw, out, self.model.width)
-        half = self.model.width / 2  # the hinge is on the front's left edge (container +y)
-        hinge = np.array([x + front * c - half * s, y + front * s + half * c])
-        leaf_yaw = yaw - math.pi / 2 + q  # closed: along the front towards -y; opens outwards
-        tip = hinge + self.model.width * np.array([math.cos(leaf_yaw), math.sin(leaf_yaw)])
-        mid = (hinge + tip) / 2
-        return box_corners(float(mid[0]), float(mid[1]), leaf_yaw, self.model.width, 0.04)
+        return open_part_footprint(self.kind, self.model, *self.pose, self.joint_position)
 
     def interior_pose(self) -> tuple[np.ndarray, tuple[float, ...]]:
         """World pose where a hidden target stands (follows the drawer when it slides)."""
@@ -274,6 +262,35 @@ class ContainerBody(Articulated):
         offset = self.model.interior
         world_pos, world_orn = self.client.multiplyTransforms(pos, orn, [offset.x, offset.y, offset.z], [0, 0, 0, 1])
         return np.array(world_pos), world_orn
+
+
+def open_part_footprint(kind: ContainerKind, model: ContainerModel, x: float, y: float, yaw: float, q: float) -> np.ndarray:
+    """Footprint of a container's moving part at joint position ``q``, placed at (x, y, yaw)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    front = model.depth / 2
+    if kind == "drawer":
+        out = q + DRAWER_HANDLE_REACH  # the part of the drawer outside the carcass, handle included
+        centre = front + out / 2
+        return box_corners(x + centre * c, y + centre * s, yaw, out, model.width)
+    half = model.width / 2  # the hinge is on the front's left edge (container +y)
+    hinge = np.array([x + front * c - half * s, y + front * s + half * c])
+    leaf_yaw = yaw - math.pi / 2 + q  # closed: along the front towards -y; opens outwards
+    tip = hinge + model.width * np.array([math.cos(leaf_yaw), math.sin(leaf_yaw)])
+    mid = (hinge + tip) / 2
+    return box_corners(float(mid[0]), float(mid[1]), leaf_yaw, model.width, CABINET_DOOR_THICKNESS)
+
+
+def grow_box(corners: np.ndarray, margin: float) -> np.ndarray:
+    """A rectangle's corners (4, 2) moved ``margin`` outwards along both of its axes.
+
+    Grids mark the cells whose centres lie inside a polygon; a 4 cm door leaf between two
+    centres would mark none, so thin parts are grown before they are rasterised.
+    """
+    centre = corners.mean(axis=0)
+    along = (corners[1] - corners[0]) / max(np.linalg.norm(corners[1] - corners[0]), 1e-9)
+    across = (corners[3] - corners[0]) / max(np.linalg.norm(corners[3] - corners[0]), 1e-9)
+    grown = [corner + margin * (np.sign((corner - centre) @ along) * along + np.sign((corner - centre) @ across) * across) for corner in corners]
+    return np.array(grown)
 
 
 def box_corners(x: float, y: float, yaw: float, size_x: float, size_y: float) -> np.ndarray:

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from himos_skills.sim.objects import DoorBody, target_footprint
+from himos_skills.sim.objects import DoorBody, grow_box, target_footprint
 from himos_skills.sim.occupancy import Grid, door_box, rasterize, segment_box, traversable
 from himos_skills.sim.world import World
 
@@ -33,18 +33,6 @@ def leaf_footprint(door: DoorBody) -> np.ndarray:
     yaw = spec.yaw + spec.swing_sign * door.joint_position
     tip = (spec.hinge[0] + spec.width * math.cos(yaw), spec.hinge[1] + spec.width * math.sin(yaw))
     return segment_box(np.asarray(spec.hinge, dtype=float), np.asarray(tip, dtype=float), LEAF_THICKNESS)
-
-
-def grow_box(corners: np.ndarray, margin: float) -> np.ndarray:
-    """A rectangle's corners (4, 2) moved ``margin`` outwards along both of its axes."""
-    centre = corners.mean(axis=0)
-    along = (corners[1] - corners[0]) / max(np.linalg.norm(corners[1] - corners[0]), 1e-9)
-    across = (corners[3] - corners[0]) / max(np.linalg.norm(corners[3] - corners[0]), 1e-9)
-    grown = []
-    for corner in corners:
-        offset = corner - centre
-        grown.append(corner + margin * (np.sign(offset @ along) * along + np.sign(offset @ across) * across))
-    return np.array(grown)
 
 
 class TraversabilityCache:

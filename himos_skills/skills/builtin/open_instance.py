@@ -17,7 +17,7 @@ from himos_skills.skills import conditions as C
 from himos_skills.skills.builtin.navigate_to_instance import SLOT
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract
-from himos_skills.skills.motion import NavigationMode, go_to, instance_goal
+from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal
 from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 
@@ -34,6 +34,8 @@ PHYSICAL_FAILURES = {
 CLEARANCE = 0.01  # m: the opening stops before the moving part would touch the robot
 SWING_BACKOFF = 0.1  # m the base backs away per step when the part would hit it
 SWING_BACKOFF_STEPS = 5
+ALTERNATIVE_RADII = (1.0, 1.25)  # m from the object's centre where a cornered robot may stand instead
+ALTERNATIVE_ANGLES = tuple(math.radians(a) for a in (30, -30, 55, -55, 80, -80))
 
 
 def _touches_something(world: World, body: Articulated) -> bool:
@@ -70,6 +72,34 @@ def _clear_the_swing(ctx: SkillContext, body: Articulated) -> StepGenerator:
             break  # nowhere to go: the opening will stop where the part meets the robot
         yield
     return Execution.success()
+
+
+def _stand_elsewhere(ctx: SkillContext, body: Articulated, mode: NavigationMode, max_steps: int) -> StepGenerator:
+    """Go to another pose around the object from which the moving part has room.
+
+    Candidates lie on circles around the object (a door's doorway centre, a container's
+    centre), facing it; the first that is collision-free, leaves the opening swing free and
+    can be reached is taken.
+    """
+    world = ctx.world
+    centre = np.array(body.spec.center) if isinstance(body, DoorBody) else np.array(body.pose[:2])  # type: ignore[attr-defined]
+    start = ctx.pose
+    base_angle = math.atan2(start.y - centre[1], start.x - centre[0])
+    for radius in ALTERNATIVE_RADII:
+        for offset in ALTERNATIVE_ANGLES:
+            angle = base_angle + offset
+            point = centre + radius * np.array([math.cos(angle), math.sin(angle)])
+            pose = BasePose(float(point[0]), float(point[1]), angle + math.pi)
+            world.robot.set_pose(pose)
+            good = not world.robot_in_collision() and not _swing_hits_robot(world, body)
+            world.robot.set_pose(start)
+            if not good:
+                continue
+            goal = Goal((pose.x, pose.y), GOAL_TOLERANCE / 2, (float(centre[0]), float(centre[1])), 0.0)
+            result = yield from go_to(ctx, goal, mode, max_steps)
+            if result.status == Status.SUCCESS:
+                return result
+    return Execution.failure(FailureReason.PLANNING, "no reachable pose around it leaves room to open it")
 
 
 class OpenInstance(Skill):
@@ -126,6 +156,11 @@ class OpenInstance(Skill):
             return Execution.failure(FailureReason.EXECUTION, f"{mapped.name} is locked")
         else:
             failed = ctx.rng.random() < self.config.failure_probability
+            yield from _clear_the_swing(ctx, body)
+            if _swing_hits_robot(ctx.world, body):  # cornered: stand somewhere else around it
+                moved = yield from _stand_elsewhere(ctx, body, self.config.navigation, self.config.max_navigation_steps)
+                if moved.status != Status.SUCCESS:
+                    return moved
             result = yield from self._magic_open(ctx, body, failed)
             if result.status != Status.SUCCESS:
                 return result
