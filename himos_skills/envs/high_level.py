@@ -153,6 +153,8 @@ class HighLevelEnv(gym.Env):
             invocation = self.actions.invocation(ctx, action)
             assert invocation is not None
             outcome = invocation.skill.run(ctx, **invocation.arguments)
+            if outcome.duration == 0 and ctx.steps_left > 0:
+                ctx.wait()  # a decision always costs a step, so a policy cannot stall the episode
             reward = outcome.reward
             info.update(
                 duration=max(1, outcome.duration),
