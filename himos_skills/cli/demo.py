@@ -69,7 +69,7 @@ def demo(
         if terminated or truncated:
             break
     fig, ax = plt.subplots(figsize=(8, 8))
-    draw_plan(env._apartments[scene], ax, overlay=layout_overlay(env.layout, env.world.catalog))
+    draw_plan(env.world.apartment, ax, overlay=layout_overlay(env.layout, env.world.catalog))
     path = np.array(trajectory)
     ax.plot(path[:, 0], path[:, 1], color="tab:blue", linewidth=1.5, label="driven path")
     ax.set_title(f"{scene}: episode seed {seed}, {info['steps']} steps, {info['path_length']:.1f} m, {info['collisions']} collisions")

@@ -18,11 +18,11 @@ import numpy as np
 from gymnasium import spaces
 from skimage.transform import resize
 
-from himos_skills.evaluation.episode import WorldCache
 from himos_skills.mapping.config import MapConfig
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
-from himos_skills.sim.apartment import list_apartments
+from himos_skills.sim.apartment import resolve_scenes
 from himos_skills.sim.episode import sample_episode
+from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.builtin import FrontierExploration, LocalExploration, NavigateToInstance, OpenInstance
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import RewardComponent
@@ -65,9 +65,7 @@ class HighLevelEnv(gym.Env):
         task_config: TaskConfig = TaskConfig(),
         render_mode: str | None = None,
     ) -> None:
-        if isinstance(scenes, str):
-            scenes = [scenes]
-        self.scenes = scenes or list_apartments(split=split)
+        self.scenes = resolve_scenes(scenes, split)
         self.robot = robot
         self.mode = mode
         self.num_objects = num_objects

@@ -14,11 +14,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from himos_skills.sim.apartment import Apartment, apartment_path, list_apartments, load_apartment
+from himos_skills.sim.apartment import resolve_scenes
 from himos_skills.sim.camera import CameraConfig
 from himos_skills.sim.episode import EpisodeLayout, sample_episode
 from himos_skills.sim.robots import robot_spec
 from himos_skills.sim.world import World
+from himos_skills.sim.world_cache import WorldCache
 from himos_skills.task.config import TaskConfig
 from himos_skills.task.search_task import SearchTask
 
@@ -42,11 +43,7 @@ class InteractiveSearchEnv(gym.Env):
         camera: CameraConfig = CameraConfig(),
         render_mode: str | None = None,
     ) -> None:
-        if isinstance(scenes, str):
-            scenes = [scenes]
-        self.scenes = scenes or list_apartments(split=split)
-        if not self.scenes:
-            raise ValueError(f"no apartments for split '{split}'")
+        self.scenes = resolve_scenes(scenes, split)
         self.robot_name = robot
         self.robot_spec = robot_spec(robot)
         self.mode = mode
@@ -54,8 +51,7 @@ class InteractiveSearchEnv(gym.Env):
         self.task_config = task_config
         self.camera_config = camera
         self.render_mode = render_mode
-        self._apartments: dict[str, Apartment] = {}
-        self._worlds: dict[str, World] = {}
+        self._worlds = WorldCache(camera)
         self.world: World | None = None
         self.task: SearchTask | None = None
         self.layout: EpisodeLayout | None = None
@@ -82,12 +78,6 @@ class InteractiveSearchEnv(gym.Env):
         self._executed = np.zeros(n, dtype=np.float32)
 
     # ------------------------------------------------------------------ helpers
-    def _world(self, scene: str) -> World:
-        if scene not in self._worlds:
-            self._apartments[scene] = load_apartment(apartment_path(scene))
-            self._worlds[scene] = World(self._apartments[scene], robot=self.robot_name, camera=self.camera_config)
-        return self._worlds[scene]
-
     def _observation(self, collided: bool) -> dict[str, np.ndarray]:
         assert self.world is not None and self.task is not None
         frame, semantic = self.world.render()
@@ -117,10 +107,10 @@ class InteractiveSearchEnv(gym.Env):
         options = options or {}
         scene = options.get("scene") or self.scenes[int(self.np_random.integers(len(self.scenes)))]
         episode_seed = int(options.get("episode_seed", self.np_random.integers(2**31 - 1)))
-        self.world = self._world(scene)
+        self.world = self._worlds.get(scene, self.robot_name)
         self.categories = self.world.catalog.categories
         self.layout = sample_episode(
-            self._apartments[scene],
+            self.world.apartment,
             self.world.catalog,
             episode_seed,
             robot_radius=self.robot_spec.base_radius,
@@ -163,7 +153,5 @@ class InteractiveSearchEnv(gym.Env):
         return None
 
     def close(self) -> None:
-        for world in self._worlds.values():
-            world.close()
-        self._worlds.clear()
+        self._worlds.close()
         self.world = None

@@ -14,9 +14,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from himos_skills.sim.apartment import Apartment, apartment_path, load_apartment
 from himos_skills.sim.episode import sample_episode
-from himos_skills.sim.world import World
+from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.context import SkillContext
 from himos_skills.tree.skill_tree import SkillTree
 
@@ -68,27 +67,6 @@ class EpisodeResult:
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
-
-
-class WorldCache:
-    """One World per (scene, robot), reused across episodes (a reset only moves bodies)."""
-
-    def __init__(self) -> None:
-        self._apartments: dict[str, Apartment] = {}
-        self._worlds: dict[tuple[str, str], World] = {}
-
-    def get(self, scene: str, robot: str) -> World:
-        key = (scene, robot)
-        if key not in self._worlds:
-            if scene not in self._apartments:
-                self._apartments[scene] = load_apartment(apartment_path(scene))
-            self._worlds[key] = World(self._apartments[scene], robot=robot)
-        return self._worlds[key]
-
-    def close(self) -> None:
-        for world in self._worlds.values():
-            world.close()
-        self._worlds.clear()
 
 
 def start_episode(spec: EpisodeSpec, worlds: WorldCache, mode: str = "eval") -> SkillContext:

@@ -41,6 +41,15 @@ except ImportError:  # pragma: no cover - OMPL is a dependency, but keep kinemat
     pass
 
 
+def _ancestry(link: int, parents: dict[int, int]) -> list[int]:
+    """A link followed by its ancestors up to the base (-1)."""
+    out = [link]
+    while link >= 0:
+        link = parents[link]
+        out.append(link)
+    return out
+
+
 @dataclass
 class CollisionChecker:
     """Robot-vs-world and arm self-collision checks for arm configurations.
@@ -100,28 +109,14 @@ class CollisionChecker:
     def _moves_between(a: int, b: int, parents: dict[int, int], controlled: set[int]) -> bool:
         """Whether a controlled joint lies on the tree path between links a and b (else they never move relative to each other)."""
 
-        def chain(link: int) -> list[int]:
-            out = [link]
-            while link >= 0:
-                link = parents[link]
-                out.append(link)
-            return out
-
-        ca, cb = chain(a), chain(b)
+        ca, cb = _ancestry(a, parents), _ancestry(b, parents)
         common = next(x for x in ca if x in cb)
         path = ca[: ca.index(common)] + cb[: cb.index(common)]  # links whose parent joint lies between
         return any(link in controlled for link in path)
 
     @staticmethod
     def _hops(a: int, b: int, parents: dict[int, int]) -> int:
-        def chain(link: int) -> list[int]:
-            out = [link]
-            while link >= 0:
-                link = parents[link]
-                out.append(link)
-            return out
-
-        ca, cb = chain(a), chain(b)
+        ca, cb = _ancestry(a, parents), _ancestry(b, parents)
         common = next(x for x in ca if x in cb)
         return ca.index(common) + cb.index(common)
 

@@ -57,9 +57,9 @@ class InstanceRegistry:
     def colour(self, label: int) -> Colour:
         return self._colour_of[label]
 
-    def update(self, semantic_map: SemanticMap, step: int) -> list[MappedInstance]:
+    def update(self, semantic_map: SemanticMap, step: int, counts: np.ndarray | None = None) -> list[MappedInstance]:
         """Register instances that became mapped; returns the new ones."""
-        counts = semantic_map.label_counts()
+        counts = semantic_map.label_counts() if counts is None else counts  # callers that have them pass them
         new = []
         for label, inst in self._known.items():
             if label in self.by_label or label in self.overflow or counts[label] < self.config.instance_min_cells:

@@ -215,3 +215,11 @@ def list_apartments(directory: Path = APARTMENTS_DIR, split: str | None = None) 
     if split is None:
         return names
     return [n for n in names if n.startswith(f"{split}_")]
+
+
+def resolve_scenes(scenes: str | list[str] | None, split: str) -> list[str]:
+    """The apartments an env draws from: the given names (or one), else every one of a split."""
+    names = [scenes] if isinstance(scenes, str) else list(scenes or list_apartments(split=split))
+    if not names:
+        raise ValueError(f"no apartments for split '{split}'")
+    return names

@@ -201,8 +201,8 @@ class SkillContext:
         self.semantic_map.integrate(frame, labels)
         pose = self.world.robot.pose
         self.semantic_map.add_trace(pose.x, pose.y, self.world.robot.spec.base_radius)
-        self.registry.update(self.semantic_map, self.task.steps)
-        counts = self.semantic_map.label_counts()
+        counts = self.semantic_map.label_counts()  # once per step: the registry and the seen rule share it
+        self.registry.update(self.semantic_map, self.task.steps, counts)
         for t in self.task.targets:
             if counts[t.label] >= self.map_config.target_seen_min_cells:
                 t.seen = True
