@@ -24,6 +24,7 @@ from himos_skills.sim.apartment import resolve_scenes
 from himos_skills.sim.episode import sample_episode
 from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.builtin import FrontierExploration, LocalExploration, NavigateToInstance, OpenInstance
+from himos_skills.skills.builtin.local_exploration import DEFAULT_POLICY as DEFAULT_LOCAL_POLICY
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import RewardComponent
 from himos_skills.task.config import TaskConfig
@@ -34,10 +35,13 @@ INVALID_ACTION_PENALTY = -2.5  # Sec. V-B, "w/o IAM"
 NUM_CATEGORIES = 6
 
 
-def default_actions(mode: str, no_frontier: bool = False, no_local: bool = False, frontier_strategy: str = "nearest") -> ActionSet:
-    """The paper's subpolicies, or an ablation without one of them."""
+def default_actions(
+    mode: str, no_frontier: bool = False, no_local: bool = False, frontier_strategy: str = "nearest", local_policy: str = DEFAULT_LOCAL_POLICY
+) -> ActionSet:
+    """The paper's subpolicies, or an ablation without one of them; ``local_policy`` is the
+    frozen policy the local exploration skill runs (``module:Name`` or a policy file)."""
     return ActionSet(
-        local_exploration=None if no_local else LocalExploration(),
+        local_exploration=None if no_local else LocalExploration(policy=local_policy),
         frontier_exploration=None if no_frontier else FrontierExploration(strategy=frontier_strategy),
         navigate=NavigateToInstance(),
         open=OpenInstance(),
@@ -62,6 +66,7 @@ class HighLevelEnv(gym.Env):
         no_frontier: bool = False,
         no_local: bool = False,
         frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest",
+        local_policy: str = DEFAULT_LOCAL_POLICY,
         task_config: TaskConfig = TaskConfig(),
         render_mode: str | None = None,
     ) -> None:
@@ -69,7 +74,7 @@ class HighLevelEnv(gym.Env):
         self.robot = robot
         self.mode = mode
         self.num_objects = num_objects
-        self.actions = actions or default_actions(mode, no_frontier, no_local, frontier_strategy)
+        self.actions = actions or default_actions(mode, no_frontier, no_local, frontier_strategy, local_policy)
         self.masking = masking
         self.map_size = map_size
         self.task_config = task_config

@@ -19,6 +19,7 @@ from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.learning.adaptive_discount import GAMMA, default_discount_n
 from himos_skills.learning.encoders import DEFAULT_FEATURES, EncoderName
 from himos_skills.mapping.config import MapConfig
+from himos_skills.skills.builtin.local_exploration import DEFAULT_POLICY as DEFAULT_LOCAL_POLICY
 
 CLIP_RANGE = 0.1  # Supp. Table "Hyperparameters": clip param
 N_EPOCHS = 4  # Supp. Table "Hyperparameters": ppo epoch
@@ -50,6 +51,7 @@ class EnvOptions(_Strict):
     num_objects: int | None = Field(None, ge=1, description="targets per episode; default: drawn per episode")
     map_size: int = Field(MapConfig().coarse_size, ge=MIN_MAP_SIZE, description="coarse map side in pixels")
     frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest"
+    local_policy: str = Field(DEFAULT_LOCAL_POLICY, description="the frozen local exploration policy: module:Name or a policy .zip")
 
 
 class Ablation(_Strict):
