@@ -16,3 +16,13 @@ OBJECTS_DIR = SIM_DIR / "objects"
 ROBOTS_DIR = SIM_DIR / "robots"
 TREES_DIR = DATA_ROOT / "trees"
 POLICIES_DIR = DATA_ROOT / "policies"
+
+
+def resolve_data_path(path: str | Path) -> Path:
+    """A file named in a tree or config: absolute as given; relative, from the working
+    directory if it exists there, else from the repository root (``policies/...``), so a
+    shipped tree works from any directory."""
+    candidate = Path(path)
+    if candidate.is_absolute() or candidate.exists():
+        return candidate
+    return DATA_ROOT / candidate

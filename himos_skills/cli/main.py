@@ -35,7 +35,7 @@ def main() -> None:
         if isinstance(exc, ClickException):
             exc.show()
             sys.exit(exc.exit_code)
-        if isinstance(exc, exceptions.Abort):
+        if type(exc).__name__ == "Abort" or isinstance(exc, getattr(exceptions, "Abort", ())):  # Ctrl-C at a prompt
             sys.exit(1)
         raise
 

@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-app = typer.Typer(help="Train learned components (the HIMOS selector).", no_args_is_help=True)
+app = typer.Typer(help="Train learned components (the local exploration policy, the HIMOS selector).", no_args_is_help=True)
 
 
 @app.command(name="selector")
@@ -29,4 +29,22 @@ def selector(
     if timesteps is not None:
         loaded = loaded.model_copy(update={"total_timesteps": timesteps})
     result = train_selector(loaded, resume=resume, progress=not quiet)
+    typer.echo(f"{result.num_timesteps} timesteps; checkpoint {result.checkpoint}; card {result.out / 'card.json'}")
+
+
+@app.command(name="local-exploration")
+def local_exploration(
+    config: Annotated[Path, typer.Option("--config", help="training config YAML (see policies/configs/local_exploration.yaml)", metavar="FILE")],
+    resume: Annotated[bool, typer.Option("--resume", help="continue from the latest checkpoint in the config's out folder")] = False,
+    timesteps: Annotated[int | None, typer.Option("--timesteps", help="train until this many timesteps (overrides total_timesteps)", min=1)] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
+) -> None:
+    """Pretrain the local exploration policy (PPO + direction head) on multi-object search with open doors."""
+    from himos_skills.learning.config import LocalTrainConfig, load_config
+    from himos_skills.learning.train_local import train_local_exploration
+
+    loaded = load_config(config, LocalTrainConfig)
+    if timesteps is not None:
+        loaded = loaded.model_copy(update={"total_timesteps": timesteps})
+    result = train_local_exploration(loaded, resume=resume, progress=not quiet)
     typer.echo(f"{result.num_timesteps} timesteps; checkpoint {result.checkpoint}; card {result.out / 'card.json'}")

@@ -12,6 +12,7 @@ from gymnasium.envs.registration import register, registry
 ENV_IDS = {
     "himos/InteractiveSearch-v0": "himos_skills.envs.interactive_search:InteractiveSearchEnv",
     "himos/HighLevel-v0": "himos_skills.envs.high_level:HighLevelEnv",
+    "himos/LocalSearch-v0": "himos_skills.envs.local_search:LocalSearchEnv",
 }
 
 for env_id, entry_point in ENV_IDS.items():

@@ -136,12 +136,74 @@ class TrainConfig(_Strict):
         return self.model_dump(mode="json")
 
 
-def load_config(path: Path | str) -> TrainConfig:
-    """Read and validate a training config; problems name the file, the line and the key."""
+class LocalEnvOptions(_Strict):
+    """Options of ``himos/LocalSearch-v0``, the local explorer's pretraining task (Sec. IV-B)."""
+
+    scenes: list[str] | None = Field(None, description="apartments; default: all of the split")
+    split: Literal["seen", "unseen"] = "seen"
+    robot: str = "tiago"
+    num_objects: int | None = Field(None, ge=1, description="targets drawn per episode (only those in the open stay)")
+    max_steps: int | None = Field(None, ge=1, description="steps per episode; default: the task's training limit")
+    collision_penalty: float = Field(-0.15, le=0, description="Sec. IV-B: -0.15 per collision")
+    explored_reward: float = Field(0.05, ge=0, description="ours: reward per square metre newly mapped")
+
+
+class LocalPolicyOptions(_Strict):
+    """The local explorer's network: auxiliary direction head weight, actor/critic layers."""
+
+    aux_weight: float = Field(0.1, ge=0, description="cross-entropy weight of the direction head (authors: 0.1)")
+    coarse_pool: int = Field(2, ge=1, description="ours: average-pool the 224x224 coarse map by this before its CNN")
+    net_arch: list[int] = Field(list(ACTOR_CRITIC_LAYERS), min_length=1)
+    log_std_init: float = Field(0.0, description="initial log standard deviation of the Gaussian")
+
+
+class LocalPPOOptions(PPOOptions):
+    """PPO for the local explorer: SB3's defaults, as the cited work trains it, unless set."""
+
+    n_minibatches: int = Field(32, ge=1)
+    n_epochs: int = Field(10, ge=1)
+    clip_range: float = Field(0.2, gt=0)
+    ent_coef: float = Field(0.005, gt=0, description="> 0: the direction loss is weighted through it")
+    learning_rate: float = Field(3e-4, gt=0)
+
+
+class LocalTrainConfig(_Strict):
+    """A ``himos train local-exploration`` run."""
+
+    env: LocalEnvOptions = LocalEnvOptions()
+    ppo: LocalPPOOptions = LocalPPOOptions()
+    policy: LocalPolicyOptions = LocalPolicyOptions()
+    total_timesteps: int = Field(..., ge=1, description="low-level steps to train for, over all envs")
+    n_envs: int = Field(1, ge=1, description="environments in worker processes (1: in this process)")
+    seed: int = 0
+    checkpoint_every: int = Field(..., ge=1, description="timesteps between checkpoints")
+    out: Path = Field(..., description="folder for checkpoints, card.json and logs (relative: to the working directory)")
+    device: str = "cpu"
+
+    @model_validator(mode="after")
+    def _minibatches_fit(self) -> LocalTrainConfig:
+        samples = self.ppo.n_steps * self.n_envs
+        if samples % self.ppo.n_minibatches or samples // self.ppo.n_minibatches < 2:
+            raise ValueError(f"ppo.n_steps * n_envs = {samples} samples do not split into ppo.n_minibatches = {self.ppo.n_minibatches} equal minibatches of 2 or more")
+        return self
+
+    @property
+    def batch_size(self) -> int:
+        return self.ppo.n_steps * self.n_envs // self.ppo.n_minibatches
+
+    def env_kwargs(self) -> dict[str, Any]:
+        return self.env.model_dump()
+
+    def identity(self) -> dict[str, Any]:
+        return self.model_dump(mode="json")
+
+
+def load_config(path: Path | str, schema: type[_Strict] = TrainConfig) -> Any:
+    """Read and validate a training config (the selector's by default); problems name the file, the line and the key."""
     document = load_yaml(path)
     if not isinstance(document.data, dict):
         raise InputFileError(document.source, [Problem("", "must be a mapping of training options (total_timesteps, out, ...)", document.line_of(""))])
-    return validate(document, TrainConfig)
+    return validate(document, schema)
 
 
 def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:

@@ -99,9 +99,17 @@ class SkillContext:
         task_config: TaskConfig = TaskConfig(),
         map_config: MapConfig = MapConfig(),
         frontier_strategy: FrontierStrategy = "nearest",
+        doors_open: bool = False,
     ) -> "SkillContext":
-        """Apply a layout to the world and take the first observation."""
+        """Apply a layout to the world and take the first observation.
+
+        ``doors_open`` opens every unlocked door first: the local explorer's pretraining task
+        (paper Sec. IV-B) has open doors.
+        """
         world.apply_layout(layout)
+        if doors_open:
+            for door in world.doors:
+                world.set_open(door)
         rng = np.random.default_rng(seed)
         task = SearchTask.start(world, layout.shortest_path, task_config, training=mode == "train")
         semantic_map = SemanticMap(world.apartment.bounds, world.camera.intrinsics(), map_config)

@@ -8,6 +8,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from himos_skills.errors import HimosError
+from himos_skills.paths import resolve_data_path
 from himos_skills.tree.registry import import_path
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract
@@ -16,6 +17,7 @@ from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerat
 
 EXPLORATION_PENALTY = -0.05  # per invocation, paper Sec. IV-C
 DEFAULT_POLICY = "himos_skills.skills.policies.reactive_explorer:ReactiveExplorer"
+LOCAL_STATE_SIZE = 6  # (v, w) executed, (v, w) commanded, collisions in the last ten steps, collision flag
 
 
 @runtime_checkable
@@ -26,16 +28,27 @@ class LocalPolicy(Protocol):
 
 
 def load_object(path: str) -> Any:
-    """Import ``module:Name`` (no eval) and instantiate it if it is a class."""
+    """A policy from ``module:Name`` (imported, no eval; a class is instantiated) or from a
+    trained checkpoint ``*.zip`` (relative paths: to the working directory, else to the
+    repository root, where ``policies/`` lives)."""
+    if path.endswith(".zip"):
+        from himos_skills.learning.local_policy import LearnedLocalPolicy  # torch only when a learned policy is used
+
+        return LearnedLocalPolicy.load(resolve_data_path(path))
     obj = import_path(path)
     return obj() if isinstance(obj, type) else obj
 
 
 def local_observation(ctx: SkillContext) -> dict[str, np.ndarray]:
-    """The local policy's observation: instance-unaware crops, robot state and goal."""
+    """The local policy's observation: instance-unaware crops, robot state and goal.
+
+    The state holds the differential part (v, w) of the base command on every robot, so one
+    policy drives both shipped robots (the paper runs its Fetch policy on the HSR this way).
+    """
     recent = sum(ctx.recent_collisions)
     collided = float(ctx.recent_collisions[-1]) if ctx.recent_collisions else 0.0
-    state = np.concatenate([ctx.last_command, ctx.last_action, [recent / 10.0, collided]]).astype(np.float32)
+    command, action = ctx.last_command, ctx.last_action
+    state = np.array([command[0], command[-1], action[0], action[-1], recent / 10.0, collided], dtype=np.float32)
     image = ctx.map_rgb(hidden_instances=True)
     return {
         "fine_map": ctx.fine_map(image=image),
@@ -77,15 +90,15 @@ class LocalExploration(Skill):
     contract = Contract(failures=(FailureReason.PRECONDITION, FailureReason.TIMEOUT))
 
     class Config(SkillConfig):
-        policy: str | Any = Field(DEFAULT_POLICY, description="module:Name of the policy, or a policy object")
+        policy: str | Any = Field(DEFAULT_POLICY, description="module:Name of the policy, a trained policy .zip, or a policy object")
         steps_train: int = Field(4, ge=1, description="steps per invocation in training")
         steps_eval: int = Field(20, ge=1, description="steps per invocation in evaluation")
 
         @field_validator("policy")
         @classmethod
         def _policy(cls, value: Any) -> Any:
-            if isinstance(value, str) and ":" not in value:
-                raise ValueError(f"policy must be 'module:Name' or an object with predict(); got '{value}'")
+            if isinstance(value, str) and ":" not in value and not value.endswith(".zip"):
+                raise ValueError(f"policy must be 'module:Name', a trained policy .zip or an object with predict(); got '{value}'")
             return value
 
     def __init__(self, **config: Any) -> None:

@@ -1,0 +1,69 @@
+"""Train the local exploration policy: PPO with the direction head on ``himos/LocalSearch-v0``.
+
+The run's files and its resume rules are :mod:`~himos_skills.learning.training_run`'s; the
+network is :mod:`~himos_skills.learning.local_policy`'s. Once trained, the policy is frozen
+and the local exploration skill runs it (``policy: policies/local_exploration/policy.zip``).
+"""
+
+from __future__ import annotations
+
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from himos_skills.learning import training_run
+from himos_skills.learning.config import LocalTrainConfig
+from himos_skills.learning.local_policy import DirectionAwarePolicy, DirectionAwarePPO, LocalExplorerExtractor
+from himos_skills.learning.training_run import START_METHOD, Recipe, TrainResult
+
+CHECKPOINT_PREFIX = "local_exploration_"
+
+
+def checkpoint_name(timesteps: int) -> str:
+    return training_run.checkpoint_name(CHECKPOINT_PREFIX, timesteps)
+
+
+def make_env(config: LocalTrainConfig, seed: int) -> VecEnv:
+    """``n_envs`` LocalSearchEnvs with Monitor, in spawned worker processes unless n_envs is 1."""
+    from himos_skills.envs.local_search import LocalSearchEnv
+
+    if config.n_envs == 1:
+        return make_vec_env(LocalSearchEnv, n_envs=1, seed=seed, env_kwargs=config.env_kwargs(), vec_env_cls=DummyVecEnv)
+    return make_vec_env(
+        LocalSearchEnv, n_envs=config.n_envs, seed=seed, env_kwargs=config.env_kwargs(), vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": START_METHOD}
+    )
+
+
+def _new_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
+    ppo, policy = config.ppo, config.policy
+    return DirectionAwarePPO(
+        DirectionAwarePolicy,
+        env,
+        learning_rate=ppo.learning_rate,
+        n_steps=ppo.n_steps,
+        batch_size=config.batch_size,
+        n_epochs=ppo.n_epochs,
+        gamma=ppo.gamma,
+        gae_lambda=ppo.gae_lambda,
+        clip_range=ppo.clip_range,
+        ent_coef=ppo.ent_coef,
+        vf_coef=ppo.vf_coef,
+        max_grad_norm=ppo.max_grad_norm,
+        policy_kwargs={
+            "features_extractor_class": LocalExplorerExtractor,
+            "features_extractor_kwargs": {"coarse_pool": policy.coarse_pool},
+            "net_arch": {"pi": list(policy.net_arch), "vf": list(policy.net_arch)},
+            "aux_weight": policy.aux_weight,
+            "log_std_init": policy.log_std_init,
+        },
+        seed=config.seed,
+        device=config.device,
+        verbose=0,
+    )
+
+
+LOCAL_EXPLORATION = Recipe("himos local exploration policy (PPO, Gaussian, direction head)", CHECKPOINT_PREFIX, DirectionAwarePPO, make_env, _new_model)
+
+
+def train_local_exploration(config: LocalTrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:
+    """Train (or, with ``resume``, continue training) the local explorer until ``config.total_timesteps``."""
+    return training_run.run_training(config, LOCAL_EXPLORATION, resume=resume, progress=progress)

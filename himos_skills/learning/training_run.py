@@ -1,0 +1,278 @@
+"""A training run that survives being killed: checkpoints, card, resume (selector and local explorer).
+
+Layout of ``config.out``::
+
+    card.json                    config, seed, git revision, versions, one entry per run segment
+    latest                       the name of the newest checkpoint (a one-line pointer)
+    <prefix><T>_steps.zip        SB3 checkpoints after T timesteps (policy, Adam state, counters)
+    logs/from_<T>/               SB3 logger output of the segment that started at T (CSV, TensorBoard)
+
+Every file is written to a temporary name and moved into place with ``os.replace``, so a run
+killed at any moment leaves the previous checkpoint, pointer and card intact. Checkpoints are
+taken at rollout boundaries (after PPO's update, before the next rollout), where the saved
+parameters and timestep counter agree; a rollout in progress when a run dies is lost, not half
+counted. A resumed run reseeds with ``seed + timesteps`` so it does not replay the episodes of
+the first segment; it is therefore not bit-identical to an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import logging
+import os
+import subprocess
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+from typing import Protocol
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import VecEnv
+from tqdm import tqdm
+
+from himos_skills.errors import HimosError
+from himos_skills.learning.config import RESUMABLE_KEYS, config_differences
+from himos_skills.paths import DATA_ROOT
+
+log = logging.getLogger(__name__)
+
+CARD = "card.json"
+LATEST = "latest"
+LOGS = "logs"
+CHECKPOINT_SUFFIX = "_steps.zip"
+START_METHOD = "spawn"  # forked workers would inherit this process's PyBullet and torch state
+
+
+class RunConfig(Protocol):
+    """What every training config has (``TrainConfig``, ``LocalTrainConfig``)."""
+
+    total_timesteps: int
+    checkpoint_every: int
+    seed: int
+    out: Path
+    device: str
+
+    def identity(self) -> dict[str, Any]: ...
+
+    def model_copy(self, *, update: dict[str, Any] | None = None, deep: bool = False) -> Any: ...
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """What differs between the selector's and the local explorer's training."""
+
+    model: str  # the card's description of what is trained
+    prefix: str  # of checkpoint file names
+    algorithm: type[BaseAlgorithm]  # loads checkpoints
+    make_env: Callable[[Any, int], VecEnv]
+    new_model: Callable[[Any, VecEnv], BaseAlgorithm]
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """Where a run ended: the checkpoint written last and its timestep count."""
+
+    out: Path
+    checkpoint: Path
+    num_timesteps: int
+
+
+def checkpoint_name(prefix: str, timesteps: int) -> str:
+    return f"{prefix}{timesteps}{CHECKPOINT_SUFFIX}"
+
+
+def _atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
+    """Write through ``write`` to a temporary file beside ``path``, fsync it, then rename it over ``path``."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as handle:
+        write(handle)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    _atomic_write(path, lambda handle: handle.write(text.encode()))
+
+
+def latest_checkpoint(out: Path) -> Path | None:
+    """The checkpoint the ``latest`` pointer names, or None if there is none yet."""
+    pointer = out / LATEST
+    if not pointer.is_file():
+        return None
+    path = out / pointer.read_text().strip()
+    if not path.is_file():
+        raise HimosError(f"{pointer} names {path.name}, which does not exist")
+    return path
+
+
+def git_revision(root: Path = DATA_ROOT) -> dict[str, Any] | None:
+    """HEAD and whether the tree has uncommitted changes (None outside a git checkout)."""
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True, timeout=10).stdout.strip()
+        status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True, check=True, timeout=10).stdout
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return {"commit": head, "dirty": bool(status.strip())}
+
+
+def _versions() -> dict[str, str]:
+    import sb3_contrib
+    import stable_baselines3
+    import torch
+
+    return {"stable_baselines3": stable_baselines3.__version__, "sb3_contrib": sb3_contrib.__version__, "torch": torch.__version__}
+
+
+def _log_formats() -> list[str]:
+    if importlib.util.find_spec("tensorboard") is None:
+        log.warning("tensorboard is not installed: training logs go to CSV only (pip install tensorboard for TensorBoard)")
+        return ["csv"]
+    return ["csv", "tensorboard"]
+
+
+class _Checkpoints(BaseCallback):
+    """Saves a checkpoint every ``every`` timesteps, at rollout boundaries, then moves ``latest``."""
+
+    def __init__(self, out: Path, prefix: str, every: int, on_save: Callable[[Path, int], None]) -> None:
+        super().__init__()
+        self.out, self.prefix, self.every, self.on_save = out, prefix, every, on_save
+        self.last_saved: int | None = None
+
+    def save(self) -> Path:
+        model, steps = self.model, self.model.num_timesteps
+        path = self.out / checkpoint_name(self.prefix, steps)
+        _atomic_write(path, lambda handle: model.save(handle))  # type: ignore[arg-type]
+        _atomic_text(self.out / LATEST, path.name + "\n")
+        self.last_saved = steps
+        self.on_save(path, steps)
+        return path
+
+    def _on_training_start(self) -> None:
+        self.last_saved = self.model.num_timesteps
+
+    def _on_rollout_start(self) -> None:
+        # after the previous rollout's update: parameters and counter describe the same state
+        assert self.last_saved is not None
+        if self.model.num_timesteps - self.last_saved >= self.every:
+            self.save()
+
+    def _on_step(self) -> bool:
+        return True
+
+
+class _Progress(BaseCallback):
+    """A tqdm bar over timesteps (SB3's own bar needs rich; this one counts resumed steps too)."""
+
+    def __init__(self, start: int, total: int, enabled: bool, desc: str) -> None:
+        super().__init__()
+        self.bar = tqdm(total=total, initial=start, unit="step", desc=desc, disable=not enabled, dynamic_ncols=True)
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.model.num_timesteps - self.bar.n)
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.close()
+
+
+def _read_card(out: Path) -> dict[str, Any]:
+    path = out / CARD
+    if not path.is_file():
+        raise HimosError(f"{out} has checkpoints but no {CARD}; cannot tell which config made them")
+    return json.loads(path.read_text())
+
+
+def _check_same_config(card: dict[str, Any], config: RunConfig, out: Path) -> None:
+    differences = config_differences(card.get("config", {}), config.identity())
+    if differences:
+        stored = card.get("config", {})
+        details = []
+        for key in differences:
+            old: Any = stored
+            new: Any = config.identity()
+            for part in key.split("."):
+                old = old.get(part, "<absent>") if isinstance(old, dict) else "<absent>"
+                new = new.get(part, "<absent>") if isinstance(new, dict) else "<absent>"
+            details.append(f"'{key}' ({old!r} in the checkpoint's card, {new!r} now)")
+        raise HimosError(f"cannot resume {out}: the config differs in {', '.join(details)}; only {', '.join(sorted(RESUMABLE_KEYS))} may change")
+
+
+def run_training(config: RunConfig, recipe: Recipe, resume: bool = False, progress: bool = True) -> TrainResult:
+    """Train (or, with ``resume``, continue training) until ``config.total_timesteps``.
+
+    A fresh run refuses an ``out`` that already holds checkpoints (pass ``resume``); a resumed
+    run refuses a config that differs from the card's in anything but the stopping point and
+    checkpoint interval, naming the key.
+    """
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    previous = latest_checkpoint(out)
+    if resume:
+        if previous is None:
+            raise HimosError(f"nothing to resume in {out}: no '{LATEST}' checkpoint pointer (start without --resume)")
+        card = _read_card(out)
+        _check_same_config(card, config, out)
+    else:
+        if previous is not None:
+            raise HimosError(f"{out} already holds checkpoints (latest {previous.name}); pass --resume to continue or choose another out")
+        card = {
+            "model": recipe.model,
+            "seed": config.seed,
+            "config": config.identity(),
+            "git": git_revision(),
+            "versions": _versions(),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "segments": [],
+        }
+
+    def write_card() -> None:
+        _atomic_text(out / CARD, json.dumps(card, indent=2) + "\n")
+
+    start = 0
+    env = None
+    try:
+        if previous is not None:
+            start = int(previous.name[len(recipe.prefix) : -len(CHECKPOINT_SUFFIX)])
+            if start >= config.total_timesteps:
+                log.info("%s is already at %d timesteps (target %d); nothing to do", previous, start, config.total_timesteps)
+                return TrainResult(out, previous, start)
+            seed = config.seed + start  # new episodes, not a replay of the first segment's
+            env = recipe.make_env(config, seed)
+            model = recipe.algorithm.load(previous, env=env, device=config.device)
+            model.set_random_seed(seed)
+            # the checkpoint pickles the last observation of the old envs; these are new ones,
+            # so learn() must reset them instead of stepping from that stale observation
+            model._last_obs = None  # type: ignore[assignment]
+            start = model.num_timesteps
+        else:
+            env = recipe.make_env(config, config.seed)
+            model = recipe.new_model(config, env)
+        segment: dict[str, Any] = {"from": start, "to": start, "seed": config.seed + start, "git": git_revision(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        card["segments"].append(segment)
+        card["config"]["total_timesteps"] = config.total_timesteps  # the card keeps the latest target
+        card["config"]["checkpoint_every"] = config.checkpoint_every
+        write_card()
+
+        model.set_logger(configure(str(out / LOGS / f"from_{start}"), _log_formats()))
+
+        def saved(path: Path, steps: int) -> None:
+            segment["to"], card["latest"] = steps, path.name
+            write_card()
+
+        checkpoints = _Checkpoints(out, recipe.prefix, config.checkpoint_every, saved)
+        bar = _Progress(start, config.total_timesteps, progress, f"train {recipe.prefix.rstrip('_')}")
+        model.learn(total_timesteps=config.total_timesteps - start, callback=CallbackList([checkpoints, bar]), reset_num_timesteps=False)
+        final = checkpoints.save() if checkpoints.last_saved != model.num_timesteps else out / checkpoint_name(recipe.prefix, model.num_timesteps)
+        segment["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        write_card()
+        return TrainResult(out, final, model.num_timesteps)
+    finally:
+        if env is not None:
+            env.close()
