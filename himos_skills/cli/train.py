@@ -48,3 +48,36 @@ def local_exploration(
         loaded = loaded.model_copy(update={"total_timesteps": timesteps})
     result = train_local_exploration(loaded, resume=resume, progress=not quiet)
     typer.echo(f"{result.num_timesteps} timesteps; checkpoint {result.checkpoint}; card {result.out / 'card.json'}")
+
+
+@app.command(name="ship")
+def ship(
+    run: Annotated[Path, typer.Argument(help="a training run's folder (its config's out)", metavar="RUN")],
+    to: Annotated[Path, typer.Option("--to", help="where the policy ships, e.g. policies/himos_selector", metavar="DIR")],
+    checkpoint: Annotated[Path | None, typer.Option("--checkpoint", help="a checkpoint of the run (default: its latest)", metavar="FILE")] = None,
+) -> None:
+    """Copy a run's checkpoint as a small policy.zip (no optimizer state) with its card and logged curve."""
+    from himos_skills.learning.shipping import ship as ship_policy
+
+    path = ship_policy(run, to, checkpoint)
+    typer.echo(f"shipped {path} ({path.stat().st_size / 1e6:.1f} MB) with {to / 'card.json'}")
+
+
+@app.command(name="curve")
+def curve(
+    run: Annotated[Path, typer.Argument(help="a training run's folder or a shipped policy folder (with progress.csv)", metavar="RUN")],
+    out: Annotated[Path, typer.Option("--out", help="PNG to write", metavar="PNG")],
+    title: Annotated[str, typer.Option("--title", help="figure title")] = "",
+) -> None:
+    """Plot a run's training curves (episode return, length, direction accuracy)."""
+    import csv
+
+    from himos_skills.learning.shipping import PROGRESS_FILE, plot_curves, progress_rows
+
+    shipped = run / PROGRESS_FILE
+    if shipped.is_file():
+        with open(shipped, newline="") as handle:
+            rows = list(csv.DictReader(handle))
+    else:
+        rows = progress_rows(run)
+    typer.echo(f"wrote {plot_curves(rows, out, title or run.name)}")

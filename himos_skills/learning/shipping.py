@@ -1,0 +1,130 @@
+"""Ship a trained policy: a small checkpoint, its card and its curve, from a training run's folder.
+
+A training checkpoint carries Adam's moment estimates, twice the size of the network itself,
+which only a resumed run needs. The shipped ``policy.zip`` is the same SB3 checkpoint with a
+fresh optimizer (so it loads with the same ``load`` as any checkpoint and is a third of the
+size); training resumes from the run folder, never from the shipped file. The card is the
+run's ``card.json`` plus what was shipped: the checkpoint, its timesteps and the training
+time, summed over the run's segments from their logs.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+from himos_skills.errors import HimosError
+from himos_skills.learning.training_run import CARD, LATEST, _atomic_text, _atomic_write, git_revision
+
+POLICY_FILE = "policy.zip"
+PROGRESS_FILE = "progress.csv"
+
+
+def _algorithm(card: dict[str, Any]) -> Any:
+    model = str(card.get("model", ""))
+    if "selector" in model:
+        from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+
+        return AdaptiveMaskablePPO
+    if "local exploration" in model:
+        from himos_skills.learning.local_policy import DirectionAwarePPO
+
+        return DirectionAwarePPO
+    raise HimosError(f"{CARD} describes '{model}', which is neither the selector nor the local exploration policy")
+
+
+def progress_rows(run: Path) -> list[dict[str, str]]:
+    """Every logged row of a run, in timestep order, over all its segments (``logs/from_<T>``)."""
+    rows: list[dict[str, str]] = []
+    for log in sorted((run / "logs").glob("from_*/progress.csv"), key=lambda p: int(p.parent.name.split("_")[1])):
+        with open(log, newline="") as handle:
+            rows += list(csv.DictReader(handle))
+    return sorted(rows, key=lambda r: int(float(r["time/total_timesteps"])))
+
+
+def training_seconds(run: Path, until: int) -> float:
+    """Wall-clock training time up to ``until`` timesteps: each segment's last logged elapsed time."""
+    total = 0.0
+    for log in (run / "logs").glob("from_*/progress.csv"):
+        with open(log, newline="") as handle:
+            rows = [r for r in csv.DictReader(handle) if int(float(r["time/total_timesteps"])) <= until]
+        if rows:
+            total += float(rows[-1]["time/time_elapsed"])
+    return total
+
+
+def ship(run: Path, dest: Path, checkpoint: Path | None = None) -> Path:
+    """Write ``dest/policy.zip``, ``dest/card.json`` and ``dest/progress.csv`` from a run folder."""
+    card_path = run / CARD
+    if not card_path.is_file():
+        raise HimosError(f"{run} is not a training run: it has no {CARD}")
+    card = json.loads(card_path.read_text())
+    if checkpoint is None:
+        pointer = run / LATEST
+        if not pointer.is_file():
+            raise HimosError(f"{run} has no '{LATEST}' checkpoint pointer yet: nothing to ship")
+        checkpoint = run / pointer.read_text().strip()
+    if not checkpoint.is_file():
+        raise HimosError(f"checkpoint {checkpoint} does not exist")
+    algorithm = _algorithm(card)
+    model = algorithm.load(checkpoint, device="cpu")
+    policy = model.policy
+    policy.optimizer = policy.optimizer_class(policy.parameters(), lr=model.lr_schedule(1.0), **policy.optimizer_kwargs)
+    dest.mkdir(parents=True, exist_ok=True)
+    _atomic_write(dest / POLICY_FILE, lambda handle: model.save(handle))  # type: ignore[arg-type]
+    steps = int(model.num_timesteps)
+    card["shipped"] = {
+        "from_checkpoint": checkpoint.name,
+        "timesteps": steps,
+        "training_seconds": round(training_seconds(run, steps), 1),
+        "shipped": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "git": git_revision(),
+        "note": "optimizer state dropped; resume training from the run folder, not from this file",
+    }
+    _atomic_text(dest / CARD, json.dumps(card, indent=2) + "\n")
+    rows = [r for r in progress_rows(run) if int(float(r["time/total_timesteps"])) <= steps]
+    if rows:
+        fields = sorted({k for r in rows for k in r})
+        tmp = dest / f".{PROGRESS_FILE}.tmp"
+        with open(tmp, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=fields)
+            writer.writeheader()
+            writer.writerows(rows)
+        shutil.move(tmp, dest / PROGRESS_FILE)
+    return dest / POLICY_FILE
+
+
+CURVES = {
+    "rollout/ep_rew_mean": "episode return",
+    "rollout/ep_len_mean": "episode length (steps)",
+    "train/direction_accuracy": "direction head accuracy",
+}
+
+
+def plot_curves(rows: list[dict[str, str]], out: Path, title: str) -> Path:
+    """Training curves (return, episode length, direction accuracy where logged) over timesteps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [k for k in CURVES if any(r.get(k) for r in rows)]
+    if not keys:
+        raise HimosError("no logged rollout statistics to plot (was any episode finished?)")
+    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 3.2), squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        points = [(int(float(r["time/total_timesteps"])), float(r[key])) for r in rows if r.get(key)]
+        ax.plot([p[0] for p in points], [p[1] for p in points])
+        ax.set_xlabel("timesteps")
+        ax.set_title(CURVES[key], fontsize=10)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
