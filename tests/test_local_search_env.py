@@ -66,12 +66,12 @@ def test_rewards_collision_penalty_and_newly_mapped_area(env) -> None:
     env.reset(seed=6)
     _, reward, _, _, info = env.step(np.array([0.0, 1.0], dtype=np.float32))  # turning in place reveals floor
     assert not info["collided"] and info["explored_m2"] > 0
-    assert reward == pytest.approx(env.explored_reward * info["explored_m2"] + 10.0 * info["found"])
+    assert reward == pytest.approx(env.explored_reward * info["explored_m2"] + 10.0 * info["newly_found"])
     collisions = []
     for _ in range(40):  # drive straight until a wall stops the robot
         _, reward, terminated, truncated, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
         if info["collided"]:
-            collisions.append(reward - env.explored_reward * info["explored_m2"] - 10.0 * info["found"])
+            collisions.append(reward - env.explored_reward * info["explored_m2"] - 10.0 * info["newly_found"])
         if terminated or truncated:
             break
     if collisions:

@@ -98,3 +98,28 @@ def eval_table_command(
         out.write_text(table + "\n")
     if plot is not None:
         plot_summaries(summaries, plot)
+
+
+@app.command(name="eval-local")
+def eval_local_command(
+    policies: Annotated[list[str], typer.Argument(help="local exploration policies: module:Name or checkpoint .zip", metavar="POLICY...")],
+    split: Annotated[str, typer.Option(help="seen or unseen")] = "unseen",
+    episodes: Annotated[int, typer.Option(help="seeded episodes, cycling through the split's apartments", min=1)] = 14,
+    steps: Annotated[int, typer.Option(help="steps per episode", min=1)] = 300,
+    seed: Annotated[int, typer.Option(help="episode seed")] = 0,
+    json_out: Annotated[Path | None, typer.Option("--json", help="also write the scores as JSON here")] = None,
+) -> None:
+    """Score local exploration policies alone on their pretraining task (open doors, no containers)."""
+    import json
+
+    from himos_skills.evaluation.local_search import score_local_policy
+
+    if split not in SPLIT_ORDER:
+        raise HimosError(f"--split: one of {', '.join(SPLIT_ORDER)} (got '{split}')")
+    scores = [score_local_policy(p, split=split, episodes=episodes, max_steps=steps, seed=seed) for p in policies]
+    typer.echo(f"| policy | episodes | targets found | all found | collisions / 100 steps | m² mapped / 100 steps |\n| --- | --- | --- | --- | --- | --- |")
+    for s in scores:
+        typer.echo(f"| `{s.policy}` | {s.episodes} x {s.steps_per_episode} steps ({s.split}) | {100 * s.targets_found:.1f} % | {100 * s.success:.1f} % | {s.collisions_per_100_steps:.1f} | {s.mapped_m2_per_100_steps:.1f} |")
+    if json_out is not None:
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        json_out.write_text(json.dumps([s.as_dict() for s in scores], indent=2) + "\n")

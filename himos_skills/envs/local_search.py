@@ -156,7 +156,7 @@ class LocalSearchEnv(gym.Env):
         reward = self.task_config.reward_found * found + (self.collision_penalty if result.collided else 0.0) + self.explored_reward * explored_m2
         terminated = ctx.task.success
         truncated = not terminated and ctx.steps_left == 0
-        info: dict[str, Any] = {"found": found, "collided": bool(result.collided), "explored_m2": explored_m2}
+        info: dict[str, Any] = {"newly_found": found, "collided": bool(result.collided), "explored_m2": explored_m2}
         if terminated or truncated:
             info.update(ctx.task.summary())
         return self._observation(), float(reward), terminated, truncated, info
