@@ -133,3 +133,14 @@ def test_two_envs_train_in_spawned_worker_processes(tmp_path: Path) -> None:
     text = TINY.replace("n_envs: 1", "n_envs: 2").replace("n_steps: 8", "n_steps: 2").replace("total_timesteps: 16", "total_timesteps: 4")
     result = train_selector(load_config(_write(tmp_path, text)), resume=False, progress=False)
     assert result.num_timesteps == 4 and result.checkpoint.is_file()
+
+
+@pytest.mark.parametrize("ablation,key,value", [("no_masking", "ablation.masking", False), ("no_frontier", "ablation.no_frontier", True), ("no_local", "ablation.no_local", True)])
+def test_each_shipped_ablation_config_changes_one_key_of_the_shipped_config(ablation: str, key: str, value: bool) -> None:
+    from himos_skills.learning.config import config_differences
+
+    configs = POLICIES_DIR / "configs"
+    main = load_config(configs / "himos_selector.yaml").identity()
+    variant = load_config(configs / f"himos_selector_{ablation}.yaml").identity()
+    assert config_differences(main, variant) == sorted([key, "out"])
+    assert variant["ablation"][key.split(".")[1]] is value
