@@ -83,3 +83,26 @@ def test_a_target_in_a_container_is_found_only_after_opening_it(two_rooms_world,
     assert ctx.task.targets[0].found and outcome.found == ["mug"]
     assert ctx.instance(box).searched
     assert not OpenInstance().is_valid(ctx, slot=box)  # open now: the mask drops it
+
+
+def test_a_robot_in_the_doors_arc_blocks_the_swing_even_if_clear_of_the_open_leaf(two_rooms_world) -> None:
+    """Standing clear of the fully open leaf is not enough: the leaf sweeps through the arc on its way."""
+    from himos_skills.sim.robot import BasePose
+    from himos_skills.skills.builtin.open_instance import _swing_hits_robot
+
+    world = two_rooms_world
+    make_context(world, start=(2.6, 2.0, 0.0))
+    door = world.doors[0]
+    open_only, in_arc = [], []
+    for x in np.arange(3.0, 5.01, 0.1):
+        for y in np.arange(0.8, 3.21, 0.1):
+            world.robot.set_pose(BasePose(float(x), float(y), 0.0))
+            if world.robot_in_collision():
+                continue
+            door.set_joint_position(door.magic_open_position)
+            clear_when_open = not world.client.getClosestPoints(world.robot.body, door.body, 0.01)
+            door.set_joint_position(0.0)
+            if clear_when_open:
+                (in_arc if _swing_hits_robot(world, door) else open_only).append((x, y))
+    assert in_arc, "some pose must stand in the arc but clear of the open leaf"
+    assert door.joint_position == 0.0  # the check leaves the door where it was

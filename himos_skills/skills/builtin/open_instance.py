@@ -34,6 +34,7 @@ PHYSICAL_FAILURES = {
 CLEARANCE = 0.01  # m: the opening stops before the moving part would touch the robot
 SWING_BACKOFF = 0.1  # m the base backs away per step when the part would hit it
 SWING_BACKOFF_STEPS = 5
+SWEEP_SAMPLES = 8  # positions checked along an opening's sweep
 ALTERNATIVE_RADII = (1.0, 1.25)  # m from the object's centre where a cornered robot may stand instead
 ALTERNATIVE_ANGLES = tuple(math.radians(a) for a in (30, -30, 55, -55, 80, -80))
 
@@ -48,10 +49,19 @@ def _touches_something(world: World, body: Articulated) -> bool:
 
 
 def _swing_hits_robot(world: World, body: Articulated) -> bool:
-    """Whether the moving part, fully opened, would touch the robot where it stands."""
+    """Whether the moving part, on its way from where it is to fully open, would touch the robot.
+
+    The whole sweep is checked, not only the open position: a robot standing clear of the
+    open leaf can still stand in its arc, and the opening would then stop half-way (a door
+    left at 0.8 rad counts as closed and blocks the doorway).
+    """
     before = body.joint_position
-    body.set_joint_position(body.magic_open_position)
-    hit = bool(world.client.getClosestPoints(world.robot.body, body.body, CLEARANCE))
+    hit = False
+    for position in np.linspace(before, body.magic_open_position, SWEEP_SAMPLES + 1)[1:]:
+        body.set_joint_position(float(position))
+        if world.client.getClosestPoints(world.robot.body, body.body, CLEARANCE):
+            hit = True
+            break
     body.set_joint_position(before)
     return hit
 
