@@ -7,6 +7,10 @@ sum of the rewards collected while the chosen skill ran, and ``info["duration"]`
 skill's duration in low-level steps, for adaptive discounting. The valid-action mask comes
 from the skills' preconditions, through ``action_masks()`` as sb3-contrib's MaskablePPO
 expects. Without masking (an ablation) an invalid choice costs -2.5 and one idle step.
+
+The observation is built by :class:`~himos_skills.envs.high_level_observation.HighLevelObservation`,
+which the ``learned`` selector backend uses too, so a trained policy sees in a tree exactly
+what it saw here.
 """
 
 from __future__ import annotations
@@ -16,8 +20,8 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from skimage.transform import resize
 
+from himos_skills.envs.high_level_observation import HISTORY, NUM_CATEGORIES, ROBOT_STATE_SIZE, HighLevelObservation  # noqa: F401 - the constants stay importable from here
 from himos_skills.mapping.config import MapConfig
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
 from himos_skills.sim.apartment import resolve_scenes
@@ -29,10 +33,7 @@ from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import RewardComponent
 from himos_skills.task.config import TaskConfig
 
-HISTORY = 16  # Sec. IV-C: normalised history of the last 16 high-level actions
-ROBOT_STATE_SIZE = 22  # velocities (2), last action (2), collisions (1), flag (1), history (16)
 INVALID_ACTION_PENALTY = -2.5  # Sec. V-B, "w/o IAM"
-NUM_CATEGORIES = 6
 
 
 def default_actions(
@@ -81,45 +82,18 @@ class HighLevelEnv(gym.Env):
         self.render_mode = render_mode
         self.worlds = WorldCache()
         self.ctx: SkillContext | None = None
-        self._history: list[int] = []
+        self._observer = HighLevelObservation(map_size)  # shared with the learned selector backend
         self._mask = np.zeros(NUM_ACTIONS, dtype=bool)
         self.action_space = spaces.Discrete(NUM_ACTIONS)
-        self.observation_space = spaces.Dict(
-            {
-                "coarse_map": spaces.Box(0, 255, shape=(map_size, map_size, 3), dtype=np.uint8),
-                "goal": spaces.Box(0.0, 1.0, shape=(NUM_CATEGORIES,), dtype=np.float32),
-                "valid": spaces.Box(0.0, 1.0, shape=(NUM_ACTIONS,), dtype=np.float32),
-                "robot_state": spaces.Box(-1.0, 1.0, shape=(ROBOT_STATE_SIZE,), dtype=np.float32),
-            }
-        )
+        self.observation_space = self._observer.space
 
     # ------------------------------------------------------------------ observation
-    def _robot_state(self) -> np.ndarray:
-        ctx = self.ctx
-        assert ctx is not None
-        command, action = ctx.last_command, ctx.last_action
-        history = np.full(HISTORY, -1.0, dtype=np.float32)  # -1: no decision yet
-        recent = self._history[-HISTORY:]
-        if recent:
-            history[-len(recent) :] = np.array(recent, dtype=np.float32) / (NUM_ACTIONS - 1)
-        collisions = ctx.recent_collisions
-        state = [command[0], command[-1], action[0], action[-1], sum(collisions) / 10.0, float(collisions[-1]) if collisions else 0.0]
-        return np.clip(np.concatenate([np.array(state, dtype=np.float32), history]), -1.0, 1.0)
-
     def _observation(self) -> dict[str, np.ndarray]:
         ctx = self.ctx
         assert ctx is not None
         ctx.update_frontier()  # drawn on the map before the decision
         self._mask = self.actions.mask(ctx)
-        coarse = ctx.coarse_map()
-        if self.map_size != coarse.shape[0]:
-            coarse = (resize(coarse, (self.map_size, self.map_size), order=0, preserve_range=True, anti_aliasing=False)).astype(np.uint8)
-        return {
-            "coarse_map": coarse,
-            "goal": ctx.task.goal_vector(ctx.world.catalog.categories),
-            "valid": self._mask.astype(np.float32),
-            "robot_state": self._robot_state(),
-        }
+        return self._observer.build(ctx, self._mask)
 
     def action_masks(self) -> np.ndarray:
         """The valid actions now (sb3-contrib MaskablePPO); all True in the no-masking ablation."""
@@ -137,7 +111,7 @@ class HighLevelEnv(gym.Env):
         )
         self.ctx = SkillContext.start(world, layout, mode=self.mode, seed=episode_seed, task_config=self.task_config)
         self.actions.prepare(self.ctx)
-        self._history = []
+        self._observer.reset()
         obs = self._observation()
         return obs, {"scene": scene, "episode_seed": episode_seed, "categories": layout.categories}
 
@@ -146,7 +120,7 @@ class HighLevelEnv(gym.Env):
         if ctx is None:
             raise RuntimeError("call reset() before step()")
         action = int(action)
-        self._history.append(action)
+        self._observer.record(action)
         info: dict[str, Any] = {"action": action}
         if not self._mask[action]:
             ctx.wait()  # nothing runs; time passes so an episode always ends

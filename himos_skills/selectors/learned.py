@@ -1,0 +1,184 @@
+"""The learned HIMOS selector (paper Sec. IV-C): a trained MaskablePPO policy as a tree backend.
+
+The policy ``himos train selector`` writes (an :class:`~himos_skills.learning.adaptive_discount.AdaptiveMaskablePPO`
+checkpoint) chooses among the valid actions of a selector node. It sees exactly what it saw
+in ``himos/HighLevel-v0``: the observation is built by the same
+:class:`~himos_skills.envs.high_level_observation.HighLevelObservation`, at the map size the
+checkpoint was trained with, with the backend's own history of the actions it chose.
+
+The checkpoint is loaded and checked when the backend is built, i.e. when the tree is loaded
+(``himos tree check`` reports a missing or foreign file with the tree's file, line and key),
+and kept once per file and device in this process, so every tree and episode of one process
+shares one copy. Torch and SB3 are imported only then: naming another backend never pays for
+them.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field
+
+from himos_skills.envs.high_level_observation import HighLevelObservation, map_size_of
+from himos_skills.errors import HimosError
+from himos_skills.paths import DATA_ROOT
+from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet, describe
+from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
+from himos_skills.skills.context import SkillContext
+
+SHIPPED_POLICY = "policies/himos_selector/policy.zip"  # where the trained selector ships (trees/himos.yaml)
+POLICY_FILE = "policy.zip"  # the checkpoint a policy folder holds, when it has no 'latest' pointer
+LATEST = "latest"  # himos train selector's pointer to its newest checkpoint (learning/train_selector.py)
+CHECKPOINT_ENTRIES = ("data", "policy.pth")  # what every SB3 checkpoint zip holds
+EXPECTED = (
+    "an SB3 checkpoint .zip of the HIMOS selector (what 'himos train selector' writes), "
+    f"or a folder holding one with a '{LATEST}' pointer or a {POLICY_FILE}"
+)
+
+_MODELS: dict[tuple[str, int, int, str], Any] = {}  # (file, mtime_ns, size, device) -> loaded model
+
+
+def resolve_policy_path(policy: str) -> Path:
+    """The checkpoint file ``policy`` names.
+
+    A relative path is looked up under the data root (where ``policies/`` ships) first, then
+    under the working directory (a training run's ``out/train/...``). A folder stands for the
+    checkpoint its ``latest`` pointer names (a training run's folder), else its ``policy.zip``.
+    """
+    given = Path(policy).expanduser()
+    candidates = [given] if given.is_absolute() else list(dict.fromkeys([DATA_ROOT / given, Path.cwd() / given]))
+    found = next((c for c in candidates if c.exists()), None)
+    if found is None:
+        tried = ", ".join(str(c) for c in candidates)
+        raise HimosError(f"learned selector: policy '{policy}' not found (looked for {tried}); expected {EXPECTED}")
+    if found.is_dir():
+        pointer = found / LATEST
+        if pointer.is_file():
+            target = found / pointer.read_text().strip()
+            if not target.is_file():
+                raise HimosError(f"learned selector: {pointer} names {target.name}, which does not exist; expected it to name a checkpoint in {found}")
+            found = target
+        elif (found / POLICY_FILE).is_file():
+            found = found / POLICY_FILE
+        else:
+            raise HimosError(f"learned selector: folder {found} holds neither a '{LATEST}' pointer nor a {POLICY_FILE}; expected {EXPECTED}")
+    return found.resolve()
+
+
+def _check_checkpoint_file(path: Path) -> None:
+    """Refuse, before unpickling anything, a file that is not an SB3 checkpoint at all."""
+    if not zipfile.is_zipfile(path):
+        raise HimosError(f"learned selector: {path} is not a zip file; expected {EXPECTED}")
+    with zipfile.ZipFile(path) as archive:
+        missing = [entry for entry in CHECKPOINT_ENTRIES if entry not in archive.namelist()]
+    if missing:
+        raise HimosError(f"learned selector: {path} is a zip without {' and '.join(missing)}, so not an SB3 checkpoint; expected {EXPECTED}")
+
+
+def load_selector_policy(path: Path, device: str = "cpu") -> Any:
+    """The AdaptiveMaskablePPO in checkpoint ``path``, loaded once per file version and device.
+
+    Checked to be a selector: a maskable policy, the 12 high-level actions and the selector's
+    observation keys and shapes; anything else raises a HimosError naming the file.
+    """
+    stat = path.stat()
+    key = (str(path), stat.st_mtime_ns, stat.st_size, device)
+    if key in _MODELS:
+        return _MODELS[key]
+    _check_checkpoint_file(path)
+    try:
+        from gymnasium import spaces
+        from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
+
+        from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+    except ImportError as exc:
+        raise HimosError(f"the learned selector needs stable-baselines3, sb3-contrib and torch (the project's dependencies): {exc}") from None
+    try:
+        model = AdaptiveMaskablePPO.load(path, device=device)
+    except Exception as exc:  # noqa: BLE001 - SB3 raises anything from a foreign or damaged zip
+        raise HimosError(f"learned selector: cannot load {path} ({type(exc).__name__}: {exc}); expected {EXPECTED}") from None
+    if not isinstance(model.policy, MaskableActorCriticPolicy):
+        raise HimosError(f"learned selector: {path} holds a {type(model.policy).__name__}, not a maskable policy; expected {EXPECTED}")
+    if not (isinstance(model.action_space, spaces.Discrete) and model.action_space.n == NUM_ACTIONS):
+        raise HimosError(f"learned selector: {path} has action space {model.action_space}; a selector's is Discrete({NUM_ACTIONS})")
+    try:
+        map_size_of(model.observation_space)
+    except ValueError as exc:
+        raise HimosError(f"learned selector: {path} is not a selector checkpoint: {exc}") from None
+    _MODELS[key] = model
+    return model
+
+
+class LearnedSelector(SelectorBackend):
+    """The trained HIMOS selector: a MaskablePPO policy chooses among the valid actions.
+
+    The observation is the one ``himos/HighLevel-v0`` gives (coarse map at the checkpoint's
+    map size, goal, valid actions, robot state with the last 16 chosen actions); the policy is
+    given the node's valid-action mask, so it only ever chooses a valid action.
+    ``deterministic: false`` samples from the masked action distribution with a seed drawn
+    from the episode's generator, so a sampled episode is reproducible too.
+
+    The policy should have been trained with the skills the tree gives it: the same
+    ``frontier_exploration`` strategy and the same ``local_exploration`` policy (the card
+    next to a checkpoint says which).
+
+    In a tree::
+
+        selector_node:
+          name: decide
+          backend: learned
+          config: {policy: policies/himos_selector/policy.zip, deterministic: true, device: cpu}
+          actions: ...
+    """
+
+    name = "learned"
+
+    class Config(SelectorConfig):
+        policy: str = Field(
+            SHIPPED_POLICY,
+            description="checkpoint .zip, or a folder with a 'latest' pointer or a policy.zip; relative to the data root, else the working directory",
+        )
+        deterministic: bool = Field(True, description="take the most probable valid action (false: sample it, seeded per episode)")
+        device: str = Field("cpu", description="torch device the policy runs on (cpu, cuda, auto)")
+
+    def __init__(self, **config: Any) -> None:
+        super().__init__(**config)
+        self.path = resolve_policy_path(self.config.policy)
+        self.model = load_selector_policy(self.path, self.config.device)
+        self.observation = HighLevelObservation(map_size_of(self.model.observation_space))
+
+    def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
+        super().reset(ctx, actions, rng)
+        self.observation.reset()
+
+    def observe_now(self, ctx: SkillContext, mask: np.ndarray) -> dict[str, np.ndarray]:
+        """The observation the policy would decide on now (the env's, for the same state)."""
+        return self.observation.build(ctx, mask)
+
+    def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
+        obs = self.observe_now(ctx, mask)
+        action = self._predict(obs, np.asarray(mask, dtype=bool))
+        if not 0 <= action < len(mask) or not mask[action]:
+            raise HimosError(
+                f"learned selector ({self.path}) chose {describe(action)} (action {action}), which the valid-action mask forbids; "
+                "a MaskablePPO policy given the mask never does, so the checkpoint or sb3-contrib is not what this backend expects"
+            )
+        self.observation.record(action)  # as the env records a chosen action, before it runs
+        return action
+
+    def _predict(self, obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
+        if self.config.deterministic:
+            action, _ = self.model.predict(obs, action_masks=mask, deterministic=True)
+            return int(action)
+        import torch as th
+
+        # SB3 samples with torch's global generator: fork it and seed it from the episode's own
+        # generator, so a sampled episode is reproducible and nothing else's draws are disturbed
+        device = self.model.device
+        with th.random.fork_rng(devices=[device.index or 0] if device.type == "cuda" else []):
+            th.manual_seed(int(self.rng.integers(2**63 - 1)))
+            action, _ = self.model.predict(obs, action_masks=mask, deterministic=False)
+        return int(action)

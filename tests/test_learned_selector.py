@@ -1,0 +1,183 @@
+"""The learned selector backend: the env's observation, valid choices in a tree, clear errors.
+
+A tiny untrained AdaptiveMaskablePPO (36 px map, the two-room test apartment) stands in for
+the shipped weights: what is tested is the plumbing, not what the policy learned.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from himos_skills.envs.high_level import HighLevelEnv
+from himos_skills.envs.high_level_observation import HISTORY
+from himos_skills.errors import HimosError, InputFileError
+from himos_skills.evaluation.episode import EpisodeSpec, run_episode
+from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+from himos_skills.learning.encoders import SelectorExtractor
+from himos_skills.paths import TREES_DIR
+from himos_skills.selectors import learned
+from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
+from himos_skills.selectors.learned import LearnedSelector
+from himos_skills.skills.context import SkillContext
+from himos_skills.tree import registry
+from himos_skills.tree.loader import load_tree
+
+MAP_SIZE = 36  # the smallest map the small CNN takes (kernels 8, 4, 3; strides 4, 2, 1)
+TINY_POLICY = {
+    "features_extractor_class": SelectorExtractor,
+    "features_extractor_kwargs": {"encoder": "small_cnn", "features_dim": 32},
+    "net_arch": {"pi": [16], "vf": [16]},
+}
+
+
+@pytest.fixture(scope="session")
+def scene() -> str:
+    return str(Path(__file__).parent / "data" / "two_rooms.yaml")
+
+
+@pytest.fixture(scope="session")
+def checkpoint(tmp_path_factory: pytest.TempPathFactory, scene: str) -> Path:
+    """An untrained selector saved as 'himos train selector' saves one (SB3 zip, channel-first map space)."""
+    env = DummyVecEnv([lambda: HighLevelEnv(scenes=scene, map_size=MAP_SIZE)])
+    model = AdaptiveMaskablePPO("MultiInputPolicy", env, n_steps=8, batch_size=8, policy_kwargs=TINY_POLICY, seed=0, device="cpu")
+    path = tmp_path_factory.mktemp("policy") / "selector_0_steps.zip"
+    model.save(path)
+    env.close()
+    return path
+
+
+@pytest.fixture()
+def env(scene: str):
+    e = HighLevelEnv(scenes=scene, map_size=MAP_SIZE)
+    yield e
+    e.close()
+
+
+def assert_same_observation(got: dict[str, np.ndarray], expected: dict[str, np.ndarray]) -> None:
+    assert got.keys() == expected.keys()
+    for key in expected:
+        assert got[key].dtype == expected[key].dtype and got[key].shape == expected[key].shape, key
+        np.testing.assert_array_equal(got[key], expected[key], err_msg=key)
+
+
+def test_learned_is_a_registered_backend() -> None:
+    assert registry.selector_class("learned") is LearnedSelector
+
+
+def test_the_backend_sees_exactly_what_the_env_gives(env: HighLevelEnv, checkpoint: Path) -> None:
+    backend = LearnedSelector(policy=str(checkpoint))
+    assert backend.observation.map_size == MAP_SIZE  # read from the checkpoint's (channel-first) space
+    obs, _ = env.reset(seed=0)
+    backend.reset(env.ctx, env.actions, np.random.default_rng(0))
+    chosen = []
+    for _ in range(6):
+        mask = env.action_masks()
+        assert_same_observation(backend.observe_now(env.ctx, mask), obs)
+        action = backend.select(env.ctx, env.actions, mask)
+        assert mask[action]
+        chosen.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    assert_same_observation(backend.observe_now(env.ctx, env.action_masks()), obs)  # the history agrees too
+    history = obs["robot_state"][-HISTORY:]
+    np.testing.assert_allclose(history[-len(chosen) :], np.array(chosen, dtype=np.float32) / (NUM_ACTIONS - 1))
+    backend.reset(env.ctx, env.actions, np.random.default_rng(0))  # a new episode forgets the history
+    assert (backend.observe_now(env.ctx, env.action_masks())["robot_state"][-HISTORY:] == -1.0).all()
+
+
+def test_backends_of_one_file_share_the_loaded_policy(checkpoint: Path) -> None:
+    assert LearnedSelector(policy=str(checkpoint)).model is LearnedSelector(policy=str(checkpoint), deterministic=False).model
+
+
+def test_sampled_choices_are_valid_and_seeded_by_the_episode(env: HighLevelEnv, checkpoint: Path) -> None:
+    env.reset(seed=1)
+    mask = env.action_masks()
+    backend = LearnedSelector(policy=str(checkpoint), deterministic=False)
+
+    def choices(seed: int) -> list[int]:
+        backend.reset(env.ctx, env.actions, np.random.default_rng(seed))
+        return [backend.select(env.ctx, env.actions, mask) for _ in range(12)]
+
+    first = choices(3)
+    assert all(mask[a] for a in first) and first == choices(3)
+
+
+def test_the_himos_tree_runs_an_episode_choosing_only_valid_actions(checkpoint: Path, scene: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    tree = load_tree(TREES_DIR / "himos.yaml", {"root.selector_node.config.policy": str(checkpoint)})
+    backend = tree.root.backend
+    assert isinstance(backend, LearnedSelector) and tree.name == "himos"
+    greedy = load_tree(TREES_DIR / "greedy.yaml").root.actions
+    for kind in ("local_exploration", "frontier_exploration", "navigate", "open"):  # the baselines' skills
+        assert getattr(tree.root.actions, kind).config == getattr(greedy, kind).config, kind
+
+    decisions: list[tuple[int, np.ndarray]] = []
+    select = backend.select
+
+    def spy(ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:  # what the node offered, what it got
+        action = select(ctx, actions, mask)
+        decisions.append((action, mask.copy()))
+        return action
+
+    monkeypatch.setattr(backend, "select", spy)
+    result = run_episode(EpisodeSpec(tree="himos", split="seen", scene=scene, num_objects=1, episode=0), tree=tree)
+    assert decisions and all(mask[action] for action, mask in decisions)
+    recorded = [d.action for d in tree.runtime.statistics.decisions]  # finished skills; the last may be cut by the end
+    assert recorded and recorded == [a for a, _ in decisions][: len(recorded)]
+    assert 0 < result.steps <= 1000 and result.success == (result.found == 1)
+
+
+def test_a_missing_policy_is_a_load_error_naming_the_file(tmp_path: Path) -> None:
+    missing = tmp_path / "nowhere" / "policy.zip"
+    tree = tmp_path / "mine.yaml"
+    tree.write_text((TREES_DIR / "himos.yaml").read_text().replace("policies/himos_selector/policy.zip", str(missing)))
+    with pytest.raises(InputFileError) as error:
+        load_tree(tree)
+    message = str(error.value)
+    assert f"{tree}:13: key 'root.selector_node.config'" in message
+    assert str(missing) in message and "not found" in message and "checkpoint .zip" in message
+
+
+def test_files_that_are_not_selector_checkpoints_are_refused(tmp_path: Path) -> None:
+    text = tmp_path / "notes.zip"
+    text.write_text("not a zip")
+    with pytest.raises(HimosError, match=rf"{text} is not a zip file; expected an SB3 checkpoint"):
+        LearnedSelector(policy=str(text))
+    other = tmp_path / "other.zip"
+    with zipfile.ZipFile(other, "w") as archive:
+        archive.writestr("readme.txt", "hello")
+    with pytest.raises(HimosError, match=rf"{other} is a zip without data and policy.pth"):
+        LearnedSelector(policy=str(other))
+    cartpole = tmp_path / "cartpole.zip"
+    AdaptiveMaskablePPO("MlpPolicy", DummyVecEnv([lambda: gym.make("CartPole-v1")]), n_steps=8, batch_size=8, device="cpu").save(cartpole)
+    with pytest.raises(HimosError, match=rf"{cartpole} has action space Discrete\(2\); a selector's is Discrete\(12\)"):
+        LearnedSelector(policy=str(cartpole))
+
+
+def test_a_folder_stands_for_its_latest_checkpoint_or_its_policy_zip(tmp_path: Path, checkpoint: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / checkpoint.name).write_bytes(checkpoint.read_bytes())
+    (run / "latest").write_text(checkpoint.name + "\n")
+    assert LearnedSelector(policy=str(run)).path == (run / checkpoint.name).resolve()
+    shipped = tmp_path / "policies" / "himos_selector"
+    shipped.mkdir(parents=True)
+    (shipped / "policy.zip").write_bytes(checkpoint.read_bytes())
+    monkeypatch.setattr(learned, "DATA_ROOT", tmp_path)  # relative paths: the data root first
+    assert LearnedSelector(policy="policies/himos_selector").path == (shipped / "policy.zip").resolve()
+    monkeypatch.setattr(learned, "DATA_ROOT", tmp_path / "elsewhere")
+    monkeypatch.chdir(tmp_path)  # ... then the working directory
+    assert LearnedSelector(policy="run").path == (run / checkpoint.name).resolve()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(HimosError, match=r"holds neither a 'latest' pointer nor a policy.zip"):
+        LearnedSelector(policy=str(empty))
+    (run / "latest").write_text("selector_99_steps.zip\n")
+    with pytest.raises(HimosError, match=r"names selector_99_steps.zip, which does not exist"):
+        LearnedSelector(policy=str(run))
