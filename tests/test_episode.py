@@ -70,3 +70,31 @@ def test_the_robot_never_starts_in_a_doorway() -> None:
             layout = sample_episode(apartment, CATALOG, seed, world.robot.spec.base_radius, mode="eval", num_objects=2)
             world.apply_layout(layout)  # every door closed, as at an episode's start
             assert not world.robot_in_collision(), f"seed {seed}: starts in collision at {layout.start}"
+
+
+@pytest.mark.parametrize("scene", ["seen_02", "unseen_01"])
+def test_opening_every_container_leaves_the_floor_in_one_piece(scene: str) -> None:
+    """Paper (supp., cabinet positioning): no cabinet may block a corridor once it is open."""
+    from scipy import ndimage
+
+    from himos_skills.sim.apartment import apartment_path, load_apartment
+    from himos_skills.sim.episode import POCKET_AREA, container_footprints
+    from himos_skills.sim.objects import grow_box, open_part_footprint, target_footprint
+
+    apartment = load_apartment(apartment_path(scene))
+    task = TaskConfig()
+    for seed in range(8):
+        layout = sample_episode(apartment, CATALOG, seed, RADIUS, mode="eval", num_objects=6)
+        parts = [
+            grow_box(open_part_footprint(c.kind, CATALOG.containers[c.kind], c.x, c.y, c.yaw, CATALOG.containers[c.kind].magic_open_position), task.geodesic_resolution / 2)
+            for c in layout.containers
+        ]
+        boxes = container_footprints(layout.containers, CATALOG)  # and free targets: obstacles too
+        boxes += [target_footprint(CATALOG.target(t.category), t.x, t.y) for t in layout.targets if t.container is None]
+        closed = traversable(rasterize(apartment, task.geodesic_resolution, "open", boxes), RADIUS + task.standing_margin)
+        opened = traversable(rasterize(apartment, task.geodesic_resolution, "open", boxes + parts), RADIUS + task.standing_margin)
+        labels, _ = ndimage.label(closed, structure=np.ones((3, 3)))
+        start = rasterize(apartment, task.geodesic_resolution).world_to_cell(*layout.start[:2])
+        pieces, count = ndimage.label(opened & (labels == labels[start]), structure=np.ones((3, 3)))
+        areas = np.sort(np.bincount(pieces.ravel())[1:])[::-1] * task.geodesic_resolution**2
+        assert count >= 1 and np.all(areas[1:] < POCKET_AREA), f"{scene} seed {seed}: open containers cut off {areas[1:]} m²"

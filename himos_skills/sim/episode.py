@@ -28,6 +28,7 @@ from himos_skills.task.spl import shortest_visiting_length
 
 MAX_TRIES = 200  # rejection-sampling attempts per object before the episode is redrawn
 MAX_EPISODE_REDRAWS = 20
+POCKET_AREA = 0.5  # m²: floor an open container may cut off without harm (a corner)
 OPENING_SAMPLES = 5  # positions of the moving part checked between closed and open
 APPROACH_SNAP = 0.3  # m: a container's approach point must be this close to a reachable cell
 FOUND_MARGIN = 0.3  # m inside the found distance where the robot must be able to stand
@@ -163,13 +164,47 @@ def _solvable_geodesic(
     r, c = grid.world_to_cell(start[0], start[1])
     if not free[r, c]:
         return None
-    geodesic = GeodesicMap(components == components[r, c], grid)
+    region = components == components[r, c]
+    geodesic = GeodesicMap(region, grid)
     if any(geodesic.snap_distance(pt) > APPROACH_SNAP for pt in approach):
+        return None
+    if not _stays_connected_when_open(ctx, containers, footprints, region, approach):
         return None
     reach = ctx.task.found_distance - FOUND_MARGIN
     if any(geodesic.snap_distance((t.x, t.y)) > reach for t in targets if t.container is None):
         return None
     return geodesic
+
+
+def _stays_connected_when_open(
+    ctx: _Context, containers: list[ContainerPlacement], footprints: list[np.ndarray], region: np.ndarray, approach: list[tuple[float, float]]
+) -> bool:
+    """Whether opening every container leaves the floor in one piece, its fronts on it.
+
+    Paper (supplementary, "Cabinet positioning"): cabinets are placed where they do not
+    block doorways or narrow corridors. An open cabinet door or a pulled drawer across a
+    corridor would shut the robot in (or out of) a part of the apartment for the rest of the
+    episode, as nothing closes it again. Pockets smaller than ``POCKET_AREA`` (a corner behind
+    an open door) do not count.
+    """
+    if not containers:
+        return True
+    opened = list(footprints)
+    for placement in containers:
+        model = ctx.catalog.containers[placement.kind]
+        part = open_part_footprint(placement.kind, model, placement.x, placement.y, placement.yaw, model.magic_open_position)
+        opened.append(grow_box(part, ctx.task.geodesic_resolution / 2))
+    grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", extra_footprints=opened)
+    still = traversable(grid, ctx.clearance) & region
+    components, count = ndimage.label(still, structure=np.ones((3, 3)))
+    if count == 0:
+        return False
+    sizes = np.bincount(components.ravel())[1:] * grid.resolution**2
+    main = int(np.argmax(sizes)) + 1
+    if np.any(np.delete(sizes, main - 1) >= POCKET_AREA):
+        return False
+    geodesic = GeodesicMap(components == main, grid)
+    return all(geodesic.snap_distance(pt) <= APPROACH_SNAP for pt in approach)
 
 
 def sample_episode(
