@@ -29,6 +29,6 @@ policy:
 total_timesteps: 200000   # a ceiling: the shipped run stopped at the checkpoint its card names
 n_envs: 2                # one per core
 seed: 0
-checkpoint_every: 5120   # every 10 rollouts
+checkpoint_every: 2048   # every 4 rollouts
 out: out/train/himos_selector
 device: cpu
