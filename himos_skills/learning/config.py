@@ -167,10 +167,20 @@ class LocalPPOOptions(PPOOptions):
     learning_rate: float = Field(3e-4, gt=0)
 
 
+class ImitationOptions(_Strict):
+    """Ours: warm-start the actor from a teacher's demonstrations before PPO (0 steps: no warm start)."""
+
+    teacher: str = Field(DEFAULT_LOCAL_POLICY, description="module:Name of the teacher policy")
+    steps: int = Field(0, ge=0, description="demonstration steps over all envs (0: PPO from random weights, as the paper)")
+    epochs: int = Field(5, ge=1)
+    learning_rate: float = Field(3e-4, gt=0)
+
+
 class LocalTrainConfig(_Strict):
     """A ``himos train local-exploration`` run."""
 
     env: LocalEnvOptions = LocalEnvOptions()
+    imitation: ImitationOptions = ImitationOptions()
     ppo: LocalPPOOptions = LocalPPOOptions()
     policy: LocalPolicyOptions = LocalPolicyOptions()
     total_timesteps: int = Field(..., ge=1, description="low-level steps to train for, over all envs")

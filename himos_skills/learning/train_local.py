@@ -7,15 +7,22 @@ and the local exploration skill runs it (``policy: policies/local_exploration/po
 
 from __future__ import annotations
 
+import json
+import logging
+import time
+from pathlib import Path
+
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecTransposeImage
 
 from himos_skills.learning import training_run
 from himos_skills.learning.config import LocalTrainConfig
 from himos_skills.learning.local_policy import DirectionAwarePolicy, DirectionAwarePPO, LocalExplorerExtractor
-from himos_skills.learning.training_run import START_METHOD, Recipe, TrainResult
+from himos_skills.learning.training_run import START_METHOD, Recipe, TrainResult, _atomic_text
 
 CHECKPOINT_PREFIX = "local_exploration_"
+IMITATION_FILE = "imitation.json"  # what the warm start did (a fresh run with imitation.steps > 0)
+log = logging.getLogger(__name__)
 
 
 def checkpoint_name(timesteps: int) -> str:
@@ -34,6 +41,34 @@ def make_env(config: LocalTrainConfig, seed: int) -> VecEnv:
 
 
 def _new_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
+    """A fresh model, warm-started by imitation when ``config.imitation.steps`` > 0."""
+    model = _fresh_model(config, env)
+    if config.imitation.steps > 0:
+        _warm_start(config, model)
+    return model
+
+
+def _warm_start(config: LocalTrainConfig, model: DirectionAwarePPO) -> None:
+    from himos_skills.learning.imitation import collect_demonstrations, imitate
+
+    options = config.imitation
+    vec_env = model.get_env()
+    assert vec_env is not None
+    if isinstance(vec_env, VecTransposeImage):  # the teacher reads maps channel-last, as the skill shows them
+        vec_env = vec_env.venv
+    started = time.perf_counter()
+    log.info("collecting %d demonstration steps from %s", options.steps, options.teacher)
+    observations, actions = collect_demonstrations(vec_env, options.teacher, options.steps)
+    result = imitate(model, observations, actions, options.epochs, batch_size=config.batch_size, learning_rate=options.learning_rate)
+    del observations
+    record = {**result.as_dict(), "teacher": options.teacher, "seconds": round(time.perf_counter() - started, 1)}
+    log.info("imitation: %s", record)
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_text(out / IMITATION_FILE, json.dumps(record, indent=2) + "\n")
+
+
+def _fresh_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
     ppo, policy = config.ppo, config.policy
     return DirectionAwarePPO(
         DirectionAwarePolicy,
