@@ -3,8 +3,9 @@
 Each attempt places the object (seeded jitter along its wall), starts the robot nearby
 (seeded), and runs ``OpenInstance(opening="physical")``, which navigates to the approach
 pose itself and then plans, grasps and pushes or pulls. Success is read from the joint.
-Prints a markdown table: kind, attempts, success rate, median seconds per attempt, and the
-failure reasons seen.
+Prints a markdown table: kind, attempts, how often the joint ended open, how often the skill
+succeeded (open and the arm back in its tuck), median seconds per attempt, and the failure
+reasons seen.
 
     python benchmarks/bench_physical_opening.py --attempts 30 --robot tiago
 """
@@ -19,6 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from himos_skills.sim.apartment import load_apartment
 from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout, TargetPlacement
@@ -26,6 +28,7 @@ from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.world import World
 from himos_skills.skills.builtin import OpenInstance
 from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import Status
 
 APARTMENT = Path(__file__).parent.parent / "tests" / "data" / "two_rooms.yaml"
 PLACEMENT_JITTER = 0.4  # m along the wall for containers
@@ -33,7 +36,8 @@ START_JITTER = 0.3  # m of the start position
 KINDS = ("door", "cabinet", "drawer")
 
 
-def attempt(world: World, kind: str, seed: int) -> tuple[bool, str, float]:
+def attempt(world: World, kind: str, seed: int) -> tuple[bool, bool, str, float]:
+    """One seeded attempt: (opened by the joint, skill succeeded (opened and the arm back in its tuck), failure, seconds)."""
     rng = np.random.default_rng(seed)
     target = [TargetPlacement("vase", 7.3, 3.3)]
     if kind == "door":
@@ -47,14 +51,15 @@ def attempt(world: World, kind: str, seed: int) -> tuple[bool, str, float]:
     wanted = SemanticClass.DOOR if kind == "door" else SemanticClass.CONTAINER
     mapped = ctx.registry.mapped(wanted)
     if not mapped:
-        return False, "not mapped from the start pose", 0.0
+        return False, False, "not mapped from the start pose", 0.0
     began = time.perf_counter()
     outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
     seconds = time.perf_counter() - began
     body = world.doors[0] if kind == "door" else world.containers[0]
     opened = body.is_open  # read from the joint, whatever the skill said
-    reason = "" if opened else (outcome.message.split(":")[0] if outcome.message else str(outcome.reason))
-    return opened, reason, seconds
+    skill_ok = outcome.status == Status.SUCCESS
+    reason = "" if skill_ok else (outcome.message.split(":")[0] if outcome.message else str(outcome.reason))
+    return opened, skill_ok, reason, seconds
 
 
 def main() -> None:
@@ -67,18 +72,19 @@ def main() -> None:
     rows = []
     with World(apartment, robot=args.robot) as world:
         for kind in args.kinds:
-            successes, times, reasons = 0, [], collections.Counter()
-            for seed in range(args.attempts):
-                opened, reason, seconds = attempt(world, kind, seed)
+            successes, skill_successes, times, reasons = 0, 0, [], collections.Counter()
+            for seed in tqdm(range(args.attempts), desc=f"{args.robot} {kind}"):
+                opened, skill_ok, reason, seconds = attempt(world, kind, seed)
                 successes += opened
+                skill_successes += skill_ok
                 times.append(seconds)
                 if reason:
                     reasons[reason] += 1
-            rows.append((kind, args.attempts, successes / args.attempts, statistics.median(times), reasons))
-    print(f"| robot | kind | attempts | success | median s/attempt | failures |\n|---|---|---|---|---|---|")
-    for kind, n, rate, median, reasons in rows:
+            rows.append((kind, args.attempts, successes / args.attempts, skill_successes / args.attempts, statistics.median(times), reasons))
+    print("| robot | kind | attempts | opened (joint) | skill success | median s/attempt | failures |\n|---|---|---|---|---|---|---|")
+    for kind, n, rate, skill_rate, median, reasons in rows:
         failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
-        print(f"| {args.robot} | {kind} | {n} | {rate:.0%} | {median:.2f} | {failures} |")
+        print(f"| {args.robot} | {kind} | {n} | {rate:.0%} | {skill_rate:.0%} | {median:.1f} | {failures} |")
 
 
 if __name__ == "__main__":

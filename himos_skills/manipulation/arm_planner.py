@@ -31,6 +31,7 @@ WORLD_MARGIN = 0.005  # m: a robot link closer than this to an obstacle collides
 SELF_MARGIN = 0.0  # m: robot links collide with each other only when they interpenetrate
 REST_CONTACT_MARGIN = 0.001  # m: pairs this close in the rest configuration are never checked (the tuck)
 ADJACENCY_HOPS = 2  # links this close in the kinematic tree overlap at their joints by design
+PADDING_MARKER = "safety"  # robot links with this in their name are padding volumes (TIAGo's hand_safety_box), no real geometry
 EXECUTION_STEP = 0.12  # rad (or m) at most per joint per low-level step of execution (~1.2 rad/s at 10 Hz)
 
 try:  # OMPL's console logging drowns test output; warnings and errors still show
@@ -57,12 +58,18 @@ class CollisionChecker:
     ``ignored`` holds (robot link, body) pairs that may touch: the gripper and the handle it
     holds while pushing. ``check_base`` also checks the links that the arm joints do not
     move (the base), needed when the base itself moves.
+
+    ``padding`` are links that only pad real ones (TIAGo's ``hand_safety_box``, an enlarged
+    box around the Hey5 hand that PAL's own planners use as a margin). They are checked
+    while the arm moves freely and left out (``ignore_padding``) while the hand works at a
+    handle beside a jamb, where the real hand links, still checked, decide.
     """
 
     world: World
     kinematics: ArmKinematics
     ignored: set[tuple[int, int]] = field(default_factory=set)
     checks: int = 0
+    ignore_padding: bool = False
 
     def __post_init__(self) -> None:
         robot = self.world.robot
@@ -74,6 +81,7 @@ class CollisionChecker:
         self.moving = [link for link in with_shape if self._below(link, torso, parents)]
         arm = {link for link in with_shape if self._below(link, first_arm, parents)}
         self.all_links = with_shape
+        self.padding = {link for link in with_shape if link >= 0 and PADDING_MARKER in client.getJointInfo(body, link)[12].decode()}
         self.gripper = set(self.kinematics.descendant_links(self.kinematics.spec.end_effector_link))
         # self-collision pairs: an arm link and any robot link not near it in the tree and
         # not already touching in the rest configuration (the tuck rests on the body)
@@ -96,6 +104,8 @@ class CollisionChecker:
         self._all_rows = np.arange(len(with_shape))
         self._moving_rows = np.array([row[link] for link in self.moving])
         self._pair_rows = np.array([(row[a], row[b]) for a, b in pairs]).reshape(-1, 2)
+        self._padding_rows = np.array([link in self.padding for link in with_shape])
+        self._padding_pairs = np.array([a in self.padding or b in self.padding for a, b in pairs], dtype=bool)
 
     @staticmethod
     def _below(link: int, joint: int, parents: dict[int, int]) -> bool:
@@ -140,6 +150,8 @@ class CollisionChecker:
         body, cid = self.world.robot.body, self.world.client._client  # raw calls: see write_pybullet
         boxes = self._aabbs()
         rows = self._all_rows if check_base else self._moving_rows
+        if self.ignore_padding:
+            rows = rows[~self._padding_rows[rows]]
         links = self._links_array[rows]
         lo, hi = boxes[rows, :3].min(axis=0) - WORLD_MARGIN, boxes[rows, 3:].max(axis=0) + WORLD_MARGIN
         obstacles = self.obstacles()
@@ -159,6 +171,8 @@ class CollisionChecker:
                         return found
         a, b = boxes[self._pair_rows[:, 0]], boxes[self._pair_rows[:, 1]]
         overlap = np.all(a[:, :3] <= b[:, 3:], axis=1) & np.all(b[:, :3] <= a[:, 3:], axis=1)
+        if self.ignore_padding:
+            overlap &= ~self._padding_pairs
         for i in np.flatnonzero(overlap):
             la, lb = self.self_pairs[i]
             if p.getClosestPoints(body, body, SELF_MARGIN, linkIndexA=la, linkIndexB=lb, physicsClientId=cid):
@@ -204,6 +218,10 @@ def plan_arm_motion(
     kinematics = checker.kinematics
     began, checks_before = time.perf_counter(), checker.checks
     path, status = None, "not run"
+    blocked = checker.collisions(start)
+    if blocked:  # OMPL would only log "invalid start state"
+        kinematics.write_pybullet(start)
+        return ArmPlan(path=None, status=f"the start configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=1)
     for resolution in (SEARCH_RESOLUTION, CHECK_RESOLUTION):
         path, status, extent = _rrt_connect(checker, start, goal, time_limit, resolution)
         if path is None:

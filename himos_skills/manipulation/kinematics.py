@@ -30,6 +30,9 @@ IK_DAMPING = 0.05  # damped least squares: keeps steps bounded near singularitie
 IK_MAX_STEP = 0.25  # rad (or m for the torso) per iteration: keeps the linearisation valid
 IK_POSITION_TOLERANCE = 0.005  # m: a grasp point within 5 mm counts as reached
 IK_AXIS_TOLERANCE = math.radians(8.0)  # approach axis within 8 degrees counts as aligned
+IK_STALL_ITERATIONS = 15  # iterations without progress after which a solve gives up
+IK_PROGRESS = 1e-4  # m of residual that counts as progress
+IK_AXIS_METRES = 0.1  # m of residual one radian of axis error counts as (for the progress test)
 GRASP_DEPTH = 0.03  # m the grasp point lies inside the gripper's outermost extent (between the fingers)
 
 
@@ -47,6 +50,11 @@ class IKResult:
 def _yaw_rotation(yaw: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors (numpy's general one costs ~30 us a call, a tenth of an IK iteration)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 @cache
@@ -87,6 +95,7 @@ class ArmKinematics:
         self._q_index = np.array(order)  # q (our order) -> pinocchio's q
         self.lower = self.model.lowerPositionLimit[self._q_index].copy()
         self.upper = self.model.upperPositionLimit[self._q_index].copy()
+        self._middle, self._half_range = (self.lower + self.upper) / 2, np.maximum((self.upper - self.lower) / 2, 1e-3)
         self.frame = self.model.getFrameId(spec.end_effector_link)
         self.pybullet_joints: list[int] = [robot.joints[n] for n in self.joint_names]
         self.rest = np.array([spec.rest_positions.get(n, 0.0) for n in self.joint_names])
@@ -182,13 +191,17 @@ class ArmKinematics:
         axis_weight: float = 0.5,
         require_axis: bool = True,
         iterations: int = IK_MAX_ITERATIONS,
+        centring: float = 0.0,
     ) -> IKResult:
         """Damped-least-squares IK: bring the grasp point to ``point`` with the approach axis along ``axis``.
 
         Rotation about the approach axis is left free (a handle can be grasped at any roll),
         so the task has 5 dimensions; the angular rows are projected off the axis. Joint
         limits are enforced by clipping every iteration. ``require_axis=False`` accepts a
-        solution on the position alone (the axis is then only a preference).
+        solution on the position alone (the axis is then only a preference). ``centring``
+        (rad per iteration) moves the joints towards the middle of their ranges in the task's
+        null space: warm-started solves that follow a handle step by step then do not creep
+        onto a joint limit and stall there.
         """
         rotation = _yaw_rotation(base.yaw)
         target = rotation.T @ (np.asarray(point, dtype=float) - np.array([base.x, base.y, 0.0]))
@@ -196,6 +209,7 @@ class ArmKinematics:
         q = self.clip(np.asarray(q0, dtype=float).copy())
         model, data = self.model, self.data
         position_error, axis_error = math.inf, 0.0
+        best, since_best = math.inf, 0
         for _ in range(iterations):
             pq = self.to_pinocchio(q)
             pin.computeJointJacobians(model, data, pq)
@@ -210,7 +224,7 @@ class ArmKinematics:
             if wanted is not None:
                 current_axis = placement.rotation @ self.approach_axis
                 axis_error = math.acos(float(np.clip(current_axis @ wanted, -1.0, 1.0)))
-                error_o = np.cross(current_axis, wanted)
+                error_o = _cross(current_axis, wanted)
                 if np.linalg.norm(error_o) > 1e-9:
                     error_o *= axis_error / np.linalg.norm(error_o)  # the rotation vector, not its sine
                 projector = np.eye(3) - np.outer(current_axis, current_axis)
@@ -220,7 +234,24 @@ class ArmKinematics:
                 j_stack, e_stack = j_point, error_p
             if position_error < IK_POSITION_TOLERANCE and (wanted is None or axis_error < IK_AXIS_TOLERANCE):
                 break
-            step = j_stack.T @ np.linalg.solve(j_stack @ j_stack.T + IK_DAMPING**2 * np.eye(len(e_stack)), e_stack)
+            residual = position_error + (0.0 if wanted is None else IK_AXIS_METRES * axis_error)
+            if residual < best - IK_PROGRESS:
+                best, since_best = residual, 0
+            else:
+                since_best += 1
+                if since_best >= IK_STALL_ITERATIONS:
+                    break  # a local minimum (often against a joint limit): a restart does better
+            step = self._step(j_stack, e_stack)
+            # joints on a limit that the step pushes further out are frozen and the step is
+            # solved again without them: clipping alone would undo part of every step and stall
+            blocked = ((q <= self.lower + 1e-6) & (step < 0)) | ((q >= self.upper - 1e-6) & (step > 0))
+            if blocked.any() and not blocked.all():
+                j_stack = j_stack * ~blocked
+                step = self._step(j_stack, e_stack)
+            if centring > 0.0:
+                pull = centring * (self._middle - q) / self._half_range
+                pull -= self._step(j_stack, j_stack @ pull)  # its null-space part only
+                step = step + pull
             norm = np.linalg.norm(step)
             if norm > IK_MAX_STEP:
                 step *= IK_MAX_STEP / norm
@@ -228,6 +259,11 @@ class ArmKinematics:
         ok = position_error < IK_POSITION_TOLERANCE and (wanted is None or not require_axis or axis_error < IK_AXIS_TOLERANCE)
         at_limit = bool(np.any(np.isclose(q, self.lower, atol=1e-4) | np.isclose(q, self.upper, atol=1e-4)))
         return IKResult(q=q, success=ok, position_error=position_error, axis_error=axis_error, at_limit=at_limit)
+
+    @staticmethod
+    def _step(jacobian: np.ndarray, error: np.ndarray) -> np.ndarray:
+        """One damped-least-squares step."""
+        return jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + IK_DAMPING**2 * np.eye(len(error)), error)
 
     def solve_with_restarts(
         self,

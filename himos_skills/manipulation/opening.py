@@ -33,11 +33,13 @@ import pybullet as p
 
 from himos_skills.manipulation.arm_planner import CollisionChecker, interpolate, plan_arm_motion
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
-from himos_skills.sim.objects import Articulated
+from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
 
 HANDLE_INSET = 0.015  # m inside the handle's outer face where the grasp point lies
+LEVER_MIN_LENGTH = 0.06  # m: a hinged part's handle longer than this horizontally is a lever
+LEVER_END_INSET = 0.02  # m from the lever's hinge-side end where it is grasped
 APPROACH_STEP = 0.01  # m per IK solve on the straight approach to the handle
 APPROACH_STEPS_PER_TICK = 3  # IK solves per low-level step on the approach (3 cm per 0.1 s)
 COMFORT_REACH = 0.55  # m, horizontal shoulder-to-grasp distance the base moves towards
@@ -46,6 +48,18 @@ JOINT_LIMIT_MARGIN = 0.02  # rad or m below the object's upper joint limit where
 SETTLE_TICKS = 2
 ARM_HOLD_FORCE = 1000.0  # N m of the position motors that keep the kinematic arm where it was set
 GOAL_TOLERANCE = 0.5  # of an increment: the object lags the gripper a little, this close is there
+REPOSITION_BACK = 0.4  # m the base may back off along its heading to reach the pre-grasp pose
+REPOSITION_FORWARD = 0.2  # m it may drive forward for it
+REPOSITION_TURNS = (0.0, -0.25, 0.25, -0.5, 0.5)  # rad it may turn on the spot for it
+REPOSITION_TURN_COST = 0.6  # m of travel one radian of turning counts as when ranking base poses
+REPOSITION_MIN_REACH, REPOSITION_MAX_REACH = 0.35, 0.75  # m shoulder-to-pre-grasp distances worth trying
+FOLLOW_GAIN = 1.0  # of the handle's motion per increment that the base follows
+IK_CENTRING = 0.02  # rad per IK iteration towards mid-range, in the null space, while following the handle
+SWEET_REACH = 0.6  # m straight ahead of the shoulder where both arms reach a handle most easily
+REPOSITION_SPOT_WEIGHT = 1.0  # m of travel that one metre between the point and that spot counts as
+REPOSITION_CANDIDATES = 10  # base poses tried at most
+REPOSITION_RESTARTS = 12  # random IK seeds per base pose
+REHEARSALS = 12  # kinematic rehearsals of the whole opening (one per collision-free pre-grasp solution) at most
 STALL_TICKS = 8  # low-level steps without progress after which the push stops  # low-level steps after the last increment for the object to catch up
 
 
@@ -73,7 +87,7 @@ class OpeningConfig:
     grasp_force: float = 400.0  # N the grasp constraint may exert (hold torques are 5 N m; locked ones 1e5)
     lost_grasp_distance: float = 0.04  # m between gripper and handle that counts as a lost grasp
     plan_time: float = 1.0  # s per RRTConnect query
-    ik_restarts: int = 16  # random IK seeds for the pre-grasp pose
+    ik_restarts: int = 24  # random IK seeds for the pre-grasp pose
     max_ticks: int = 300  # low-level steps the whole opening may take
 
 
@@ -185,7 +199,15 @@ def grasp_geometry(world: World, body: Articulated, joint: _ObjectJoint) -> tupl
     lo, hi = (np.array(v) for v in world.client.getAABB(body.body, body.handle_link))
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     outer = float(((corners - centre) @ normal).max())
-    return centre + normal * max(0.0, outer - HANDLE_INSET), normal
+    grasp = centre + normal * max(0.0, outer - HANDLE_INSET)
+    if joint.revolute:
+        # a lever handle points from the latch towards the hinge or away: grasp it near its
+        # hinge-side end, as far as possible from the jamb next to the latch
+        inward = -radial / np.linalg.norm(radial)
+        along = (corners - centre) @ inward
+        if float(along.max() - along.min()) > LEVER_MIN_LENGTH:
+            grasp = grasp + inward * max(0.0, float(along.max()) - LEVER_END_INSET)
+    return grasp, normal
 
 
 class _Opening:
@@ -194,6 +216,7 @@ class _Opening:
     def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator) -> None:
         self.world, self.body, self.config, self.rng = world, body, config, rng
         self.kinematics = ArmKinematics(world.robot)
+        self.hold_posture()  # before the checker reads which robot links touch in the tuck
         self.checker = CollisionChecker(world, self.kinematics)
         self.joint = _ObjectJoint(world, body)
         self.constraint: int | None = None
@@ -246,11 +269,35 @@ class _Opening:
     def restore(self) -> None:
         self.kinematics.write_pybullet(self.q_exec)
 
+    def hold_posture(self) -> None:
+        """Put every other robot joint (head, fingers, TIAGo Pro's second arm) where the arm model locks it, and hold it there.
+
+        The robot's multibody is simulated: unheld, those joints sag in every physics step and
+        drift from one opening to the next (the Hey5 fingers fold into the handle, the
+        checker's geometry no longer matches pinocchio's locked model). Wheels are left alone.
+        """
+        client, body = self.world.client, self.world.robot.body
+        planned = set(self.kinematics.pybullet_joints)
+        joints, targets = [], []
+        for j in range(client.getNumJoints(body)):
+            info = client.getJointInfo(body, j)
+            lower, upper = float(info[8]), float(info[9])
+            if j in planned or info[2] not in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC) or lower > upper:
+                continue  # fixed, planned, or continuous (a wheel)
+            value = float(np.clip(self.world.robot.spec.rest_positions.get(info[1].decode(), 0.0), lower, upper))
+            joints.append(j)
+            targets.append(value)
+        if joints:
+            p.resetJointStatesMultiDof(body, joints, [[v] for v in targets], physicsClientId=client._client)
+            client.setJointMotorControlArray(body, joints, p.POSITION_CONTROL, targetPositions=targets, forces=[ARM_HOLD_FORCE] * len(joints))
+
     def base(self) -> BasePose:
         return self.world.robot.pose
 
     def ik(self, point: np.ndarray, axis: np.ndarray, require_axis: bool) -> IKResult:
-        return self.kinematics.solve(self.q(), point, axis, self.base(), axis_weight=0.5 if require_axis else 0.15, require_axis=require_axis)
+        return self.kinematics.solve(
+            self.q(), point, axis, self.base(), axis_weight=0.5 if require_axis else 0.15, require_axis=require_axis, centring=IK_CENTRING
+        )
 
     def base_correction(self, point: np.ndarray) -> BasePose | None:
         """A base pose ``base_step`` closer to a comfortable reach of ``point`` (None if no move helps)."""
@@ -270,6 +317,21 @@ class _Opening:
         move *= min(1.0, self.config.base_step / length)
         return BasePose(pose.x + float(move[0]), pose.y + float(move[1]), pose.yaw)
 
+    def follow_move(self, displacement: np.ndarray) -> BasePose | None:
+        """The base pose that moves with the handle by ``displacement`` (along the heading only for a differential base).
+
+        Keeping pace with the handle keeps the arm near the configuration it grasped with,
+        so the warm-started IK of the next increment stays close and clear of the jambs.
+        """
+        pose = self.base()
+        move = np.asarray(displacement[:2], dtype=float) * FOLLOW_GAIN
+        if self.world.robot.spec.drive == "differential":
+            heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+            move = heading * float(move @ heading)
+        if float(np.linalg.norm(move)) < 1e-4:
+            return None
+        return BasePose(pose.x + float(move[0]), pose.y + float(move[1]), pose.yaw)
+
     def try_base(self, pose: BasePose) -> bool:
         """Move the base kinematically if the whole robot stays collision-free there."""
         before = self.base()
@@ -278,6 +340,52 @@ class _Opening:
         if self.checker.collisions(check_base=True):
             self.world.robot.set_pose(before)
             return False
+        return True
+
+    def reposition_candidates(self, point: np.ndarray) -> list[BasePose]:
+        """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
+
+        The differential TIAGo drives along its heading and turns on the spot; the
+        omnidirectional TIAGo Pro may also step sideways. A handle well to the side of the
+        arm, or too close to the shoulder for the gripper to point at it, needs such a move.
+        """
+        pose = self.base()
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+        side = np.array([-heading[1], heading[0]])
+        lateral = (0.0,) if self.world.robot.spec.drive == "differential" else (0.0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3)
+        scored = []
+        for along in np.arange(-REPOSITION_BACK, REPOSITION_FORWARD + 1e-9, self.config.base_step):
+            for across in lateral:
+                for turn in REPOSITION_TURNS:
+                    if abs(along) < 1e-9 and across == 0.0 and turn == 0.0:
+                        continue
+                    xy = pose.xy + along * heading + across * side
+                    candidate = BasePose(float(xy[0]), float(xy[1]), pose.yaw + turn)
+                    shoulder = self.kinematics.shoulder(candidate)[:2]
+                    reach = float(np.linalg.norm(point[:2] - shoulder))
+                    if not REPOSITION_MIN_REACH <= reach <= REPOSITION_MAX_REACH:
+                        continue
+                    # the arm reaches best straight ahead of its shoulder: rank by how far the
+                    # point lies from there, plus what the move costs
+                    ahead = np.array([math.cos(candidate.yaw), math.sin(candidate.yaw)])
+                    off_spot = float(np.linalg.norm(point[:2] - (shoulder + SWEET_REACH * ahead)))
+                    travel = abs(along) + abs(across) + REPOSITION_TURN_COST * abs(turn)
+                    scored.append((travel + REPOSITION_SPOT_WEIGHT * off_spot, candidate))
+        scored.sort(key=lambda item: item[0])
+        return [candidate for _, candidate in scored[:REPOSITION_CANDIDATES]]
+
+    def drive_base(self, goal: BasePose) -> Generator[float, None, bool]:
+        """Move the base to ``goal`` in steps of at most ``base_step`` (and turns of 0.1 rad), each collision-checked."""
+        start = self.base()
+        distance = float(np.linalg.norm(goal.xy - start.xy))
+        n = max(1, int(math.ceil(max(distance / self.config.base_step, abs(goal.yaw - start.yaw) / 0.1))))
+        for k in range(1, n + 1):
+            before = self.base()
+            f = k / n
+            pose = BasePose(start.x + (goal.x - start.x) * f, start.y + (goal.y - start.y) * f, start.yaw + (goal.yaw - start.yaw) * f)
+            if not self.try_base(pose):
+                return False
+            yield from self.tick(float(np.linalg.norm(self.base().xy - before.xy)))
         return True
 
     def handle_point(self) -> np.ndarray:
@@ -289,35 +397,63 @@ class _Opening:
     def run(self) -> OpeningSteps:
         grasp, normal = grasp_geometry(self.world, self.body, self.joint)
         pre = grasp + normal * self.config.pregrasp_distance
-        # 1. an arm configuration at the pre-grasp pose, moving the base closer if needed
-        target = None
-        for attempt in range(self.config.base_tries + 1):
-            solution = self.kinematics.solve_with_restarts(
-                self.q(), pre, -normal, self.base(), self.rng, self.config.ik_restarts, accept=self.checker.valid
-            )
+        # 1. a base pose and an arm configuration at the pre-grasp pose from which the whole
+        # opening works when rehearsed kinematically, and an arm path there
+        start = self.base()
+        chosen: tuple[BasePose, np.ndarray] | None = None
+        why = "no collision-free arm configuration in front of the handle"
+        failure = OpeningFailure.IK_FAILURE
+        budget = [REHEARSALS]
+        for i, pose in enumerate([start, *self.reposition_candidates(pre)]):
+            if budget[0] <= 0:
+                break
+            if i > 0 and not self.try_base(pose):
+                continue
+            rehearsed: list[tuple[OpeningFailure, str]] = []
+
+            def accept(q: np.ndarray) -> bool:
+                if budget[0] <= 0 or not self.checker.valid(q):
+                    return False
+                budget[0] -= 1
+                outcome = self.rehearse(q, pre, grasp, normal)
+                if outcome is None:  # it works from there: is there an arm path to it?
+                    self.restore()
+                    plan = plan_arm_motion(self.checker, self.q(), q, self.config.plan_time)
+                    if plan.found:
+                        plans.append(plan.path)
+                        return True
+                    outcome = (OpeningFailure.NO_PLAN, f"no arm path to the pre-grasp pose ({plan.status})")
+                rehearsed.append(outcome)
+                return False
+
+            plans: list[np.ndarray] = []
+            restarts = self.config.ik_restarts if i == 0 else REPOSITION_RESTARTS
+            solution = self.kinematics.solve_with_restarts(self.q(), pre, -normal, pose, self.rng, restarts, accept=accept)
             self.restore()  # accept() left its last test configuration set
-            if solution.success:
-                target = solution.q
+            if solution.success and plans:
+                chosen = (pose, plans[-1])
                 break
-            correction = self.base_correction(pre)
-            if attempt == self.config.base_tries or correction is None:
-                break
-            before = self.base()
-            if not self.try_base(correction):
-                break
-            yield from self.tick(float(np.linalg.norm(self.base().xy - before.xy)))
+            if rehearsed:
+                failure, why = rehearsed[-1][0], rehearsed[-1][1]
+                if failure != OpeningFailure.NO_PLAN:
+                    why = f"no rehearsal of the opening succeeded ({why})"
+        self.world.robot.set_pose(start)
         self.restore()
-        if target is None:
-            return self.result(OpeningFailure.IK_FAILURE, f"no collision-free arm configuration in front of the handle ({solution.position_error:.2f} m short)")
-        # 2. plan and execute the arm motion there
-        plan = plan_arm_motion(self.checker, self.q(), target, self.config.plan_time)
-        if not plan.found:
-            return self.result(OpeningFailure.NO_PLAN, f"no arm path to the pre-grasp pose ({plan.status})")
-        for q in interpolate(plan.path)[1:]:
+        if chosen is None:
+            return self.result(failure, why)
+        goal, path = chosen
+        if goal != start:
+            moved = yield from self.drive_base(goal)
+            if not moved:
+                return self.result(OpeningFailure.COLLISION, "the base could not move to where the arm reaches the handle")
+        # 2. execute the arm path there
+        for q in interpolate(path)[1:]:
             self.execute(q)
             yield from self.tick()
-        # 3. straight in to the handle, the gripper allowed to touch the object
+        # 3. straight in to the handle, the gripper allowed to touch the object; from here on
+        # the hand works beside a jamb, where only its real links are checked (not its padding)
         self.checker.ignore_gripper_contacts([self.body.body])
+        self.checker.ignore_padding = True
         n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP)))
         for k in range(1, n + 1):
             point = pre + (grasp - pre) * k / n
@@ -339,6 +475,8 @@ class _Opening:
             self.body.body, self.body.joint, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], self.handle_point_local.tolist(), point.tolist()
         )
         self.world.client.changeConstraint(self.constraint, point.tolist(), maxForce=self.config.grasp_force)
+        self.set_contacts_with_object(False)
+        self.set_leaf_wall_contacts(False)
         # the cabinet template's door reaches down to z = 0 and rests on the floor box, whose
         # contact friction would hold it shut against any pull: the moving part skips the floor
         self.world.client.setCollisionFilterPair(self.world.floor, self.body.body, -1, self.body.joint, 0)
@@ -356,12 +494,99 @@ class _Opening:
             return self.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {self.body.joint_position:.2f}, short of {self.body.open_threshold:.2f}")
         return self.result(None, f"opened to {self.body.joint_position:.2f}")
 
+    def goal_and_increment(self) -> tuple[float, float]:
+        config = self.config
+        margin, increment = (config.door_margin, config.door_increment) if self.joint.revolute else (config.drawer_margin, config.drawer_increment)
+        return min(self.body.open_threshold + margin, self.joint.upper - JOINT_LIMIT_MARGIN), increment
+
+    def follow(self, handle: np.ndarray, target: np.ndarray, wanted: np.ndarray, position: float) -> tuple[IKResult | None, float, tuple[OpeningFailure, str]]:
+        """One increment, kinematically: the base keeps pace with the handle, the arm reaches its next point.
+
+        Returns the arm solution (None if there is none), the base distance moved and the
+        failure if there is none. The base stays where it moved to; the arm is not executed.
+        """
+        config = self.config
+        moved = 0.0
+        failure = (OpeningFailure.IK_FAILURE, "")
+        follow = self.follow_move(target - handle)
+        before = self.base()
+        if follow is not None and self.try_base(follow):
+            moved += float(np.linalg.norm(self.base().xy - before.xy))
+        for _ in range(config.base_tries + 1):
+            reach = float(np.linalg.norm(target[:2] - self.kinematics.shoulder(self.base())[:2]))
+            candidate = self.ik(target, wanted, require_axis=False)
+            if candidate.success and reach <= MAX_REACH:
+                hit = self.checker.collisions(candidate.q)
+                self.restore()
+                if not hit:
+                    return candidate, moved, failure
+                failure = (OpeningFailure.COLLISION, f"pushing on at {position:.2f} would hit {hit[0]}")
+            elif candidate.success:
+                failure = (OpeningFailure.IK_FAILURE, f"the handle at {position:.2f} is {reach:.2f} m from the shoulder, beyond the arm's {MAX_REACH:.2f} m")
+            else:
+                failure = (
+                    OpeningFailure.JOINT_LIMIT if candidate.at_limit else OpeningFailure.IK_FAILURE,
+                    f"the arm cannot follow the handle at {position:.2f} ({candidate.position_error:.3f} m off{', an arm joint at its limit' if candidate.at_limit else ''})",
+                )
+            correction = self.base_correction(target)
+            before = self.base()
+            if correction is None or not self.try_base(correction):
+                break
+            moved += float(np.linalg.norm(self.base().xy - before.xy))
+        return None, moved, failure
+
+    def rehearse(self, q_pre: np.ndarray, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> tuple[OpeningFailure, str] | None:
+        """Play the approach and the whole push or pull through kinematically, the object's joint set, not simulated.
+
+        Which IK solution the pre-grasp gets (elbow up or down, wrist turned) decides whether
+        the arm can follow the handle over the whole arc or runs into a joint limit or a jamb
+        halfway; trying it first costs a few hundred IK solves and no physics. Everything is
+        put back as it was. Returns None if it worked, else the failure.
+        """
+        saved_q, saved_base, saved_joint = self.q_exec.copy(), self.base(), self.body.joint_position
+        saved_ignored, saved_padding = set(self.checker.ignored), self.checker.ignore_padding
+        self.checker.ignore_gripper_contacts([self.body.body])
+        self.checker.ignore_padding = True
+        try:
+            self.q_exec = np.asarray(q_pre, dtype=float).copy()
+            n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP)))
+            for k in range(1, n + 1):
+                solution = self.ik(pre + (grasp - pre) * k / n, -normal, require_axis=True)
+                if not solution.success:
+                    return (OpeningFailure.IK_FAILURE, "the straight approach left the arm's reach")
+                hit = self.checker.collisions(solution.q)
+                if hit:
+                    return (OpeningFailure.COLLISION, f"the approach would hit {hit[0]}")
+                self.q_exec = solution.q
+            point, _ = self.kinematics.forward(self.q_exec, self.base())
+            centre, rotation = _part_frame(self.world, self.body)
+            local = rotation.T @ (point - centre)
+            goal, increment = self.goal_and_increment()
+            position = saved_joint
+            while position < goal - GOAL_TOLERANCE * increment:
+                delta = min(increment, goal - position)
+                centre, rotation = _part_frame(self.world, self.body)
+                handle = centre + rotation @ local
+                target = self.joint.move_point(handle, delta)
+                wanted = self.joint.move_direction(-normal, position - saved_joint + delta)
+                solution, _, failure = self.follow(handle, target, wanted, position)
+                if solution is None:
+                    return failure
+                self.q_exec = solution.q
+                position += delta
+                self.body.set_joint_position(position)
+            return None
+        finally:
+            self.body.set_joint_position(saved_joint)
+            self.world.robot.set_pose(saved_base)
+            self.q_exec = saved_q
+            self.restore()
+            self.checker.ignored, self.checker.ignore_padding = saved_ignored, saved_padding
+
     def push(self, normal: np.ndarray) -> Generator[float, None, tuple[OpeningFailure, str] | None]:
         """Move the grasp point with the object's joint until it is past its goal."""
         body, config = self.body, self.config
-        threshold = body.open_threshold
-        margin, increment = (config.door_margin, config.door_increment) if self.joint.revolute else (config.drawer_margin, config.drawer_increment)
-        goal = min(threshold + margin, self.joint.upper - JOINT_LIMIT_MARGIN)
+        goal, increment = self.goal_and_increment()
         axis = -normal
         stalled = 0
         while body.joint_position < goal - GOAL_TOLERANCE * increment:
@@ -375,28 +600,7 @@ class _Opening:
                 return (OpeningFailure.LOST_GRASP, f"the handle is {np.linalg.norm(handle - gripper):.2f} m from the gripper (the object at {position:.2f} did not follow)")
             target = self.joint.move_point(handle, delta)
             wanted = self.joint.move_direction(axis, position - self.start_position + delta)
-            solution = None
-            moved = 0.0
-            for _ in range(config.base_tries + 1):
-                reach = float(np.linalg.norm(target[:2] - self.kinematics.shoulder(self.base())[:2]))
-                candidate = self.ik(target, wanted, require_axis=False)
-                if candidate.success and reach <= MAX_REACH:
-                    hit = self.checker.collisions(candidate.q)
-                    self.restore()
-                    if not hit:
-                        solution = candidate
-                        break
-                    failure = (OpeningFailure.COLLISION, f"pushing on would hit {hit[0]}")
-                else:
-                    failure = (
-                        OpeningFailure.JOINT_LIMIT if candidate.at_limit else OpeningFailure.IK_FAILURE,
-                        f"the arm cannot follow the handle at {position:.2f} ({candidate.position_error:.3f} m off{', an arm joint at its limit' if candidate.at_limit else ''})",
-                    )
-                correction = self.base_correction(target)
-                before = self.base()
-                if correction is None or not self.try_base(correction):
-                    break
-                moved += float(np.linalg.norm(self.base().xy - before.xy))
+            solution, moved, failure = self.follow(handle, target, wanted, position)
             if solution is None:
                 return failure
             self.execute(solution.q)
@@ -421,7 +625,43 @@ class _Opening:
         if self.constraint is not None:
             self.world.client.removeConstraint(self.constraint)
             self.constraint = None
+            self.set_leaf_wall_contacts(True)
         self.body.hold()
+
+    def set_leaf_wall_contacts(self, enabled: bool) -> None:
+        """Switch contacts between a room door's leaf and the walls off while it is pushed (and on again).
+
+        The door model hinges on the wall's centre line (sim/objects/door.urdf.in), so the
+        leaf's hinge-side edge sweeps through the end of the wall it hangs on: at 0.46 rad its
+        corner meets that wall end and no force opens it further. The magic opening and the
+        world's own checks already treat a leaf against its jambs as by construction; the
+        physical opening does the same, and leaves them off after the push if the open leaf
+        still overlaps a wall end (on again, they would slam it shut). Cabinet doors hinge on
+        their carcass and keep every contact.
+        """
+        if not isinstance(self.body, DoorBody):
+            return
+        client = self.world.client
+        if enabled and any(client.getClosestPoints(wall, self.body.body, 0.0) for wall in self.world.walls):
+            return  # the open leaf overlaps a wall end: contacts now would slam it back shut
+        for wall in self.world.walls:
+            for part in range(-1, client.getNumJoints(self.body.body)):
+                client.setCollisionFilterPair(wall, self.body.body, -1, part, int(enabled))
+
+    def set_contacts_with_object(self, enabled: bool) -> None:
+        """Switch physics contacts between the robot and the object off while it is held (and on again).
+
+        The arm is kinematic: a hand overlapping the handle by a millimetre would push on the
+        object with whatever impulse the solver finds. While holding, only the grasp
+        constraint moves the object; the collision checker keeps every other robot link clear of it.
+        They come back once the hand has backed off (not while it still overlaps the handle).
+        """
+        client, robot, body = self.world.client, self.world.robot.body, self.body.body
+        if enabled and client.getClosestPoints(robot, body, 0.0):
+            return  # the hand still overlaps the handle: contacts now would kick the object away
+        for link in self.checker.all_links:
+            for part in range(-1, client.getNumJoints(body)):
+                client.setCollisionFilterPair(robot, body, link, part, int(enabled))
 
     def retract(self) -> Generator[float, None, tuple[OpeningFailure, str] | None]:
         """Back off along the gripper's approach axis, then plan to the rest configuration."""
@@ -437,6 +677,12 @@ class _Opening:
             if k % APPROACH_STEPS_PER_TICK == 0 or k == n:
                 yield from self.tick()
         self.checker.ignored.clear()
+        if self.checker.collisions(self.q()):
+            # the hand could not back off all the way and still touches the handle: OMPL
+            # would reject the start as invalid, so the gripper may touch the object on the way
+            self.checker.ignore_gripper_contacts([self.body.body])
+        self.restore()
+        self.set_contacts_with_object(True)
         for attempt in range(self.config.base_tries):
             plan = plan_arm_motion(self.checker, self.q(), self.kinematics.rest, self.config.plan_time)
             if plan.found:
