@@ -76,3 +76,13 @@ def test_rewards_collision_penalty_and_newly_mapped_area(env) -> None:
             break
     if collisions:
         assert collisions[0] == pytest.approx(-0.15)
+
+
+def test_finding_every_target_ends_the_episode_with_its_summary(env) -> None:
+    """The layouts carry no shortest path; a success must still end cleanly (no SPL)."""
+    env.reset(seed=7)
+    for status in env.ctx.task.targets:
+        status.seen = status.found = True
+    _, _, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+    assert terminated and not truncated
+    assert info["success"] and info["found"] == info["targets"] >= 1 and "spl" not in info

@@ -157,8 +157,9 @@ class LocalSearchEnv(gym.Env):
         terminated = ctx.task.success
         truncated = not terminated and ctx.steps_left == 0
         info: dict[str, Any] = {"newly_found": found, "collided": bool(result.collided), "explored_m2": explored_m2}
-        if terminated or truncated:
-            info.update(ctx.task.summary())
+        if terminated or truncated:  # no SPL: this task's layouts carry no shortest path
+            task = ctx.task
+            info.update(success=task.success, steps=task.steps, path_length=task.path_length, collisions=task.collisions, targets=len(task.targets), found=sum(t.found for t in task.targets))
         return self._observation(), float(reward), terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
