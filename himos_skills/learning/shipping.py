@@ -41,13 +41,17 @@ def progress_rows(run: Path) -> list[dict[str, str]]:
     """Every logged row of a run, in timestep order, over all its segments (``logs/from_<T>``)."""
     rows: list[dict[str, str]] = []
     for log in sorted((run / "logs").glob("from_*/progress.csv"), key=lambda p: int(p.parent.name.split("_")[1])):
+        start = int(log.parent.name.split("_")[1])
+        # a resumed segment restarts from its checkpoint: what a killed segment logged past it was lost
+        rows = [r for r in rows if int(float(r["time/total_timesteps"])) <= start]
         with open(log, newline="") as handle:
             rows += list(csv.DictReader(handle))
     return sorted(rows, key=lambda r: int(float(r["time/total_timesteps"])))
 
 
 def training_seconds(run: Path, until: int) -> float:
-    """Wall-clock training time up to ``until`` timesteps: each segment's last logged elapsed time."""
+    """Wall-clock training time up to ``until`` timesteps: each segment's last logged elapsed time
+    (a killed segment's time counts: it was spent, even where its rollouts were lost)."""
     total = 0.0
     for log in (run / "logs").glob("from_*/progress.csv"):
         with open(log, newline="") as handle:
@@ -100,7 +104,7 @@ def ship(run: Path, dest: Path, checkpoint: Path | None = None) -> Path:
 
 CURVES = {
     "rollout/ep_rew_mean": "episode return",
-    "rollout/ep_len_mean": "episode length (steps)",
+    "rollout/ep_len_mean": "episode length (env steps)",
     "train/direction_accuracy": "direction head accuracy",
 }
 
