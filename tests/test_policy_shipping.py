@@ -53,7 +53,9 @@ def test_the_card_records_what_was_shipped_and_the_curve_plots(run: Path, tmp_pa
     ship(run, tmp_path / "policy")
     card = json.loads((tmp_path / "policy" / "card.json").read_text())
     assert card["shipped"]["timesteps"] == 16 and card["shipped"]["from_checkpoint"] == "local_exploration_16_steps.zip"
-    assert card["shipped"]["training_seconds"] > 0 and card["config"]["seed"] == 0
+    logged = (run / "logs" / "from_0" / "progress.csv").read_text().splitlines()
+    elapsed = float(dict(zip(logged[0].split(","), logged[-1].split(",")))["time/time_elapsed"])
+    assert card["shipped"]["training_seconds"] == elapsed and card["config"]["seed"] == 0
     assert (tmp_path / "policy" / "progress.csv").read_text().startswith(("rollout", "time", "train"))
     result = CliRunner().invoke(app, ["train", "curve", str(tmp_path / "policy"), "--out", str(tmp_path / "curve.png")])
     assert result.exit_code == 0, result.output

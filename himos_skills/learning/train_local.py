@@ -12,13 +12,12 @@ import logging
 import time
 from pathlib import Path
 
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecTransposeImage
+from stable_baselines3.common.vec_env import VecEnv, VecTransposeImage
 
 from himos_skills.learning import training_run
 from himos_skills.learning.config import LocalTrainConfig
 from himos_skills.learning.local_policy import DirectionAwarePolicy, DirectionAwarePPO, LocalExplorerExtractor
-from himos_skills.learning.training_run import START_METHOD, Recipe, TrainResult, _atomic_text
+from himos_skills.learning.training_run import Recipe, TrainResult, _atomic_text
 
 CHECKPOINT_PREFIX = "local_exploration_"
 IMITATION_FILE = "imitation.json"  # what the warm start did (a fresh run with imitation.steps > 0)
@@ -30,14 +29,10 @@ def checkpoint_name(timesteps: int) -> str:
 
 
 def make_env(config: LocalTrainConfig, seed: int) -> VecEnv:
-    """``n_envs`` LocalSearchEnvs with Monitor, in spawned worker processes unless n_envs is 1."""
+    """``n_envs`` LocalSearchEnvs with Monitor (worker processes unless n_envs is 1)."""
     from himos_skills.envs.local_search import LocalSearchEnv
 
-    if config.n_envs == 1:
-        return make_vec_env(LocalSearchEnv, n_envs=1, seed=seed, env_kwargs=config.env_kwargs(), vec_env_cls=DummyVecEnv)
-    return make_vec_env(
-        LocalSearchEnv, n_envs=config.n_envs, seed=seed, env_kwargs=config.env_kwargs(), vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": START_METHOD}
-    )
+    return training_run.vectorised(LocalSearchEnv, config.n_envs, seed, config.env_kwargs())
 
 
 def _new_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
@@ -73,16 +68,7 @@ def _fresh_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
     return DirectionAwarePPO(
         DirectionAwarePolicy,
         env,
-        learning_rate=ppo.learning_rate,
-        n_steps=ppo.n_steps,
-        batch_size=config.batch_size,
-        n_epochs=ppo.n_epochs,
-        gamma=ppo.gamma,
-        gae_lambda=ppo.gae_lambda,
-        clip_range=ppo.clip_range,
-        ent_coef=ppo.ent_coef,
-        vf_coef=ppo.vf_coef,
-        max_grad_norm=ppo.max_grad_norm,
+        **training_run.ppo_arguments(ppo, config.batch_size),
         policy_kwargs={
             "features_extractor_class": LocalExplorerExtractor,
             "features_extractor_kwargs": {"coarse_pool": policy.coarse_pool},

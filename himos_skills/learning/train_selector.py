@@ -5,14 +5,13 @@ The run's files and its resume rules are :mod:`~himos_skills.learning.training_r
 
 from __future__ import annotations
 
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import VecEnv
 
 from himos_skills.learning import training_run
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
 from himos_skills.learning.config import TrainConfig
 from himos_skills.learning.encoders import SelectorExtractor
-from himos_skills.learning.training_run import CARD, LATEST, START_METHOD, Recipe, TrainResult, latest_checkpoint
+from himos_skills.learning.training_run import CARD, LATEST, Recipe, TrainResult, latest_checkpoint
 
 CHECKPOINT_PREFIX = "selector_"
 
@@ -24,36 +23,22 @@ def checkpoint_name(timesteps: int) -> str:
 
 
 def make_env(config: TrainConfig, seed: int) -> VecEnv:
-    """``n_envs`` HighLevelEnvs with Monitor: in worker processes (spawn), or in this one for n_envs=1.
+    """``n_envs`` HighLevelEnvs with Monitor (worker processes unless n_envs is 1).
 
     No ActionMasker is needed: MaskablePPO asks the VecEnv for ``env_method("action_masks")``,
     which reaches ``HighLevelEnv.action_masks`` through the Monitor wrapper in each worker.
     """
     from himos_skills.envs.high_level import HighLevelEnv
 
-    if config.n_envs == 1:
-        return make_vec_env(HighLevelEnv, n_envs=1, seed=seed, env_kwargs=config.env_kwargs(), vec_env_cls=DummyVecEnv)
-    return make_vec_env(
-        HighLevelEnv, n_envs=config.n_envs, seed=seed, env_kwargs=config.env_kwargs(), vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": START_METHOD}
-    )
+    return training_run.vectorised(HighLevelEnv, config.n_envs, seed, config.env_kwargs())
 
 
 def _new_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
-    ppo = config.ppo
     return AdaptiveMaskablePPO(
         "MultiInputPolicy",
         env,
         discount_n=config.discount_n,
-        learning_rate=ppo.learning_rate,
-        n_steps=ppo.n_steps,
-        batch_size=config.batch_size,
-        n_epochs=ppo.n_epochs,
-        gamma=ppo.gamma,
-        gae_lambda=ppo.gae_lambda,
-        clip_range=ppo.clip_range,
-        ent_coef=ppo.ent_coef,
-        vf_coef=ppo.vf_coef,
-        max_grad_norm=ppo.max_grad_norm,
+        **training_run.ppo_arguments(config.ppo, config.batch_size),
         policy_kwargs={
             "features_extractor_class": SelectorExtractor,
             "features_extractor_kwargs": {"encoder": config.policy.encoder, "features_dim": config.policy.features_dim},
@@ -63,7 +48,6 @@ def _new_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
         device=config.device,
         verbose=0,
     )
-
 
 
 SELECTOR = Recipe("himos selector (AdaptiveMaskablePPO)", CHECKPOINT_PREFIX, AdaptiveMaskablePPO, make_env, _new_model)

@@ -33,7 +33,8 @@ from typing import Protocol
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from tqdm import tqdm
 
 from himos_skills.errors import HimosError
@@ -81,6 +82,19 @@ class TrainResult:
     out: Path
     checkpoint: Path
     num_timesteps: int
+
+
+def vectorised(env_class: type, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> VecEnv:
+    """``n_envs`` envs with Monitor: in spawned worker processes, or in this one for n_envs=1."""
+    if n_envs == 1:
+        return make_vec_env(env_class, n_envs=1, seed=seed, env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv)
+    return make_vec_env(env_class, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, vec_env_cls=SubprocVecEnv, vec_env_kwargs={"start_method": START_METHOD})
+
+
+def ppo_arguments(ppo: Any, batch_size: int) -> dict[str, Any]:
+    """The PPO keywords both trainings take from their config's ``ppo`` section."""
+    names = ("learning_rate", "n_steps", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm")
+    return {"batch_size": batch_size, **{name: getattr(ppo, name) for name in names}}
 
 
 def checkpoint_name(prefix: str, timesteps: int) -> str:
