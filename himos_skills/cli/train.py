@@ -1,4 +1,4 @@
-"""``himos train selector``: train the HIMOS selector from a YAML config, resumable.
+"""``himos train selector|local-exploration|ship|curve``: train from a YAML config (resumable), ship, plot.
 
 Imports of torch, stable-baselines3 and PyBullet wait until the command runs, so ``himos
 --help`` stays fast.
@@ -14,40 +14,37 @@ import typer
 app = typer.Typer(help="Train learned components (the local exploration policy, the HIMOS selector).", no_args_is_help=True)
 
 
-@app.command(name="selector")
-def selector(
-    config: Annotated[Path, typer.Option("--config", help="training config YAML (see policies/configs/selector_small.yaml)", metavar="FILE")],
-    resume: Annotated[bool, typer.Option("--resume", help="continue from the latest checkpoint in the config's out folder")] = False,
-    timesteps: Annotated[int | None, typer.Option("--timesteps", help="train until this many timesteps (overrides total_timesteps)", min=1)] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
-) -> None:
-    """Train the selector with adaptive-discount MaskablePPO; checkpoints, card.json and logs go to the config's out."""
-    from himos_skills.learning.config import load_config
-    from himos_skills.learning.train_selector import train_selector
+ConfigOption = Annotated[Path, typer.Option("--config", help="training config YAML (policies/configs/)", metavar="FILE")]
+ResumeOption = Annotated[bool, typer.Option("--resume", help="continue from the latest checkpoint in the config's out folder")]
+TimestepsOption = Annotated[int | None, typer.Option("--timesteps", help="train until this many timesteps (overrides total_timesteps)", min=1)]
+QuietOption = Annotated[bool, typer.Option("--quiet", help="no progress bar")]
 
-    loaded = load_config(config)
+
+def _train(config: Path, kind: str, resume: bool, timesteps: int | None, quiet: bool) -> None:
+    """Load the config of ``kind`` (selector or local), apply --timesteps, train, say where it ended."""
+    from himos_skills.learning.config import LocalTrainConfig, TrainConfig, load_config
+
+    if kind == "selector":
+        from himos_skills.learning.train_selector import train_selector as train
+    else:
+        from himos_skills.learning.train_local import train_local_exploration as train
+    loaded = load_config(config, TrainConfig if kind == "selector" else LocalTrainConfig)
     if timesteps is not None:
         loaded = loaded.model_copy(update={"total_timesteps": timesteps})
-    result = train_selector(loaded, resume=resume, progress=not quiet)
+    result = train(loaded, resume=resume, progress=not quiet)
     typer.echo(f"{result.num_timesteps} timesteps; checkpoint {result.checkpoint}; card {result.out / 'card.json'}")
+
+
+@app.command(name="selector")
+def selector(config: ConfigOption, resume: ResumeOption = False, timesteps: TimestepsOption = None, quiet: QuietOption = False) -> None:
+    """Train the selector with adaptive-discount MaskablePPO (e.g. policies/configs/himos_selector.yaml); checkpoints, card.json and logs go to the config's out."""
+    _train(config, "selector", resume, timesteps, quiet)
 
 
 @app.command(name="local-exploration")
-def local_exploration(
-    config: Annotated[Path, typer.Option("--config", help="training config YAML (see policies/configs/local_exploration.yaml)", metavar="FILE")],
-    resume: Annotated[bool, typer.Option("--resume", help="continue from the latest checkpoint in the config's out folder")] = False,
-    timesteps: Annotated[int | None, typer.Option("--timesteps", help="train until this many timesteps (overrides total_timesteps)", min=1)] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
-) -> None:
-    """Pretrain the local exploration policy (PPO + direction head) on multi-object search with open doors."""
-    from himos_skills.learning.config import LocalTrainConfig, load_config
-    from himos_skills.learning.train_local import train_local_exploration
-
-    loaded = load_config(config, LocalTrainConfig)
-    if timesteps is not None:
-        loaded = loaded.model_copy(update={"total_timesteps": timesteps})
-    result = train_local_exploration(loaded, resume=resume, progress=not quiet)
-    typer.echo(f"{result.num_timesteps} timesteps; checkpoint {result.checkpoint}; card {result.out / 'card.json'}")
+def local_exploration(config: ConfigOption, resume: ResumeOption = False, timesteps: TimestepsOption = None, quiet: QuietOption = False) -> None:
+    """Pretrain the local exploration policy (PPO + direction head) on multi-object search with open doors (policies/configs/local_exploration.yaml)."""
+    _train(config, "local", resume, timesteps, quiet)
 
 
 @app.command(name="ship")
@@ -70,14 +67,6 @@ def curve(
     title: Annotated[str, typer.Option("--title", help="figure title")] = "",
 ) -> None:
     """Plot a run's training curves (episode return, length, direction accuracy)."""
-    import csv
+    from himos_skills.learning.shipping import curve_rows, plot_curves
 
-    from himos_skills.learning.shipping import PROGRESS_FILE, plot_curves, progress_rows
-
-    shipped = run / PROGRESS_FILE
-    if shipped.is_file():
-        with open(shipped, newline="") as handle:
-            rows = list(csv.DictReader(handle))
-    else:
-        rows = progress_rows(run)
-    typer.echo(f"wrote {plot_curves(rows, out, title or run.name)}")
+    typer.echo(f"wrote {plot_curves(curve_rows(run), out, title or run.name)}")

@@ -92,14 +92,14 @@ class PolicyOptions(_Strict):
     net_arch: list[int] = Field(list(ACTOR_CRITIC_LAYERS), min_length=1)
 
 
-class TrainConfig(_Strict):
-    """One training run of the HIMOS selector."""
+class _RunConfig(_Strict):
+    """What every training run has: its length, envs, seed, checkpoints, folder and device.
 
-    env: EnvOptions = EnvOptions()
-    ablation: Ablation = Ablation()
+    Subclasses add ``ppo`` (a :class:`PPOOptions`) and their env, policy and other sections.
+    """
+
     ppo: PPOOptions = PPOOptions()
-    policy: PolicyOptions = PolicyOptions()
-    total_timesteps: int = Field(..., ge=1, description="high-level decisions to train for, over all envs")
+    total_timesteps: int = Field(..., ge=1, description="env steps (high-level decisions for the selector) to train for, over all envs")
     n_envs: int = Field(1, ge=1, description="environments in worker processes (1: in this process)")
     seed: int = 0
     checkpoint_every: int = Field(..., ge=1, description="timesteps between checkpoints")
@@ -107,7 +107,7 @@ class TrainConfig(_Strict):
     device: str = "auto"
 
     @model_validator(mode="after")
-    def _minibatches_fit(self) -> TrainConfig:
+    def _minibatches_fit(self) -> "_RunConfig":
         samples = self.ppo.n_steps * self.n_envs
         if samples % self.ppo.n_minibatches:
             raise ValueError(f"ppo.n_steps * n_envs = {samples} samples do not split into ppo.n_minibatches = {self.ppo.n_minibatches} equal minibatches")
@@ -120,6 +120,18 @@ class TrainConfig(_Strict):
         """SB3's ``batch_size``: samples per minibatch."""
         return self.ppo.n_steps * self.n_envs // self.ppo.n_minibatches
 
+    def identity(self) -> dict[str, Any]:
+        """The config as JSON data, for card.json and the resume check."""
+        return self.model_dump(mode="json")
+
+
+class TrainConfig(_RunConfig):
+    """One training run of the HIMOS selector."""
+
+    env: EnvOptions = EnvOptions()
+    ablation: Ablation = Ablation()
+    policy: PolicyOptions = PolicyOptions()
+
     @property
     def discount_n(self) -> float:
         """The adaptive discount's n: as given, else the paper's value for this ablation."""
@@ -130,10 +142,6 @@ class TrainConfig(_Strict):
         kwargs = self.env.model_dump()
         kwargs.update(self.ablation.model_dump())
         return kwargs
-
-    def identity(self) -> dict[str, Any]:
-        """The config as JSON data, for card.json and the resume check."""
-        return self.model_dump(mode="json")
 
 
 class LocalEnvOptions(_Strict):
@@ -176,36 +184,18 @@ class ImitationOptions(_Strict):
     learning_rate: float = Field(3e-4, gt=0)
 
 
-class LocalTrainConfig(_Strict):
+class LocalTrainConfig(_RunConfig):
     """A ``himos train local-exploration`` run."""
 
     env: LocalEnvOptions = LocalEnvOptions()
     imitation: ImitationOptions = ImitationOptions()
     ppo: LocalPPOOptions = LocalPPOOptions()
     policy: LocalPolicyOptions = LocalPolicyOptions()
-    total_timesteps: int = Field(..., ge=1, description="low-level steps to train for, over all envs")
-    n_envs: int = Field(1, ge=1, description="environments in worker processes (1: in this process)")
-    seed: int = 0
-    checkpoint_every: int = Field(..., ge=1, description="timesteps between checkpoints")
-    out: Path = Field(..., description="folder for checkpoints, card.json and logs (relative: to the working directory)")
     device: str = "cpu"
 
-    @model_validator(mode="after")
-    def _minibatches_fit(self) -> LocalTrainConfig:
-        samples = self.ppo.n_steps * self.n_envs
-        if samples % self.ppo.n_minibatches or samples // self.ppo.n_minibatches < 2:
-            raise ValueError(f"ppo.n_steps * n_envs = {samples} samples do not split into ppo.n_minibatches = {self.ppo.n_minibatches} equal minibatches of 2 or more")
-        return self
-
-    @property
-    def batch_size(self) -> int:
-        return self.ppo.n_steps * self.n_envs // self.ppo.n_minibatches
-
     def env_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``LocalSearchEnv``."""
         return self.env.model_dump()
-
-    def identity(self) -> dict[str, Any]:
-        return self.model_dump(mode="json")
 
 
 def load_config(path: Path | str, schema: type[_Strict] = TrainConfig) -> Any:

@@ -77,7 +77,7 @@ def imitate(model: DirectionAwarePPO, observations: dict[str, np.ndarray], actio
     history: list[tuple[float, float]] = []
     for _ in range(epochs):
         order = generator.permutation(n)
-        losses, accuracies = [], []
+        losses: list[float] = []
         for start in range(0, n, batch_size):
             index = order[start : start + batch_size]
             batch = {k: v[index] for k, v in observations.items()}

@@ -49,6 +49,15 @@ def progress_rows(run: Path) -> list[dict[str, str]]:
     return sorted(rows, key=lambda r: int(float(r["time/total_timesteps"])))
 
 
+def curve_rows(folder: Path) -> list[dict[str, str]]:
+    """The logged rows of a shipped policy folder (its ``progress.csv``) or of a run folder."""
+    shipped = folder / PROGRESS_FILE
+    if shipped.is_file():
+        with open(shipped, newline="") as handle:
+            return list(csv.DictReader(handle))
+    return progress_rows(folder)
+
+
 def training_seconds(run: Path, until: int) -> float:
     """Wall-clock training time up to ``until`` timesteps: each segment's last logged elapsed time
     (a killed segment's time counts: it was spent, even where its rollouts were lost)."""
