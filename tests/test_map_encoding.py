@@ -130,23 +130,24 @@ def labels_of(world: World, kind: SemanticClass) -> list[int]:
     return [i.label for i in world.semantics.instances_of(kind)]
 
 
-def test_instance_colours_constant_within_and_different_between_episodes(world: World) -> None:
+def test_instance_colour_is_its_slots_fixed_colour_and_the_slot_is_random(world: World) -> None:
     ctx = start(world, seed=1)
-    instances = sorted(world.semantics.instances)
-    first = {label: ctx.registry.colour(label) for label in instances}
     door = labels_of(world, SemanticClass.DOOR)[0]
     cell = paint(ctx, door, (1.0, 1.0))
+    mapped = ctx.registry.by_label[door]
     for _ in range(3):
         ctx.wait()
-        assert tuple(ctx.map_rgb()[cell]) == first[door]
-    assert {label: ctx.registry.colour(label) for label in instances} == first
-    # instance colours keep away from the reserved ones and from each other
-    colours = np.array([first[label] for label in instances], dtype=float)
+        assert tuple(ctx.map_rgb()[cell]) == palette.SLOT_COLOURS[mapped.slot] == mapped.colour
+    # slot colours keep away from the reserved ones and from each other
+    colours = np.array(palette.SLOT_COLOURS, dtype=float)
     for reserved in palette.RESERVED:
         assert np.linalg.norm(colours - reserved, axis=1).min() >= palette.MIN_DISTANCE
-    other = start(world, seed=2)
-    assert {label: other.registry.colour(label) for label in instances} != first
-    assert other.registry.colour(door) != first[door]
+    slots = set()
+    for seed in range(2, 12):
+        other = start(world, seed=seed)
+        paint(other, door, (1.0, 1.0))
+        slots.add(other.registry.by_label[door].slot)
+    assert len(slots) > 3  # the first instance of an episode does not always take slot 0
 
 
 def test_targets_found_searched_and_hidden_colours(world: World) -> None:
@@ -164,7 +165,7 @@ def test_targets_found_searched_and_hidden_colours(world: World) -> None:
     box_cell = paint(ctx, containers[0], (2.0, 1.0))
     box = ctx.registry.by_label[containers[0]]
     image = ctx.map_rgb()
-    assert tuple(image[box_cell]) == box.colour and tuple(image[door_cell]) == ctx.registry.colour(door)
+    assert tuple(image[box_cell]) == box.colour and tuple(image[door_cell]) == ctx.registry.by_label[door].colour
     ctx.mark_searched(box)
     assert tuple(ctx.map_rgb()[box_cell]) == palette.SEARCHED
     table = colour_table(ctx.registry, found={targets[0]})

@@ -91,7 +91,7 @@ class HighLevelEnv(gym.Env):
     def _observation(self) -> dict[str, np.ndarray]:
         ctx = self.ctx
         assert ctx is not None
-        ctx.update_frontier()  # drawn on the map before the decision
+        ctx.prepare_decision()  # slots recycled, frontier drawn on the map
         self._mask = self.actions.mask(ctx)
         return self._observer.build(ctx, self._mask)
 

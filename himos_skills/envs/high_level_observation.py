@@ -8,8 +8,8 @@ valid-action vector and the 22-d robot state whose last 16 entries are the norma
 of the high-level actions chosen so far. Keeping the history inside the builder keeps its
 semantics (what is recorded, when, how it is padded) the same on both sides too.
 
-The builder reads the context; it changes nothing. The caller draws the frontier on the map
-(``ctx.update_frontier()``) and computes the valid-action mask before building, as the env
+The builder reads the context; it changes nothing. The caller prepares the decision
+(``ctx.prepare_decision()``: slots recycled, frontier drawn) and computes the valid-action mask before building, as the env
 and the tree's selector node both do before a decision.
 """
 

@@ -40,8 +40,8 @@ def colour_table(registry: InstanceRegistry, found: set[int], hidden_instances: 
             mapped = registry.by_label.get(label)
             if hidden_instances:
                 table[label] = palette.OBSTACLE
-            elif mapped is not None and mapped.searched:
-                table[label] = palette.SEARCHED
+            elif mapped is not None and (mapped.released or mapped.searched):
+                table[label] = palette.done_colour(kind)
             elif mapped is not None:
                 table[label] = mapped.colour
             else:  # mapped too little for a slot yet: still an obstacle

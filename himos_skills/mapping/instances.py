@@ -1,10 +1,22 @@
 """Instance bookkeeping the skills need: what is mapped, where, its state, and its slot.
 
 The high-level policy addresses at most ten instances (doors, containers, targets) through
-a one-hot slot that maps to an instance colour (paper Sec. IV-C). An instance gets the next
-free slot the first time enough of it is in the map, and keeps it for the episode. Poses come
-from the simulator once an instance is mapped (the paper's assumption (iii): an object
-detector gives object poses and whether an interaction succeeded).
+a one-hot slot that maps to a fixed colour (paper Sec. IV-C: "instance IDs are selected
+through a one-hot vector mapping to fixed colors"). An instance gets a free slot at random
+the first time enough of it is in the map ("randomly assigned whenever a new instance is
+detected"), so its colour changes between episodes but names the slot within one: the map
+shows the policy where each action's instance is.
+
+A slot whose instance is done (a target found, a door or container opened) is freed at the
+next decision and given to an instance that waited for one. Done instances are never valid
+actions (the paper masks opened doors and cabinets), so freeing their slot loses nothing;
+without it, apartments with more than ten doors, containers and targets ran out of slots and
+the last target's container never became an action (every selector timed out on it).
+Slots change only between decisions (:meth:`InstanceRegistry.recycle`), never while a skill
+runs, so a skill's effects are checked on the instance it was called for.
+
+Poses come from the simulator once an instance is mapped (the paper's assumption (iii): an
+object detector gives object poses and whether an interaction succeeded).
 """
 
 from __future__ import annotations
@@ -14,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from himos_skills.mapping.config import MapConfig
-from himos_skills.mapping.palette import Colour, draw_instance_colours
+from himos_skills.mapping.palette import SLOT_COLOURS, Colour, done_colour
 from himos_skills.mapping.semantic_map import SemanticMap
 from himos_skills.sim.objects import Articulated
 from himos_skills.sim.semantics import Instance, SemanticClass
@@ -25,7 +37,7 @@ from himos_skills.sim.world import World
 class MappedInstance:
     """One door, container or target the robot has mapped."""
 
-    slot: int
+    slot: int  # the last slot it held, once released
     label: int
     kind: SemanticClass
     name: str
@@ -33,6 +45,7 @@ class MappedInstance:
     colour: Colour
     first_mapped_step: int
     searched: bool = False  # containers: opened and looked into
+    released: bool = False  # done, its slot given back (drawn in its kind's "done" colour)
 
     @property
     def kind_name(self) -> str:
@@ -43,37 +56,78 @@ class InstanceRegistry:
     """Slots and state of the mapped instances of one episode."""
 
     def __init__(self, world: World, rng: np.random.Generator, config: MapConfig = MapConfig()) -> None:
+        if config.max_instances > len(SLOT_COLOURS):
+            raise ValueError(f"max_instances is {config.max_instances}; the palette has {len(SLOT_COLOURS)} slot colours")
         self.world = world
         self.config = config
-        instances = list(world.semantics.instances.values())
-        colours = draw_instance_colours(rng, len(instances))
-        order = rng.permutation(len(instances))  # which colour an instance gets is random per episode
-        self._colour_of = {inst.label: colours[int(i)] for inst, i in zip(instances, order)}
-        self._known: dict[int, Instance] = {inst.label: inst for inst in instances}
+        self._rng = rng
+        self._known: dict[int, Instance] = dict(world.semantics.instances)
         self.by_label: dict[int, MappedInstance] = {}
         self.slots: list[MappedInstance | None] = [None] * config.max_instances
-        self.overflow: list[int] = []  # mapped instances that found no free slot
+        self.waiting: list[tuple[int, int]] = []  # (label, step first mapped) without a slot yet, first mapped first
 
-    def colour(self, label: int) -> Colour:
-        return self._colour_of[label]
+    def colour(self, slot: int) -> Colour:
+        """The fixed colour of a slot."""
+        return SLOT_COLOURS[slot]
 
     def update(self, semantic_map: SemanticMap, step: int, counts: np.ndarray | None = None) -> list[MappedInstance]:
-        """Register instances that became mapped; returns the new ones."""
+        """Register instances that became mapped, in free slots while there are; returns those
+        that got a slot. The others wait for :meth:`recycle`."""
         counts = semantic_map.label_counts() if counts is None else counts  # callers that have them pass them
         new = []
         for label, inst in self._known.items():
-            if label in self.by_label or label in self.overflow or counts[label] < self.config.instance_min_cells:
+            if label in self.by_label or label in self._waiting_labels() or counts[label] < self.config.instance_min_cells:
                 continue
-            try:
-                slot = self.slots.index(None)
-            except ValueError:
-                self.overflow.append(label)
+            if self._is_open(inst):  # mapped already open: nothing to do with it, so no slot
+                self.by_label[label] = MappedInstance(-1, label, inst.kind, inst.name, inst.index, done_colour(inst.kind), step, released=True)
                 continue
-            mapped = MappedInstance(slot, label, inst.kind, inst.name, inst.index, self._colour_of[label], step)
-            self.slots[slot] = mapped
-            self.by_label[label] = mapped
-            new.append(mapped)
+            mapped = self._assign(label, step)
+            if mapped is None:
+                self.waiting.append((label, step))
+            else:
+                new.append(mapped)
         return new
+
+    def recycle(self, found: set[int]) -> list[MappedInstance]:
+        """Between decisions: free the slots of done instances (``found``: labels of found
+        targets) and give them to waiting instances; returns those that got a slot."""
+        for slot, mapped in enumerate(self.slots):
+            if mapped is not None and self._is_done(mapped, found):
+                mapped.released = True
+                self.slots[slot] = None
+        given = []
+        while self.waiting and None in self.slots:
+            label, step = self.waiting.pop(0)
+            mapped = self._assign(label, step)
+            assert mapped is not None
+            given.append(mapped)
+        return given
+
+    def _assign(self, label: int, step: int) -> MappedInstance | None:
+        free = [i for i, m in enumerate(self.slots) if m is None]
+        if not free:
+            return None
+        slot = int(self._rng.choice(free))
+        inst = self._known[label]
+        mapped = MappedInstance(slot, label, inst.kind, inst.name, inst.index, SLOT_COLOURS[slot], step)
+        self.slots[slot] = mapped
+        self.by_label[label] = mapped
+        return mapped
+
+    def _waiting_labels(self) -> set[int]:
+        return {label for label, _ in self.waiting}
+
+    def _is_open(self, inst: Instance) -> bool:
+        if inst.kind == SemanticClass.DOOR:
+            return self.world.doors[inst.index].is_open
+        if inst.kind == SemanticClass.CONTAINER:
+            return self.world.containers[inst.index].is_open
+        return False
+
+    def _is_done(self, mapped: MappedInstance, found: set[int]) -> bool:
+        if mapped.kind == SemanticClass.TARGET:
+            return mapped.label in found
+        return mapped.searched or self.is_open(mapped)
 
     def in_slot(self, slot: int) -> MappedInstance | None:
         return self.slots[slot] if 0 <= slot < len(self.slots) else None

@@ -31,17 +31,23 @@ class Greedy(SelectorBackend):
 
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
+        # instances by label: a slot is given to another instance once its own is done
         self._queued: set[int] = set()
         self._queue: list[int] = []
         self._failures: dict[int, int] = {}
         self._blocked: list[int] = []  # unreachable when tried (a closed door): retried once a door opens
         self._doors_open = 0
+        self._ctx = ctx
 
     def _enqueue_new(self, ctx: SkillContext) -> None:
         for mapped in sorted(ctx.registry.mapped(), key=lambda m: (m.first_mapped_step, m.slot)):
-            if mapped.slot not in self._queued:
-                self._queued.add(mapped.slot)
-                self._queue.append(mapped.slot)
+            if mapped.label not in self._queued:
+                self._queued.add(mapped.label)
+                self._queue.append(mapped.label)
+
+    def _action_of(self, ctx: SkillContext, label: int) -> int | None:
+        mapped = ctx.registry.by_label.get(label)
+        return None if mapped is None or mapped.released else FIRST_INSTANCE_ACTION + mapped.slot
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
         self._enqueue_new(ctx)
@@ -51,8 +57,8 @@ class Greedy(SelectorBackend):
             self._queue += self._blocked
             self._blocked = []
         while self._queue:
-            action = FIRST_INSTANCE_ACTION + self._queue[0]
-            if mask[action]:
+            action = self._action_of(ctx, self._queue[0])
+            if action is not None and mask[action]:
                 return action
             self._queue.pop(0)  # found, opened or otherwise no longer valid
         explore = [a for a in (LOCAL_EXPLORATION, FRONTIER_EXPLORATION) if mask[a]]
@@ -61,13 +67,13 @@ class Greedy(SelectorBackend):
         return int(np.flatnonzero(mask)[0])
 
     def observe(self, action: int, outcome: SkillOutcome) -> None:
-        if action < FIRST_INSTANCE_ACTION or not self._queue or self._queue[0] != action - FIRST_INSTANCE_ACTION:
+        if action < FIRST_INSTANCE_ACTION or not self._queue or self._action_of(self._ctx, self._queue[0]) != action:
             return
-        slot = self._queue[0]
+        label = self._queue[0]
         if outcome.succeeded:
             self._queue.pop(0)
-        elif outcome.reason == FailureReason.EXECUTION and self._failures.get(slot, 0) < self.config.retries:
-            self._failures[slot] = self._failures.get(slot, 0) + 1  # stays first: try again
+        elif outcome.reason == FailureReason.EXECUTION and self._failures.get(label, 0) < self.config.retries:
+            self._failures[label] = self._failures.get(label, 0) + 1  # stays first: try again
         elif outcome.reason == FailureReason.PLANNING:
             self._blocked.append(self._queue.pop(0))
         else:

@@ -44,13 +44,14 @@ class SGoLAM(SelectorBackend):
 
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
-        self._failures: dict[int, int] = {}
+        self._failures: dict[int, int] = {}  # by instance label: slots are reused once done
+        self._ctx = ctx
 
     def _candidates(self, ctx: SkillContext, mask: np.ndarray, kind: SemanticClass) -> list[tuple[float, int]]:
         found = []
         for mapped in ctx.registry.mapped(kind):
             action = FIRST_INSTANCE_ACTION + mapped.slot
-            if mask[action] and self._failures.get(mapped.slot, 0) <= self.config.retries:
+            if mask[action] and self._failures.get(mapped.label, 0) <= self.config.retries:
                 x, y = ctx.registry.position(mapped)
                 found.append((math.hypot(x - ctx.pose.x, y - ctx.pose.y), action))
         return sorted(found)
@@ -73,5 +74,6 @@ class SGoLAM(SelectorBackend):
 
     def observe(self, action: int, outcome: SkillOutcome) -> None:
         if action >= FIRST_INSTANCE_ACTION and not outcome.succeeded and outcome.reason != FailureReason.PRECONDITION:
-            slot = action - FIRST_INSTANCE_ACTION
-            self._failures[slot] = self._failures.get(slot, 0) + 1
+            mapped = self._ctx.instance(action - FIRST_INSTANCE_ACTION)  # slots change only between decisions
+            if mapped is not None:
+                self._failures[mapped.label] = self._failures.get(mapped.label, 0) + 1

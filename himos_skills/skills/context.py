@@ -218,6 +218,13 @@ class SkillContext:
     def mark_searched(self, mapped: MappedInstance) -> None:
         mapped.searched = True
 
+    def prepare_decision(self) -> None:
+        """What changes between high-level decisions and only there: done instances give their
+        slot to waiting ones, and the frontier is drawn on the map (paper Sec. IV-B). The env
+        and the tree's selector node both call this before building a decision's mask."""
+        self.registry.recycle(self.found_labels())
+        self.update_frontier()
+
     # ----------------------------------------------------------------- frontier
     def update_frontier(self) -> Frontier | None:
         """Compute (once per step count) the frontier point the global exploration would take."""

@@ -159,7 +159,7 @@ class SelectorNode(py_trees.behaviour.Behaviour):
 
     def decide(self, ctx: SkillContext) -> bool:
         """Start the next skill; False when nothing is valid."""
-        ctx.update_frontier()  # drawn on the map before the decision (paper Sec. IV-B)
+        ctx.prepare_decision()  # slots recycled, frontier drawn on the map
         mask = self.actions.mask(ctx)
         if not mask.any():
             self.feedback_message = "no valid action"
