@@ -30,7 +30,7 @@ from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.builtin import FrontierExploration, LocalExploration, NavigateToInstance, OpenInstance
 from himos_skills.skills.builtin.local_exploration import DEFAULT_POLICY as DEFAULT_LOCAL_POLICY
 from himos_skills.skills.context import SkillContext
-from himos_skills.skills.outcome import RewardComponent
+from himos_skills.skills.outcome import RewardComponent, SkillOutcome
 from himos_skills.task.config import TaskConfig
 
 INVALID_ACTION_PENALTY = -2.5  # Sec. V-B, "w/o IAM"
@@ -84,6 +84,7 @@ class HighLevelEnv(gym.Env):
         self.ctx: SkillContext | None = None
         self._observer = HighLevelObservation(map_size)  # shared with the learned selector backend
         self._mask = np.zeros(NUM_ACTIONS, dtype=bool)
+        self.last_outcome: SkillOutcome | None = None  # of the last step's skill (None: an invalid choice)
         self.action_space = spaces.Discrete(NUM_ACTIONS)
         self.observation_space = self._observer.space
 
@@ -94,6 +95,10 @@ class HighLevelEnv(gym.Env):
         ctx.prepare_decision()  # slots recycled, frontier drawn on the map
         self._mask = self.actions.mask(ctx)
         return self._observer.build(ctx, self._mask)
+
+    def valid_actions(self) -> np.ndarray:
+        """The actions whose preconditions hold now, whatever the masking ablation shows the policy."""
+        return self._mask.copy()
 
     def action_masks(self) -> np.ndarray:
         """The valid actions now (sb3-contrib MaskablePPO); all True in the no-masking ablation."""
@@ -122,6 +127,7 @@ class HighLevelEnv(gym.Env):
         action = int(action)
         self._observer.record(action)
         info: dict[str, Any] = {"action": action}
+        self.last_outcome = None
         if not self._mask[action]:
             ctx.wait()  # nothing runs; time passes so an episode always ends
             reward = INVALID_ACTION_PENALTY + 0.0
@@ -130,6 +136,7 @@ class HighLevelEnv(gym.Env):
             invocation = self.actions.invocation(ctx, action)
             assert invocation is not None
             outcome = invocation.skill.run(ctx, **invocation.arguments)
+            self.last_outcome = outcome
             if outcome.duration == 0 and ctx.steps_left > 0:
                 ctx.wait()  # a decision always costs a step, so a policy cannot stall the episode
             reward = outcome.reward

@@ -125,12 +125,23 @@ class _RunConfig(_Strict):
         return self.model_dump(mode="json")
 
 
+class SelectorImitationOptions(_Strict):
+    """Ours: warm-start the selector from a rule-based selector's decisions before PPO (0: none, as the paper)."""
+
+    teacher: str = Field("greedy", description="a registered selector backend or module:Class")
+    teacher_config: dict[str, Any] = Field(default_factory=dict, description="the teacher backend's keys (himos selectors list)")
+    decisions: int = Field(0, ge=0, description="teacher decisions to collect over all envs (0: PPO from random weights)")
+    epochs: int = Field(5, ge=1)
+    learning_rate: float = Field(3e-4, gt=0)
+
+
 class TrainConfig(_RunConfig):
     """One training run of the HIMOS selector."""
 
     env: EnvOptions = EnvOptions()
     ablation: Ablation = Ablation()
     policy: PolicyOptions = PolicyOptions()
+    imitation: SelectorImitationOptions = SelectorImitationOptions()
 
     @property
     def discount_n(self) -> float:

@@ -20,6 +20,7 @@ from typing import Any
 from himos_skills.errors import HimosError
 from himos_skills.learning.training_run import CARD, LATEST, _atomic_text, _atomic_write, git_revision
 
+IMITATION_FILE = "imitation.json"  # both trainings' warm-start record (train_local, train_selector)
 POLICY_FILE = "policy.zip"
 PROGRESS_FILE = "progress.csv"
 
@@ -98,6 +99,9 @@ def ship(run: Path, dest: Path, checkpoint: Path | None = None) -> Path:
         "git": git_revision(),
         "note": "optimizer state dropped; resume training from the run folder, not from this file",
     }
+    imitation = run / IMITATION_FILE
+    if imitation.is_file():  # a warm-started run: what it imitated, for how long
+        card["imitation"] = json.loads(imitation.read_text())
     _atomic_text(dest / CARD, json.dumps(card, indent=2) + "\n")
     rows = [r for r in progress_rows(run) if int(float(r["time/total_timesteps"])) <= steps]
     if rows:

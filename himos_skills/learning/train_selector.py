@@ -1,9 +1,16 @@
 """Train the HIMOS selector: AdaptiveMaskablePPO on ``himos/HighLevel-v0``, checkpointed and resumable.
 
-The run's files and its resume rules are :mod:`~himos_skills.learning.training_run`'s.
+The run's files and its resume rules are :mod:`~himos_skills.learning.training_run`'s; a
+fresh run may first warm-start from a rule-based selector
+(:mod:`~himos_skills.learning.selector_imitation`).
 """
 
 from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
 
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -11,9 +18,12 @@ from himos_skills.learning import training_run
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
 from himos_skills.learning.config import TrainConfig
 from himos_skills.learning.encoders import SelectorExtractor
-from himos_skills.learning.training_run import CARD, LATEST, Recipe, TrainResult, latest_checkpoint
+from himos_skills.learning.training_run import CARD, LATEST, Recipe, TrainResult, _atomic_text, _atomic_write, latest_checkpoint
 
 CHECKPOINT_PREFIX = "selector_"
+IMITATION_FILE = "imitation.json"  # what the warm start did (a fresh run with imitation.decisions > 0)
+WARM_START_FILE = "warm_start.zip"  # the model right after the warm start, before any PPO update
+log = logging.getLogger(__name__)
 
 __all__ = ["CARD", "LATEST", "TrainResult", "checkpoint_name", "latest_checkpoint", "make_env", "train_selector"]
 
@@ -34,6 +44,35 @@ def make_env(config: TrainConfig, seed: int) -> VecEnv:
 
 
 def _new_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
+    """A fresh model, warm-started from a rule-based selector when ``config.imitation.decisions`` > 0."""
+    model = _fresh_model(config, env)
+    if config.imitation.decisions > 0:
+        _warm_start(config, model)
+    return model
+
+
+def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
+    from himos_skills.learning.selector_imitation import DEMONSTRATIONS, collect_selector_demonstrations, imitate_selector, load_demonstrations, save_demonstrations
+
+    options = config.imitation
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    meta = {"env": config.env_kwargs(), "teacher": options.teacher, "teacher_config": options.teacher_config, "decisions": options.decisions, "seed": config.seed, "workers": config.n_envs}
+    data = load_demonstrations(out / DEMONSTRATIONS, meta)
+    if data is None:
+        log.info("collecting %d decisions of %s", options.decisions, options.teacher)
+        data = collect_selector_demonstrations(config.env_kwargs(), options.teacher, options.teacher_config, options.decisions, config.n_envs, config.seed)
+        save_demonstrations(out / DEMONSTRATIONS, data, meta)
+    collected = time.perf_counter() - started
+    result = imitate_selector(model, data, options.epochs, config.batch_size, options.learning_rate, config.ppo.gamma, config.discount_n)
+    record = {**result.as_dict(), "teacher": options.teacher, "teacher_config": options.teacher_config, "collect_seconds": round(collected, 1), "seconds": round(time.perf_counter() - started, 1)}
+    log.info("imitation: %s", record)
+    _atomic_write(out / WARM_START_FILE, lambda handle: model.save(handle))  # type: ignore[arg-type]  # to evaluate the warm start alone
+    _atomic_text(out / IMITATION_FILE, json.dumps(record, indent=2) + "\n")
+
+
+def _fresh_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
     return AdaptiveMaskablePPO(
         "MultiInputPolicy",
         env,

@@ -1,0 +1,83 @@
+"""Warm-starting the selector from a rule-based one: returns, demonstrations, fit, resumable cache."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from himos_skills.learning.config import load_config
+from himos_skills.learning.selector_imitation import DEMONSTRATIONS, OBSERVATION_KEYS, collect_selector_demonstrations, discounted_returns, load_demonstrations
+from himos_skills.learning.train_selector import IMITATION_FILE, WARM_START_FILE, train_selector
+from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION
+
+WARM = """\
+env:
+  scenes: [seen_01]
+  map_size: 64
+ppo:
+  n_steps: 8
+  n_minibatches: 2
+  n_epochs: 1
+policy:
+  net_arch: [16]
+  features_dim: 32
+imitation:
+  teacher: sgolam
+  decisions: 24
+  epochs: 12
+  learning_rate: 0.003
+total_timesteps: 8
+n_envs: 1
+seed: 3
+checkpoint_every: 8
+out: {out}
+device: cpu
+"""
+
+
+def test_returns_use_the_adaptive_discount_and_stop_at_episode_ends() -> None:
+    rewards = np.array([1.0, 2.0, 4.0, 8.0])
+    durations = np.array([7, 14, 7, 7])
+    ends = np.array([False, False, True, True])
+    returns = discounted_returns(rewards, durations, ends, gamma=0.5, n=7)
+    # gamma ** (d / n): a decision of 7 steps discounts by 0.5, of 14 steps by 0.25
+    assert returns[3] == pytest.approx(8.0)  # an episode of its own
+    assert returns[2] == pytest.approx(4.0)  # the last decision of the first episode: nothing follows
+    assert returns[1] == pytest.approx(2.0 + 0.25 * 4.0)
+    assert returns[0] == pytest.approx(1.0 + 0.5 * (2.0 + 0.25 * 4.0))
+
+
+@pytest.fixture(scope="module")
+def demonstrations() -> dict[str, np.ndarray]:
+    return collect_selector_demonstrations({"scenes": ["seen_01"], "map_size": 64}, "sgolam", {}, decisions=10, workers=1, seed=0)
+
+
+def test_demonstrations_are_whole_episodes_of_valid_teacher_choices(demonstrations: dict[str, np.ndarray]) -> None:
+    data = demonstrations
+    n = len(data["action"])
+    assert n >= 10 and data["end"][-1]  # at least what was asked, and the last episode complete
+    assert all(len(data[key]) == n for key in (*OBSERVATION_KEYS, "mask", "reward", "duration", "end"))
+    assert data["mask"][np.arange(n), data["action"]].all()  # the teacher only chose valid actions
+    assert (data["valid"] == data["mask"]).all()  # the observation's valid vector is the mask
+    assert (data["action"] >= FIRST_INSTANCE_ACTION).any()  # it went for mapped instances, not only exploration
+    assert (data["duration"] >= 1).all()
+
+
+def test_a_warm_started_run_repeats_its_teacher_and_reuses_saved_demonstrations(tmp_path: Path) -> None:
+    config_file = tmp_path / "warm.yaml"
+    config_file.write_text(WARM.format(out=tmp_path / "run"))
+    config = load_config(config_file)
+    train_selector(config, progress=False)
+    out = tmp_path / "run"
+    record = json.loads((out / IMITATION_FILE).read_text())
+    assert record["teacher"] == "sgolam" and record["decisions"] >= 24
+    assert record["cross_entropy_last"] < record["cross_entropy_first"]
+    assert record["agreement_last"] >= 0.8  # SGoLAM+ is deterministic: its choices can be learned
+    assert (out / WARM_START_FILE).is_file()  # the warm start alone, to evaluate before PPO
+    # the demonstrations are kept with what they were collected with, and found again
+    meta = {"env": config.env_kwargs(), "teacher": "sgolam", "teacher_config": {}, "decisions": 24, "seed": 3, "workers": 1}
+    assert load_demonstrations(out / DEMONSTRATIONS, meta) is not None
+    assert load_demonstrations(out / DEMONSTRATIONS, {**meta, "teacher": "greedy"}) is None
