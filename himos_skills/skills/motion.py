@@ -36,6 +36,11 @@ DOOR_APPROACH_NEAR = 0.6  # m from the doorway on the other side
 # but where the robot opens a door or container it must not drift towards the moving part
 TARGET_SNAP = 0.6
 APPROACH_SNAP = 0.3  # as the episode sampler guarantees (himos_skills.sim.episode.APPROACH_SNAP)
+# m a door's approach point may move to the nearest cell the robot can reach: furniture often
+# stands where the nominal point is, and the sampler guarantees only that doorways connect.
+# Reachable cells lie on the robot's side (the door is closed); the opening skill then clears
+# the swing or stands elsewhere around the door if the leaf would hit the robot.
+DOOR_APPROACH_SNAP = 1.0
 TARGET_STANDOFF = 0.2  # m inside the 1.3 m found radius where navigation to a target stops
 DRIVE_STEPS_PER_METRE = 40  # driving budget: generous for a 0.6 m/s base at 10 Hz
 DRIVE_STUCK_COLLISIONS = 8  # consecutive collisions after which driving gives up
@@ -61,7 +66,7 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
         side = 1.0 if float(np.dot(ctx.pose.xy - c, n)) > 0 else -1.0
         distance = DOOR_APPROACH_FAR if side > 0 else DOOR_APPROACH_NEAR
         point = c + side * distance * n
-        return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(c[0]), float(c[1])), APPROACH_SNAP)
+        return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(c[0]), float(c[1])), DOOR_APPROACH_SNAP)
     if mapped.kind == SemanticClass.CONTAINER:
         container = world.containers[mapped.index]
         x, y = container.approach_point()

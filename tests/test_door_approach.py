@@ -1,0 +1,44 @@
+"""Approaching a door whose nominal approach point is taken by furniture.
+
+Found in evaluation (unseen_05, k = 2): the only door out of the robot's room had a cabinet
+where the approach point on its swing side lies, every opening failed with "no path", and the
+episode timed out. The approach point now moves to the nearest cell the robot can reach.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from himos_skills.evaluation.episode import EpisodeSpec, start_episode
+from himos_skills.sim.robot import BasePose
+from himos_skills.sim.world_cache import WorldCache
+from himos_skills.skills.builtin import OpenInstance
+from himos_skills.skills.motion import instance_goal
+
+
+def test_a_door_with_furniture_on_its_approach_point_is_still_opened() -> None:
+    worlds = WorldCache()
+    try:
+        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_05", 2, 0, 0), worlds, mode="eval")
+        world = ctx.world
+        door_index = next(i for i, d in enumerate(world.doors) if math.dist(d.spec.center, (6.15, 5.65)) < 0.05)
+        door = world.doors[door_index]
+        assert not door.is_open and not door.locked
+        assert world.teleport_base(BasePose(7.2, 3.8, math.pi / 2))
+        ctx.traversability.invalidate()
+        label = next(i.label for i in world.semantics.instances.values() if i.kind.name == "DOOR" and i.index == door_index)
+        counts = np.zeros(256, dtype=np.int64)
+        counts[label] = 100
+        ctx.registry.update(ctx.semantic_map, ctx.steps, counts)
+        mapped = ctx.registry.by_label[label]
+        traversable, grid = ctx.traversability.get()
+        nominal = instance_goal(ctx, mapped).point
+        assert not traversable[tuple(int(v) for v in grid.world_to_cell(*nominal))]  # the case: the point is in furniture
+        outcome = OpenInstance(failure_probability=0.0).run(ctx, slot=mapped.slot)
+        assert outcome.succeeded, outcome.message
+        assert door.is_open
+        assert math.dist((ctx.pose.x, ctx.pose.y), door.spec.center) < 1.6  # it opened the door from beside it
+    finally:
+        worlds.close()
