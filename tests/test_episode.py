@@ -98,3 +98,36 @@ def test_opening_every_container_leaves_the_floor_in_one_piece(scene: str) -> No
         pieces, count = ndimage.label(opened & (labels == labels[start]), structure=np.ones((3, 3)))
         areas = np.sort(np.bincount(pieces.ravel())[1:])[::-1] * task.geodesic_resolution**2
         assert count >= 1 and np.all(areas[1:] < POCKET_AREA), f"{scene} seed {seed}: open containers cut off {areas[1:]} m²"
+
+
+def test_with_every_door_and_container_open_every_target_stays_reachable() -> None:
+    """An open leaf may not shut targets away (found in unseen_06, k = 6: a leaf swung open
+    against a free target closed the only way into the corner where three targets were)."""
+    from himos_skills.evaluation.episode import EpisodeSpec
+    from himos_skills.paths import DATA_ROOT
+    from himos_skills.sim.apartment import load_apartment
+    from himos_skills.sim.episode import container_approach_point, container_footprints
+    from himos_skills.sim.objects import grow_box, open_part_footprint, target_footprint
+    from himos_skills.sim.occupancy import door_leaf_box
+
+    catalog = object_catalog()
+    task = TaskConfig()
+    apartment = load_apartment(DATA_ROOT / "sim" / "apartments" / "unseen_06.yaml")
+    for k in (5, 6):
+        spec = EpisodeSpec("t", "unseen", "unseen_06", k, 0, 0)
+        layout = sample_episode(apartment, catalog, spec.layout_seed, 0.3, mode="eval", num_objects=k)
+        boxes = container_footprints(layout.containers, catalog)
+        boxes += [target_footprint(catalog.target(t.category), t.x, t.y) for t in layout.targets if t.container is None]
+        for c in layout.containers:
+            model = catalog.containers[c.kind]
+            boxes.append(grow_box(open_part_footprint(c.kind, model, c.x, c.y, c.yaw, model.magic_open_position), task.geodesic_resolution / 2))
+        boxes += [grow_box(door_leaf_box(d, catalog.doors.magic_open_position), task.geodesic_resolution / 2) for d in apartment.doors if not d.locked]
+        grid = rasterize(apartment, task.geodesic_resolution, doors="open", extra_footprints=boxes)
+        geodesic = GeodesicMap(traversable(grid, 0.3 + task.standing_margin), grid)
+        distances = geodesic.distances_from(layout.start[:2])
+        for target, goal in zip(layout.targets, layout.goal_points):
+            reach = task.found_distance if target.container is None else 0.3
+            r, c = grid.world_to_cell(*goal)
+            window = int(math.ceil(reach / grid.resolution))
+            assert np.isfinite(distances[max(0, r - window) : r + window + 1, max(0, c - window) : c + window + 1]).any(), (k, target)
+        assert all(geodesic.snap_distance(container_approach_point(c, catalog)) <= 0.3 for c in layout.containers)

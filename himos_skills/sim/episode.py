@@ -21,7 +21,7 @@ from skimage.draw import polygon
 from himos_skills.errors import HimosError
 from himos_skills.sim.apartment import Apartment
 from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners, grow_box, open_part_footprint, target_footprint
-from himos_skills.sim.occupancy import Grid, rasterize, traversable
+from himos_skills.sim.occupancy import Grid, door_leaf_box, rasterize, traversable
 from himos_skills.task.config import TaskConfig
 from himos_skills.task.geodesic import GeodesicMap
 from himos_skills.task.spl import shortest_visiting_length
@@ -179,21 +179,24 @@ def _solvable_geodesic(
 def _stays_connected_when_open(
     ctx: _Context, containers: list[ContainerPlacement], footprints: list[np.ndarray], region: np.ndarray, approach: list[tuple[float, float]]
 ) -> bool:
-    """Whether opening every container leaves the floor in one piece, its fronts on it.
+    """Whether opening every container and door leaves the floor in one piece, fronts on it.
 
     Paper (supplementary, "Cabinet positioning"): cabinets are placed where they do not
     block doorways or narrow corridors. An open cabinet door or a pulled drawer across a
     corridor would shut the robot in (or out of) a part of the apartment for the rest of the
-    episode, as nothing closes it again. Pockets smaller than ``POCKET_AREA`` (a corner behind
-    an open door) do not count.
+    episode, as nothing closes it again; so would a door leaf swung open against a cabinet or
+    a free target (found in evaluation: unseen_06, k = 6, the leaf closed the gap between a
+    target and the wall, and three targets behind it could never be reached). Doors are
+    checked at the angle magic opening leaves them. Pockets smaller than ``POCKET_AREA`` (the
+    corner behind an open door) do not count.
     """
-    if not containers:
-        return True
     opened = list(footprints)
     for placement in containers:
         model = ctx.catalog.containers[placement.kind]
         part = open_part_footprint(placement.kind, model, placement.x, placement.y, placement.yaw, model.magic_open_position)
         opened.append(grow_box(part, ctx.task.geodesic_resolution / 2))
+    angle = ctx.catalog.doors.magic_open_position
+    opened += [grow_box(door_leaf_box(door, angle), ctx.task.geodesic_resolution / 2) for door in ctx.apartment.doors if not door.locked]
     grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", extra_footprints=opened)
     still = traversable(grid, ctx.clearance) & region
     components, count = ndimage.label(still, structure=np.ones((3, 3)))

@@ -140,6 +140,16 @@ def door_box(door: Door, thickness: float) -> np.ndarray:
     return segment_box(np.asarray(door.hinge, dtype=float), np.asarray(door.latch, dtype=float), thickness)
 
 
+LEAF_THICKNESS = 0.06  # m: a 4 cm door leaf and its handles
+
+
+def door_leaf_box(door: Door, angle: float, thickness: float = LEAF_THICKNESS) -> np.ndarray:
+    """Footprint of a door's leaf swung ``angle`` rad open (it stands in the room it opens into)."""
+    yaw = door.yaw + door.swing_sign * angle
+    tip = (door.hinge[0] + door.width * math.cos(yaw), door.hinge[1] + door.width * math.sin(yaw))
+    return segment_box(np.asarray(door.hinge, dtype=float), np.asarray(tip, dtype=float), thickness)
+
+
 def rasterize(
     apartment: Apartment,
     resolution: float = 0.05,

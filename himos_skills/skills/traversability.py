@@ -10,12 +10,11 @@ navigation until it is opened. The inflation is the robot's own radius where tha
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from himos_skills.sim.objects import DoorBody, grow_box, target_footprint
-from himos_skills.sim.occupancy import Grid, door_box, rasterize, segment_box, traversable
+from himos_skills.sim.occupancy import Grid, door_box, door_leaf_box, rasterize, traversable
 from himos_skills.sim.world import World
 
 LEAF_MOVED = 0.05  # rad or m: a door leaf or container part moved out this far is an obstacle of its own
@@ -29,10 +28,7 @@ LEAF_THICKNESS = 0.06  # m: the 4 cm leaf and its handles
 
 def leaf_footprint(door: DoorBody) -> np.ndarray:
     """Footprint of a door's leaf at its current angle (an open leaf stands in the room)."""
-    spec = door.spec
-    yaw = spec.yaw + spec.swing_sign * door.joint_position
-    tip = (spec.hinge[0] + spec.width * math.cos(yaw), spec.hinge[1] + spec.width * math.sin(yaw))
-    return segment_box(np.asarray(spec.hinge, dtype=float), np.asarray(tip, dtype=float), LEAF_THICKNESS)
+    return door_leaf_box(door.spec, door.joint_position, LEAF_THICKNESS)
 
 
 class TraversabilityCache:
