@@ -18,11 +18,17 @@ TREES_DIR = DATA_ROOT / "trees"
 POLICIES_DIR = DATA_ROOT / "policies"
 
 
+def data_path_candidates(path: str | Path) -> list[Path]:
+    """Where a file named in a tree or config is looked for, in order: absolute as given;
+    relative, from the working directory first (a user's own file or training run wins),
+    then from the repository root (``policies/...``), so a shipped tree works from anywhere."""
+    candidate = Path(path).expanduser()
+    if candidate.is_absolute():
+        return [candidate]
+    return list(dict.fromkeys([Path.cwd() / candidate, DATA_ROOT / candidate]))
+
+
 def resolve_data_path(path: str | Path) -> Path:
-    """A file named in a tree or config: absolute as given; relative, from the working
-    directory if it exists there, else from the repository root (``policies/...``), so a
-    shipped tree works from any directory."""
-    candidate = Path(path)
-    if candidate.is_absolute() or candidate.exists():
-        return candidate
-    return DATA_ROOT / candidate
+    """The first of :func:`data_path_candidates` that exists, else the last (for the error)."""
+    candidates = data_path_candidates(path)
+    return next((c for c in candidates if c.exists()), candidates[-1])

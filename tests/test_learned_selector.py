@@ -21,7 +21,7 @@ from himos_skills.evaluation.episode import EpisodeSpec, run_episode
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
 from himos_skills.learning.encoders import SelectorExtractor
 from himos_skills.paths import TREES_DIR
-from himos_skills.selectors import learned
+from himos_skills import paths
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
 from himos_skills.selectors.learned import LearnedSelector
 from himos_skills.skills.context import SkillContext
@@ -169,11 +169,18 @@ def test_a_folder_stands_for_its_latest_checkpoint_or_its_policy_zip(tmp_path: P
     shipped = tmp_path / "policies" / "himos_selector"
     shipped.mkdir(parents=True)
     (shipped / "policy.zip").write_bytes(checkpoint.read_bytes())
-    monkeypatch.setattr(learned, "DATA_ROOT", tmp_path)  # relative paths: the data root first
+    monkeypatch.setattr(paths, "DATA_ROOT", tmp_path)  # relative paths: the repository root when not in the working directory
+    monkeypatch.chdir(run)
     assert LearnedSelector(policy="policies/himos_selector").path == (shipped / "policy.zip").resolve()
-    monkeypatch.setattr(learned, "DATA_ROOT", tmp_path / "elsewhere")
-    monkeypatch.chdir(tmp_path)  # ... then the working directory
+    monkeypatch.setattr(paths, "DATA_ROOT", tmp_path / "elsewhere")
+    monkeypatch.chdir(tmp_path)  # the working directory first
     assert LearnedSelector(policy="run").path == (run / checkpoint.name).resolve()
+    own = tmp_path / "mine" / "policies" / "himos_selector"  # a user's own copy beside the shipped one
+    own.mkdir(parents=True)
+    (own / "policy.zip").write_bytes(checkpoint.read_bytes())
+    monkeypatch.setattr(paths, "DATA_ROOT", tmp_path)
+    monkeypatch.chdir(tmp_path / "mine")
+    assert LearnedSelector(policy="policies/himos_selector").path == (own / "policy.zip").resolve()
     empty = tmp_path / "empty"
     empty.mkdir()
     with pytest.raises(HimosError, match=r"holds neither a 'latest' pointer nor a policy.zip"):

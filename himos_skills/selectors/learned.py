@@ -24,7 +24,7 @@ from pydantic import Field
 
 from himos_skills.envs.high_level_observation import HighLevelObservation, map_size_of
 from himos_skills.errors import HimosError
-from himos_skills.paths import DATA_ROOT
+from himos_skills.paths import data_path_candidates
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet, describe
 from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
 from himos_skills.skills.context import SkillContext
@@ -44,12 +44,12 @@ _MODELS: dict[tuple[str, int, int, str], Any] = {}  # (file, mtime_ns, size, dev
 def resolve_policy_path(policy: str) -> Path:
     """The checkpoint file ``policy`` names.
 
-    A relative path is looked up under the data root (where ``policies/`` ships) first, then
-    under the working directory (a training run's ``out/train/...``). A folder stands for the
-    checkpoint its ``latest`` pointer names (a training run's folder), else its ``policy.zip``.
+    A relative path is looked up as every data file is (:func:`~himos_skills.paths.data_path_candidates`:
+    the working directory first, then the repository root, where ``policies/`` ships). A
+    folder stands for the checkpoint its ``latest`` pointer names (a training run's folder),
+    else its ``policy.zip``.
     """
-    given = Path(policy).expanduser()
-    candidates = [given] if given.is_absolute() else list(dict.fromkeys([DATA_ROOT / given, Path.cwd() / given]))
+    candidates = data_path_candidates(policy)
     found = next((c for c in candidates if c.exists()), None)
     if found is None:
         tried = ", ".join(str(c) for c in candidates)
