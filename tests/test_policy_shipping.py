@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +57,7 @@ def test_the_card_records_what_was_shipped_and_the_curve_plots(run: Path, tmp_pa
     logged = (run / "logs" / "from_0" / "progress.csv").read_text().splitlines()
     elapsed = float(dict(zip(logged[0].split(","), logged[-1].split(",")))["time/time_elapsed"])
     assert card["shipped"]["training_seconds"] == elapsed and card["config"]["seed"] == 0
+    assert card["algorithm"] == "himos_skills.learning.local_policy:DirectionAwarePPO"  # what loads it, not a guess
     assert (tmp_path / "policy" / "progress.csv").read_text().startswith(("rollout", "time", "train"))
     result = CliRunner().invoke(app, ["train", "curve", str(tmp_path / "policy"), "--out", str(tmp_path / "curve.png")])
     assert result.exit_code == 0, result.output
@@ -65,3 +67,17 @@ def test_the_card_records_what_was_shipped_and_the_curve_plots(run: Path, tmp_pa
 def test_a_folder_without_a_run_is_refused(tmp_path: Path) -> None:
     with pytest.raises(HimosError, match="has no card.json"):
         ship(tmp_path, tmp_path / "policy")
+
+
+def test_a_card_naming_an_algorithm_that_does_not_load_is_refused(run: Path, tmp_path: Path) -> None:
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    card = json.loads((copy / "card.json").read_text())
+    card["algorithm"] = "himos_skills.learning.local_policy:NoSuchPPO"
+    (copy / "card.json").write_text(json.dumps(card))
+    with pytest.raises(HimosError, match="algorithm 'himos_skills.learning.local_policy:NoSuchPPO' cannot be imported"):
+        ship(copy, tmp_path / "policy")
+    card["algorithm"] = "json:JSONDecoder"
+    (copy / "card.json").write_text(json.dumps(card))
+    with pytest.raises(HimosError, match="is not an SB3 algorithm class"):
+        ship(copy, tmp_path / "policy")

@@ -11,11 +11,14 @@ time, summed over the run's segments from their logs.
 from __future__ import annotations
 
 import csv
+import importlib
 import json
 import shutil
 import time
 from pathlib import Path
 from typing import Any
+
+from stable_baselines3.common.base_class import BaseAlgorithm
 
 from himos_skills.errors import HimosError
 from himos_skills.learning.training_run import CARD, LATEST, _atomic_text, _atomic_write, git_revision
@@ -26,6 +29,21 @@ PROGRESS_FILE = "progress.csv"
 
 
 def _algorithm(card: dict[str, Any]) -> Any:
+    """The SB3 class that loads the run's checkpoints: the card's ``algorithm`` (module:Class).
+
+    Cards written before runs recorded it (both shipped policies' runs) name it only in
+    their free-text ``model``, which is read as a fallback.
+    """
+    named = card.get("algorithm")
+    if named is not None:
+        module, _, name = str(named).partition(":")
+        try:
+            cls = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError) as error:
+            raise HimosError(f"{CARD}: algorithm '{named}' cannot be imported ({error}); expected module:Class of an SB3 algorithm") from error
+        if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
+            raise HimosError(f"{CARD}: algorithm '{named}' is not an SB3 algorithm class")
+        return cls
     model = str(card.get("model", ""))
     if "selector" in model:
         from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO

@@ -238,6 +238,7 @@ def run_training(config: RunConfig, recipe: Recipe, resume: bool = False, progre
             raise HimosError(f"{out} already holds checkpoints (latest {previous.name}); pass --resume to continue or choose another out")
         card = {
             "model": recipe.model,
+            "algorithm": f"{recipe.algorithm.__module__}:{recipe.algorithm.__qualname__}",  # what loads the checkpoints
             "seed": config.seed,
             "config": config.identity(),
             "git": git_revision(),
