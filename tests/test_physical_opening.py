@@ -64,3 +64,58 @@ def test_physical_failures_map_onto_skill_reasons() -> None:
     assert PHYSICAL_FAILURES[OpeningFailure.NO_PLAN] == FailureReason.PLANNING
     assert PHYSICAL_FAILURES[OpeningFailure.IK_FAILURE] == FailureReason.PLANNING
     assert {PHYSICAL_FAILURES[f] for f in (OpeningFailure.LOST_GRASP, OpeningFailure.COLLISION, OpeningFailure.JOINT_LIMIT)} == {FailureReason.EXECUTION}
+
+
+def test_arm_planning_is_budgeted_in_checks_not_seconds(world) -> None:
+    """RRTConnect stops after its check budget, long before a generous wall-clock cap: plans do not depend on the machine's load.
+
+    A band of torso heights is made invalid, so start (torso 0.15 m) and goal (0.30 m) lie
+    in disconnected halves and no plan exists: only the budget can end the search.
+    """
+    from himos_skills.manipulation.arm_planner import CollisionChecker, plan_arm_motion
+    from himos_skills.manipulation.kinematics import ArmKinematics
+
+    world.apply_layout(_layout())
+    world.robot.set_pose(BasePose(2.0, 1.6, -math.pi / 2))
+    kinematics = ArmKinematics(world.robot)
+    checker = CollisionChecker(world, kinematics)
+    collision_free = checker.valid
+    checker.valid = lambda q: not 0.2 < q[0] < 0.25 and collision_free(q)  # type: ignore[method-assign]
+    goal = kinematics.rest.copy()
+    goal[0] = 0.3
+    assert checker.valid(goal)
+    plan = plan_arm_motion(checker, kinematics.rest, goal, time_limit=600.0, max_checks=300)
+    assert not plan.found
+    assert plan.checks < 2000 and plan.seconds < 60.0
+
+
+def test_the_turning_base_carries_the_handle_with_it(world) -> None:
+    """Turning with a door's arc keeps the handle where it was in the robot's frame (differential: along the new heading)."""
+    from himos_skills.manipulation.opening import OpeningConfig, _Opening, _ObjectJoint
+
+    world.apply_layout(_layout_with("cabinet"))
+    world.robot.set_pose(BasePose(2.0, 1.3, -math.pi / 2 + 0.2))
+    cabinet = world.containers[0]
+    opening = _Opening(world, cabinet, OpeningConfig(), np.random.default_rng(0))
+    joint = _ObjectJoint(world, cabinet)
+    handle = np.array(world.client.getLinkState(cabinet.body, cabinet.handle_link)[4])
+    target = joint.move_point(handle, 0.04)
+    before = world.robot.pose
+    after = opening.turning_move(handle, target, 0.04)
+    assert after is not None and after != before
+
+    def in_robot_frame(point: np.ndarray, pose: BasePose) -> np.ndarray:
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        d = point[:2] - pose.xy
+        return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+
+    assert np.allclose(in_robot_frame(handle, before), in_robot_frame(target, after), atol=1e-9)
+    if world.robot.spec.drive == "differential":  # it turned on the spot and then drove along its heading
+        step = after.xy - before.xy
+        assert abs(step[0] * math.sin(after.yaw) - step[1] * math.cos(after.yaw)) < 1e-9
+
+
+def _layout_with(kind: str):
+    from himos_skills.sim.episode import EpisodeLayout
+
+    return EpisodeLayout("two_rooms", 0, [ContainerPlacement(kind, 2.0, 0.31, np.pi / 2)], [], (2.0, 1.6, -np.pi / 2), shortest_path=math.inf)

@@ -25,7 +25,11 @@ CHECK_RESOLUTION = 0.002  # of the space's maximum extent, per motion check (des
 # the search itself checks motions at a 5x coarser resolution (5x fewer checks); the final
 # path is then re-checked at CHECK_RESOLUTION and the search repeated at it if that fails
 SEARCH_RESOLUTION = 0.01
-PLAN_TIME_LIMIT = 1.0  # s for RRTConnect
+PLAN_TIME_LIMIT = 60.0  # s of wall clock for RRTConnect: a safety cap only, the check budget decides
+# The search is budgeted in validity checks, not seconds: a 1 s limit found plans on an idle
+# machine and timed out beside a training job (2 shared cores), so the same seed succeeded or
+# failed with the load. ~1800 (TIAGo) to ~2500 (TIAGo Pro) checks take one CPU second.
+PLAN_CHECK_BUDGET = 3000
 SIMPLIFY_TIME_LIMIT = 0.3  # s of path shortcutting
 WORLD_MARGIN = 0.005  # m: a robot link closer than this to an obstacle collides (as the base check)
 SELF_MARGIN = 0.0  # m: robot links collide with each other only when they interpenetrate
@@ -209,10 +213,12 @@ def plan_arm_motion(
     start: np.ndarray,
     goal: np.ndarray,
     time_limit: float = PLAN_TIME_LIMIT,
+    max_checks: int = PLAN_CHECK_BUDGET,
 ) -> ArmPlan:
     """RRTConnect from ``start`` to ``goal`` (joint vectors), simplified; the PyBullet joints end at ``start``.
 
-    Only an exact solution counts: an approximate one stops short of the handle.
+    Only an exact solution counts: an approximate one stops short of the handle. The search
+    stops after ``max_checks`` validity checks (load-independent) or ``time_limit`` seconds.
     """
 
     kinematics = checker.kinematics
@@ -223,7 +229,7 @@ def plan_arm_motion(
         kinematics.write_pybullet(start)
         return ArmPlan(path=None, status=f"the start configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=1)
     for resolution in (SEARCH_RESOLUTION, CHECK_RESOLUTION):
-        path, status, extent = _rrt_connect(checker, start, goal, time_limit, resolution)
+        path, status, extent = _rrt_connect(checker, start, goal, time_limit, max_checks, resolution)
         if path is None:
             break  # a finer search will not find what the coarse one missed in time
         step = CHECK_RESOLUTION * extent
@@ -235,7 +241,7 @@ def plan_arm_motion(
 
 
 def _rrt_connect(
-    checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, resolution: float
+    checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, max_checks: int, resolution: float
 ) -> tuple[np.ndarray | None, str, float]:
     """One RRTConnect query; returns the simplified path (or None), the status and the space's extent."""
     from ompl import base as ob
@@ -257,7 +263,10 @@ def _rrt_connect(
         a[i], b[i] = float(start[i]), float(goal[i])
     setup.setStartAndGoalStates(a, b)
     setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
-    status = setup.solve(time_limit)
+    began, first_check = time.perf_counter(), checker.checks
+    status = setup.solve(
+        ob.PlannerTerminationCondition(lambda: checker.checks - first_check >= max_checks or time.perf_counter() - began >= time_limit)
+    )
     path = None
     if status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION:  # an approximate one stops short
         setup.simplifySolution(SIMPLIFY_TIME_LIMIT)

@@ -24,6 +24,7 @@ control step per yield (:func:`step_world`, or the skill's ``ctx.wait()``).
 from __future__ import annotations
 
 import enum
+import itertools
 import math
 from collections.abc import Callable, Generator
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from himos_skills.manipulation.arm_planner import CollisionChecker, interpolate, plan_arm_motion
+from himos_skills.manipulation.arm_planner import PLAN_CHECK_BUDGET, PLAN_TIME_LIMIT, CollisionChecker, interpolate, plan_arm_motion
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
@@ -57,10 +58,21 @@ FOLLOW_GAIN = 1.0  # of the handle's motion per increment that the base follows
 IK_CENTRING = 0.02  # rad per IK iteration towards mid-range, in the null space, while following the handle
 SWEET_REACH = 0.6  # m straight ahead of the shoulder where both arms reach a handle most easily
 REPOSITION_SPOT_WEIGHT = 1.0  # m of travel that one metre between the point and that spot counts as
-REPOSITION_CANDIDATES = 10  # base poses tried at most
+REPOSITION_CANDIDATES = 14  # base poses tried at most
+REPOSITION_LATERAL = (0.0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4, -0.5, 0.5)  # m sideways (the differential base turns, drives and turns back)
+ARC_TRAVEL_WEIGHT = 0.3  # of the travel in the ranking by the handle's arc: where the whole arc is comfortable is worth a longer move
+HINGE_SIDESTEP = 0.3  # m towards a hinged part's hinge that the third ranking prefers (see reposition_candidates)
+SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
 REPOSITION_RESTARTS = 12  # random IK seeds per base pose
-REHEARSALS = 12  # kinematic rehearsals of the whole opening (one per collision-free pre-grasp solution) at most
-STALL_TICKS = 8  # low-level steps without progress after which the push stops  # low-level steps after the last increment for the object to catch up
+REHEARSALS = 24  # kinematic rehearsals of the whole opening (one per collision-free pre-grasp solution) at most
+# per base pose: the first pose's 24 IK restarts used to spend the whole budget, and base
+# poses that put the handle where the arm can follow it (TIAGo beside a cabinet's hinge
+# side) were never rehearsed
+REHEARSALS_PER_POSE = 3
+STALL_TICKS = 8  # low-level steps without progress after which the push stops
+FOLLOW_MODES = ("straight", "turn")  # how the base follows the handle, rehearsed in this order (see follow_moves)
+MAX_FOLLOW_TURN = 0.2  # rad the base may turn per increment when it turns with the handle
+RETRACT_TRIES = 4  # plans back to the tuck, each with a larger check budget, the base backing off between them
 
 
 class OpeningFailure(enum.Enum):
@@ -86,7 +98,10 @@ class OpeningConfig:
     base_tries: int = 4  # base corrections per increment before giving up
     grasp_force: float = 400.0  # N the grasp constraint may exert (hold torques are 5 N m; locked ones 1e5)
     lost_grasp_distance: float = 0.04  # m between gripper and handle that counts as a lost grasp
-    plan_time: float = 1.0  # s per RRTConnect query
+    plan_checks: int = PLAN_CHECK_BUDGET  # validity checks per RRTConnect query (the budget; load-independent)
+    plan_time: float = PLAN_TIME_LIMIT  # s of wall clock per query at most (a safety cap)
+    door_accept_margin: float = 0.1  # rad past the open threshold at which a push the arm cannot continue counts as done
+    drawer_accept_margin: float = 0.02  # m past the open threshold, the same for a drawer
     ik_restarts: int = 24  # random IK seeds for the pre-grasp pose
     max_ticks: int = 300  # low-level steps the whole opening may take
 
@@ -223,9 +238,12 @@ class _Opening:
         self.handle_point_local = np.zeros(3)
         self.ticks = 0
         self.base_travel = 0.0
-        self.start_position = body.joint_position
         self.q_exec = self.kinematics.read_pybullet()
         self.execute(self.q_exec)
+        self.follow_mode = FOLLOW_MODES[0]
+        # the last rehearsal's push: (base pose, arm configuration, object position) per increment
+        self.rehearsal: list[tuple[BasePose, np.ndarray, float]] = []
+        self.motion: list[tuple[BasePose, np.ndarray, float]] = []  # the rehearsal that is executed
 
     # ----------------------------------------------------------------- helpers
     def result(self, failure: OpeningFailure | None, message: str) -> OpeningResult:
@@ -332,6 +350,42 @@ class _Opening:
             return None
         return BasePose(pose.x + float(move[0]), pose.y + float(move[1]), pose.yaw)
 
+    def turning_move(self, handle: np.ndarray, target: np.ndarray, delta: float) -> BasePose | None:
+        """The base pose that carries the handle with it: the handle keeps its place in the robot's frame.
+
+        The handle of a hinged part swings around the hinge; followed along the heading only,
+        it ends up beside the robot, where TIAGo's shoulder meets its torso column (cabinets)
+        or its elbow the wall beside a doorway. Turning with the arc keeps it in front.
+        The omnidirectional base turns by the part's own rotation and translates so the
+        handle stays put; the differential one turns on the spot and then drives along its
+        new heading (two unknowns, two equations: distance and bearing of the target).
+        None if no such move exists or it turns more than ``MAX_FOLLOW_TURN``.
+        """
+        pose = self.base()
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+        side = np.array([-heading[1], heading[0]])
+        offset = handle[:2] - pose.xy
+        local = np.array([float(offset @ heading), float(offset @ side)])  # the handle in the robot's frame
+        if self.world.robot.spec.drive == "differential":
+            to_target = target[:2] - pose.xy
+            distance_sq = float(to_target @ to_target)
+            if distance_sq < local[1] ** 2:
+                return None
+            root = math.sqrt(distance_sq - local[1] ** 2)
+            drive = min((-local[0] + root, -local[0] - root), key=abs)
+            yaw = math.atan2(to_target[1], to_target[0]) - math.atan2(local[1], drive + local[0])
+            new_heading = np.array([math.cos(yaw), math.sin(yaw)])
+            xy = pose.xy + drive * new_heading
+        else:
+            turn = delta * float(np.sign(self.joint.axis()[2])) if self.joint.revolute else 0.0
+            yaw = pose.yaw + turn
+            c, s = math.cos(yaw), math.sin(yaw)
+            xy = target[:2] - np.array([c * local[0] - s * local[1], s * local[0] + c * local[1]])
+        turn = math.remainder(yaw - pose.yaw, math.tau)
+        if abs(turn) > MAX_FOLLOW_TURN:
+            return None
+        return BasePose(float(xy[0]), float(xy[1]), pose.yaw + turn)
+
     def try_base(self, pose: BasePose) -> bool:
         """Move the base kinematically if the whole robot stays collision-free there."""
         before = self.base()
@@ -342,20 +396,31 @@ class _Opening:
             return False
         return True
 
-    def reposition_candidates(self, point: np.ndarray) -> list[BasePose]:
+    def reposition_candidates(self, point: np.ndarray, arc: list[np.ndarray]) -> list[BasePose]:
         """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
 
-        The differential TIAGo drives along its heading and turns on the spot; the
-        omnidirectional TIAGo Pro may also step sideways. A handle well to the side of the
-        arm, or too close to the shoulder for the gripper to point at it, needs such a move.
+        The differential TIAGo drives along its heading, turns on the spot, and steps
+        sideways by turning, driving and turning back; the omnidirectional TIAGo Pro steps
+        sideways directly. A handle well to the side of the arm, or too close to the shoulder
+        for the gripper to point at it, needs such a move. Up to three rankings are
+        interleaved: by the pre-grasp point alone, by the whole ``arc`` the handle will
+        travel (pre-grasp, mid-way, open), and for a hinged part by a sidestep of about
+        ``HINGE_SIDESTEP`` towards the hinge. A cabinet door's handle swings towards the
+        robot's side, where TIAGo's shoulder meets its torso column; TIAGo follows it only
+        from a pose 0.1-0.5 m towards the hinge (a grid of base poses, rehearsed: see
+        docs/dev/physical_door_opening.md), which neither reach-based ranking ever reaches.
         """
         pose = self.base()
         heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
         side = np.array([-heading[1], heading[0]])
-        lateral = (0.0,) if self.world.robot.spec.drive == "differential" else (0.0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3)
+        differential = self.world.robot.spec.drive == "differential"
+        hinge_side = 0.0
+        if self.joint.revolute:
+            origin, _ = self.joint.frame()
+            hinge_side = float(np.sign((origin[:2] - pose.xy) @ side))
         scored = []
         for along in np.arange(-REPOSITION_BACK, REPOSITION_FORWARD + 1e-9, self.config.base_step):
-            for across in lateral:
+            for across in REPOSITION_LATERAL:
                 for turn in REPOSITION_TURNS:
                     if abs(along) < 1e-9 and across == 0.0 and turn == 0.0:
                         continue
@@ -368,14 +433,49 @@ class _Opening:
                     # the arm reaches best straight ahead of its shoulder: rank by how far the
                     # point lies from there, plus what the move costs
                     ahead = np.array([math.cos(candidate.yaw), math.sin(candidate.yaw)])
-                    off_spot = float(np.linalg.norm(point[:2] - (shoulder + SWEET_REACH * ahead)))
-                    travel = abs(along) + abs(across) + REPOSITION_TURN_COST * abs(turn)
-                    scored.append((travel + REPOSITION_SPOT_WEIGHT * off_spot, candidate))
-        scored.sort(key=lambda item: item[0])
-        return [candidate for _, candidate in scored[:REPOSITION_CANDIDATES]]
+                    spot = shoulder + SWEET_REACH * ahead
+                    off_spot = float(np.linalg.norm(point[:2] - spot))
+                    off_arc = float(np.mean([np.linalg.norm(a[:2] - spot) for a in arc]))
+                    travel = abs(along) + abs(across) + REPOSITION_TURN_COST * abs(turn) + (SIDESTEP_COST if differential and across else 0.0)
+                    sidestep = abs(across * hinge_side - HINGE_SIDESTEP) + abs(along) + REPOSITION_TURN_COST * abs(turn) if across * hinge_side > 0 else math.inf
+                    scored.append((travel + REPOSITION_SPOT_WEIGHT * off_spot, ARC_TRAVEL_WEIGHT * travel + REPOSITION_SPOT_WEIGHT * off_arc, sidestep, candidate))
+        by_point = [c for *_, c in sorted(scored, key=lambda item: item[0])]
+        by_arc = [c for *_, c in sorted(scored, key=lambda item: item[1])]
+        by_hinge = [c for *_, s, c in sorted(scored, key=lambda item: item[2]) if s < math.inf]
+        chosen: list[BasePose] = []
+        for ranks in itertools.zip_longest(by_point, by_arc, by_hinge):
+            for candidate in ranks:
+                if candidate is None:
+                    continue
+                if candidate not in chosen and len(chosen) < REPOSITION_CANDIDATES:
+                    chosen.append(candidate)
+        return chosen
 
     def drive_base(self, goal: BasePose) -> Generator[float, None, bool]:
-        """Move the base to ``goal`` in steps of at most ``base_step`` (and turns of 0.1 rad), each collision-checked."""
+        """Move the base to ``goal`` in steps of at most ``base_step`` (and turns of 0.1 rad), each collision-checked.
+
+        The differential base cannot step sideways: a goal off its heading is reached by
+        turning towards it (forwards or backwards, whichever turns less), driving straight and
+        turning to the goal's heading. The omnidirectional one moves straight there.
+        """
+        start = self.base()
+        offset = goal.xy - start.xy
+        heading = np.array([math.cos(start.yaw), math.sin(start.yaw)])
+        sideways = abs(float(offset[0] * heading[1] - offset[1] * heading[0]))
+        if self.world.robot.spec.drive == "differential" and sideways > 0.01:
+            bearing = math.atan2(float(offset[1]), float(offset[0]))
+            if abs(math.remainder(bearing - start.yaw, math.tau)) > math.pi / 2:
+                bearing += math.pi  # back up to it
+            yaw = start.yaw + math.remainder(bearing - start.yaw, math.tau)
+            for waypoint in (BasePose(start.x, start.y, yaw), BasePose(goal.x, goal.y, yaw), goal):
+                moved = yield from self._drive_straight(waypoint)
+                if not moved:
+                    return False
+            return True
+        return (yield from self._drive_straight(goal))
+
+    def _drive_straight(self, goal: BasePose) -> Generator[float, None, bool]:
+        """Interpolate the base pose from where it is to ``goal``, each step collision-checked."""
         start = self.base()
         distance = float(np.linalg.norm(goal.xy - start.xy))
         n = max(1, int(math.ceil(max(distance / self.config.base_step, abs(goal.yaw - start.yaw) / 0.1))))
@@ -404,7 +504,10 @@ class _Opening:
         why = "no collision-free arm configuration in front of the handle"
         failure = OpeningFailure.IK_FAILURE
         budget = [REHEARSALS]
-        for i, pose in enumerate([start, *self.reposition_candidates(pre)]):
+        goal, _ = self.goal_and_increment()
+        travel = goal - self.body.joint_position
+        arc = [pre, self.joint.move_point(grasp, travel / 2), self.joint.move_point(grasp, travel)]
+        for i, pose in enumerate([start, *self.reposition_candidates(pre, arc)]):
             if budget[0] <= 0:
                 break
             if i > 0 and not self.try_base(pose):
@@ -412,26 +515,31 @@ class _Opening:
             rehearsed: list[tuple[OpeningFailure, str]] = []
 
             def accept(q: np.ndarray) -> bool:
-                if budget[0] <= 0 or not self.checker.valid(q):
+                if budget[0] <= 0 or len(rehearsed) >= REHEARSALS_PER_POSE or not self.checker.valid(q):
                     return False
                 budget[0] -= 1
-                outcome = self.rehearse(q, pre, grasp, normal)
+                for mode in FOLLOW_MODES:
+                    self.follow_mode = mode
+                    outcome = self.rehearse(q, pre, grasp, normal)
+                    if outcome is None:
+                        break
                 if outcome is None:  # it works from there: is there an arm path to it?
                     self.restore()
-                    plan = plan_arm_motion(self.checker, self.q(), q, self.config.plan_time)
+                    plan = plan_arm_motion(self.checker, self.q(), q, self.config.plan_time, self.config.plan_checks)
                     if plan.found:
-                        plans.append(plan.path)
+                        plans.append((plan.path, list(self.rehearsal)))
                         return True
                     outcome = (OpeningFailure.NO_PLAN, f"no arm path to the pre-grasp pose ({plan.status})")
                 rehearsed.append(outcome)
                 return False
 
-            plans: list[np.ndarray] = []
+            plans: list[tuple[np.ndarray, list[tuple[BasePose, np.ndarray, float]]]] = []
             restarts = self.config.ik_restarts if i == 0 else REPOSITION_RESTARTS
             solution = self.kinematics.solve_with_restarts(self.q(), pre, -normal, pose, self.rng, restarts, accept=accept)
             self.restore()  # accept() left its last test configuration set
             if solution.success and plans:
-                chosen = (pose, plans[-1])
+                chosen = (pose, plans[-1][0])
+                self.motion = plans[-1][1]
                 break
             if rehearsed:
                 failure, why = rehearsed[-1][0], rehearsed[-1][1]
@@ -482,7 +590,7 @@ class _Opening:
         self.world.client.setCollisionFilterPair(self.world.floor, self.body.body, -1, self.body.joint, 0)
         yield from self.tick()
         # 5. push or pull along the object's own motion
-        failure = yield from self.push(normal)
+        failure = yield from self.push()
         self.release()
         if failure is not None and not self.body.is_open:
             return (yield from self.fail_and_retract(*failure))
@@ -494,40 +602,69 @@ class _Opening:
             return self.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {self.body.joint_position:.2f}, short of {self.body.open_threshold:.2f}")
         return self.result(None, f"opened to {self.body.joint_position:.2f}")
 
+    def accept_position(self) -> float:
+        """The joint position past which a push that the arm cannot continue still counts as done.
+
+        The push aims ``door_margin`` past the open threshold; where the arm runs out of reach
+        or into a joint limit short of that aim but well past the threshold (a room door at
+        1.28 of 1.35 rad), the rehearsal passes and the execution stops there.
+        """
+        margin = self.config.door_accept_margin if self.joint.revolute else self.config.drawer_accept_margin
+        return self.body.open_threshold + margin
+
     def goal_and_increment(self) -> tuple[float, float]:
         config = self.config
         margin, increment = (config.door_margin, config.door_increment) if self.joint.revolute else (config.drawer_margin, config.drawer_increment)
         return min(self.body.open_threshold + margin, self.joint.upper - JOINT_LIMIT_MARGIN), increment
 
-    def follow(self, handle: np.ndarray, target: np.ndarray, wanted: np.ndarray, position: float) -> tuple[IKResult | None, float, tuple[OpeningFailure, str]]:
+    def reach_check(self, target: np.ndarray, wanted: np.ndarray, position: float) -> tuple[IKResult | None, tuple[OpeningFailure, str]]:
+        """The arm's solution for the next handle point from where the base is now, if reachable and collision-free."""
+        reach = float(np.linalg.norm(target[:2] - self.kinematics.shoulder(self.base())[:2]))
+        candidate = self.ik(target, wanted, require_axis=False)
+        if candidate.success and reach <= MAX_REACH:
+            hit = self.checker.collisions(candidate.q)
+            self.restore()
+            if not hit:
+                return candidate, (OpeningFailure.IK_FAILURE, "")
+            return None, (OpeningFailure.COLLISION, f"pushing on at {position:.2f} would hit {hit[0]}")
+        if candidate.success:
+            return None, (OpeningFailure.IK_FAILURE, f"the handle at {position:.2f} is {reach:.2f} m from the shoulder, beyond the arm's {MAX_REACH:.2f} m")
+        return None, (
+            OpeningFailure.JOINT_LIMIT if candidate.at_limit else OpeningFailure.IK_FAILURE,
+            f"the arm cannot follow the handle at {position:.2f} ({candidate.position_error:.3f} m off{', an arm joint at its limit' if candidate.at_limit else ''})",
+        )
+
+    def follow(
+        self, handle: np.ndarray, target: np.ndarray, wanted: np.ndarray, position: float, delta: float
+    ) -> tuple[IKResult | None, float, tuple[OpeningFailure, str]]:
         """One increment, kinematically: the base keeps pace with the handle, the arm reaches its next point.
 
-        Returns the arm solution (None if there is none), the base distance moved and the
-        failure if there is none. The base stays where it moved to; the arm is not executed.
+        In the "turn" follow mode the base first tries to carry the handle along with it
+        (:meth:`turning_move`), so the arm keeps its grasping configuration; otherwise, and if
+        that fails, it keeps pace along its heading (or sideways too for TIAGo Pro) and makes
+        small corrections. Returns the arm solution (None if there is none), the base distance
+        moved and the failure if there is none. The base stays where it moved to; the arm is
+        not executed.
         """
         config = self.config
         moved = 0.0
+        before = self.base()
+        if self.follow_mode == "turn":
+            turned = self.turning_move(handle, target, delta)
+            if turned is not None and self.try_base(turned):
+                candidate, _ = self.reach_check(target, wanted, position)
+                if candidate is not None:
+                    return candidate, float(np.linalg.norm(self.base().xy - before.xy)), (OpeningFailure.IK_FAILURE, "")
+                self.world.robot.set_pose(before)
+                self.restore()
         failure = (OpeningFailure.IK_FAILURE, "")
         follow = self.follow_move(target - handle)
-        before = self.base()
         if follow is not None and self.try_base(follow):
             moved += float(np.linalg.norm(self.base().xy - before.xy))
         for _ in range(config.base_tries + 1):
-            reach = float(np.linalg.norm(target[:2] - self.kinematics.shoulder(self.base())[:2]))
-            candidate = self.ik(target, wanted, require_axis=False)
-            if candidate.success and reach <= MAX_REACH:
-                hit = self.checker.collisions(candidate.q)
-                self.restore()
-                if not hit:
-                    return candidate, moved, failure
-                failure = (OpeningFailure.COLLISION, f"pushing on at {position:.2f} would hit {hit[0]}")
-            elif candidate.success:
-                failure = (OpeningFailure.IK_FAILURE, f"the handle at {position:.2f} is {reach:.2f} m from the shoulder, beyond the arm's {MAX_REACH:.2f} m")
-            else:
-                failure = (
-                    OpeningFailure.JOINT_LIMIT if candidate.at_limit else OpeningFailure.IK_FAILURE,
-                    f"the arm cannot follow the handle at {position:.2f} ({candidate.position_error:.3f} m off{', an arm joint at its limit' if candidate.at_limit else ''})",
-                )
+            candidate, failure = self.reach_check(target, wanted, position)
+            if candidate is not None:
+                return candidate, moved, failure
             correction = self.base_correction(target)
             before = self.base()
             if correction is None or not self.try_base(correction):
@@ -541,8 +678,10 @@ class _Opening:
         Which IK solution the pre-grasp gets (elbow up or down, wrist turned) decides whether
         the arm can follow the handle over the whole arc or runs into a joint limit or a jamb
         halfway; trying it first costs a few hundred IK solves and no physics. Everything is
-        put back as it was. Returns None if it worked, else the failure.
+        put back as it was. Returns None if it worked, else the failure; the increments it
+        went through are left in ``rehearsal`` for :meth:`push` to replay.
         """
+        self.rehearsal = []
         saved_q, saved_base, saved_joint = self.q_exec.copy(), self.base(), self.body.joint_position
         saved_ignored, saved_padding = set(self.checker.ignored), self.checker.ignore_padding
         self.checker.ignore_gripper_contacts([self.body.body])
@@ -569,11 +708,13 @@ class _Opening:
                 handle = centre + rotation @ local
                 target = self.joint.move_point(handle, delta)
                 wanted = self.joint.move_direction(-normal, position - saved_joint + delta)
-                solution, _, failure = self.follow(handle, target, wanted, position)
+                solution, _, failure = self.follow(handle, target, wanted, position, delta)
                 if solution is None:
-                    return failure
+                    # the execution stops there too and counts an open object as opened
+                    return None if position >= self.accept_position() else failure
                 self.q_exec = solution.q
                 position += delta
+                self.rehearsal.append((self.base(), solution.q.copy(), position))
                 self.body.set_joint_position(position)
             return None
         finally:
@@ -583,40 +724,48 @@ class _Opening:
             self.restore()
             self.checker.ignored, self.checker.ignore_padding = saved_ignored, saved_padding
 
-    def push(self, normal: np.ndarray) -> Generator[float, None, tuple[OpeningFailure, str] | None]:
-        """Move the grasp point with the object's joint until it is past its goal."""
+    def push(self) -> Generator[float, None, tuple[OpeningFailure, str] | None]:
+        """Replay the rehearsed push or pull: the base and arm go where the rehearsal put them, one increment per step.
+
+        The grasp constraint drags the object along the gripper's path. Following the
+        simulated handle instead (it lags the gripper by millimetres) solved a slightly
+        different IK problem than the rehearsal at every increment and failed where the
+        rehearsal had passed; the replay is the motion that was checked. When the object
+        falls more than an increment behind, the replay waits for it.
+        """
         body, config = self.body, self.config
-        goal, increment = self.goal_and_increment()
-        axis = -normal
+        _, increment = self.goal_and_increment()
         stalled = 0
-        while body.joint_position < goal - GOAL_TOLERANCE * increment:
+        step = 0
+        while step < len(self.motion):
             if self.out_of_time:
                 return (OpeningFailure.JOINT_LIMIT, "the opening ran out of steps")
-            position = body.joint_position
-            delta = min(increment, goal - position)
             handle = self.handle_point()
             gripper, _ = self.kinematics.forward(self.q(), self.base())
             if float(np.linalg.norm(handle - gripper)) > config.lost_grasp_distance:
-                return (OpeningFailure.LOST_GRASP, f"the handle is {np.linalg.norm(handle - gripper):.2f} m from the gripper (the object at {position:.2f} did not follow)")
-            target = self.joint.move_point(handle, delta)
-            wanted = self.joint.move_direction(axis, position - self.start_position + delta)
-            solution, moved, failure = self.follow(handle, target, wanted, position)
-            if solution is None:
-                return failure
-            self.execute(solution.q)
-            point, _ = self.kinematics.forward(solution.q, self.base())
-            self.world.client.changeConstraint(self.constraint, point.tolist(), maxForce=config.grasp_force)
-            yield from self.tick(moved)
-            if body.joint_position <= position + 1e-4:
+                return (OpeningFailure.LOST_GRASP, f"the handle is {np.linalg.norm(handle - gripper):.2f} m from the gripper (the object at {body.joint_position:.2f} did not follow)")
+            pose, q, position = self.motion[step]
+            behind = step > 0 and body.joint_position < self.motion[step - 1][2] - increment
+            if behind:
                 stalled += 1
-                if body.joint_position >= self.joint.upper - JOINT_LIMIT_MARGIN:
-                    return (OpeningFailure.JOINT_LIMIT, f"the object is at its joint limit {self.joint.upper:.2f}")
-            else:
-                stalled = 0
-            if stalled >= STALL_TICKS:
-                if body.is_open:
-                    break  # open already: stop pushing against whatever holds it
-                return (OpeningFailure.LOST_GRASP, f"the object stopped following the gripper at {body.joint_position:.2f}")
+                if stalled >= STALL_TICKS:
+                    if body.is_open:
+                        break  # open already: stop pushing against whatever holds it
+                    return (OpeningFailure.LOST_GRASP, f"the object stopped following the gripper at {body.joint_position:.2f}")
+                yield from self.tick()
+                continue
+            stalled = 0
+            before = self.base()
+            self.world.robot.set_pose(pose)  # collision-checked in the rehearsal
+            self.execute(q)
+            point, _ = self.kinematics.forward(q, pose)
+            self.world.client.changeConstraint(self.constraint, point.tolist(), maxForce=config.grasp_force)
+            yield from self.tick(float(np.linalg.norm(pose.xy - before.xy)))
+            step += 1
+        for _ in range(STALL_TICKS):  # the object catches up with the gripper's last point
+            if not self.motion or body.joint_position >= self.motion[-1][2] - GOAL_TOLERANCE * increment:
+                break
+            yield from self.tick()
         for _ in range(SETTLE_TICKS):
             yield from self.tick()
         return None
@@ -683,19 +832,22 @@ class _Opening:
             self.checker.ignore_gripper_contacts([self.body.body])
         self.restore()
         self.set_contacts_with_object(True)
-        for attempt in range(self.config.base_tries):
-            plan = plan_arm_motion(self.checker, self.q(), self.kinematics.rest, self.config.plan_time)
+        status = "not planned"
+        for attempt in range(1, RETRACT_TRIES + 1):
+            # from inside a doorway or beside an open cabinet door the way back is narrow: each
+            # try gets a larger budget, and the base backs off a step before the next
+            plan = plan_arm_motion(self.checker, self.q(), self.kinematics.rest, self.config.plan_time, self.config.plan_checks * attempt)
             if plan.found:
                 for q in interpolate(plan.path)[1:]:
                     self.execute(q)
                     yield from self.tick()
                 return None
+            status = plan.status
             pose = self.base()  # step back from the object and try again
             back = BasePose(pose.x - self.config.base_step * math.cos(pose.yaw), pose.y - self.config.base_step * math.sin(pose.yaw), pose.yaw)
-            if not self.try_base(back):
-                break
-            yield from self.tick(self.config.base_step)
-        return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {self.body.joint_position:.2f})")
+            if self.try_base(back):
+                yield from self.tick(self.config.base_step)
+        return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {self.body.joint_position:.2f}; {status})")
 
     def fail_and_retract(self, failure: OpeningFailure, message: str) -> OpeningSteps:
         """Report a failure after bringing the arm back (a robot must not drive off with it out)."""
