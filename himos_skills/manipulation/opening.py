@@ -70,6 +70,7 @@ REHEARSALS = 24  # kinematic rehearsals of the whole opening (one per collision-
 # side) were never rehearsed
 REHEARSALS_PER_POSE = 3
 STALL_TICKS = 8  # low-level steps without progress after which the push stops
+BEHIND_INCREMENTS = 1.5  # increments the object may lag the replayed gripper before the replay waits for it
 FOLLOW_MODES = ("straight", "turn")  # how the base follows the handle, rehearsed in this order (see follow_moves)
 MAX_FOLLOW_TURN = 0.2  # rad the base may turn per increment when it turns with the handle
 RETRACT_TRIES = 4  # plans back to the tuck, each with a larger check budget, the base backing off between them
@@ -241,6 +242,7 @@ class _Opening:
         self.q_exec = self.kinematics.read_pybullet()
         self.execute(self.q_exec)
         self.follow_mode = FOLLOW_MODES[0]
+        self.normal_joint = body.joint_position  # where the object's joint was when the handle's normal was taken
         # the last rehearsal's push: (base pose, arm configuration, object position) per increment
         self.rehearsal: list[tuple[BasePose, np.ndarray, float]] = []
         self.motion: list[tuple[BasePose, np.ndarray, float]] = []  # the rehearsal that is executed
@@ -562,6 +564,9 @@ class _Opening:
         # the hand works beside a jamb, where only its real links are checked (not its padding)
         self.checker.ignore_gripper_contacts([self.body.body])
         self.checker.ignore_padding = True
+        # the kinematic hand would push a cabinet door up to 0.12 rad in past its stop on the
+        # way in; grasped there, the replayed push no longer matched the rehearsed handle
+        self.set_contacts_with_object(False)
         n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP)))
         for k in range(1, n + 1):
             point = pre + (grasp - pre) * k / n
@@ -583,7 +588,12 @@ class _Opening:
             self.body.body, self.body.joint, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], self.handle_point_local.tolist(), point.tolist()
         )
         self.world.client.changeConstraint(self.constraint, point.tolist(), maxForce=self.config.grasp_force)
-        self.set_contacts_with_object(False)
+        # the push is rehearsed again from the grasp as it really is: the base's drive and the
+        # approach can nudge the object (a cabinet door a few degrees), and the replay of a
+        # push rehearsed from a different handle position drags it the wrong way
+        # (if that rehearsal fails, the one from the plan is replayed all the same)
+        planned = self.motion
+        self.motion = list(self.rehearsal) if self.rehearse(None, pre, grasp, normal) is None else planned
         self.set_leaf_wall_contacts(False)
         # the cabinet template's door reaches down to z = 0 and rests on the floor box, whose
         # contact friction would hold it shut against any pull: the moving part skips the floor
@@ -672,14 +682,17 @@ class _Opening:
             moved += float(np.linalg.norm(self.base().xy - before.xy))
         return None, moved, failure
 
-    def rehearse(self, q_pre: np.ndarray, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> tuple[OpeningFailure, str] | None:
+    def rehearse(
+        self, q_pre: np.ndarray | None, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray
+    ) -> tuple[OpeningFailure, str] | None:
         """Play the approach and the whole push or pull through kinematically, the object's joint set, not simulated.
 
         Which IK solution the pre-grasp gets (elbow up or down, wrist turned) decides whether
         the arm can follow the handle over the whole arc or runs into a joint limit or a jamb
         halfway; trying it first costs a few hundred IK solves and no physics. Everything is
         put back as it was. Returns None if it worked, else the failure; the increments it
-        went through are left in ``rehearsal`` for :meth:`push` to replay.
+        went through are left in ``rehearsal`` for :meth:`push` to replay. With ``q_pre``
+        None the approach is skipped: the push is rehearsed from the grasp as it really is.
         """
         self.rehearsal = []
         saved_q, saved_base, saved_joint = self.q_exec.copy(), self.base(), self.body.joint_position
@@ -687,8 +700,9 @@ class _Opening:
         self.checker.ignore_gripper_contacts([self.body.body])
         self.checker.ignore_padding = True
         try:
-            self.q_exec = np.asarray(q_pre, dtype=float).copy()
-            n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP)))
+            n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP))) if q_pre is not None else 0
+            if q_pre is not None:
+                self.q_exec = np.asarray(q_pre, dtype=float).copy()
             for k in range(1, n + 1):
                 solution = self.ik(pre + (grasp - pre) * k / n, -normal, require_axis=True)
                 if not solution.success:
@@ -707,7 +721,7 @@ class _Opening:
                 centre, rotation = _part_frame(self.world, self.body)
                 handle = centre + rotation @ local
                 target = self.joint.move_point(handle, delta)
-                wanted = self.joint.move_direction(-normal, position - saved_joint + delta)
+                wanted = self.joint.move_direction(-normal, position - self.normal_joint + delta)
                 solution, _, failure = self.follow(handle, target, wanted, position, delta)
                 if solution is None:
                     # the execution stops there too and counts an open object as opened
@@ -745,7 +759,7 @@ class _Opening:
             if float(np.linalg.norm(handle - gripper)) > config.lost_grasp_distance:
                 return (OpeningFailure.LOST_GRASP, f"the handle is {np.linalg.norm(handle - gripper):.2f} m from the gripper (the object at {body.joint_position:.2f} did not follow)")
             pose, q, position = self.motion[step]
-            behind = step > 0 and body.joint_position < self.motion[step - 1][2] - increment
+            behind = step > 0 and body.joint_position < self.motion[step - 1][2] - BEHIND_INCREMENTS * increment
             if behind:
                 stalled += 1
                 if stalled >= STALL_TICKS:
@@ -831,7 +845,9 @@ class _Opening:
             # would reject the start as invalid, so the gripper may touch the object on the way
             self.checker.ignore_gripper_contacts([self.body.body])
         self.restore()
-        self.set_contacts_with_object(True)
+        # contacts with the object stay off until the arm is tucked: the kinematic arm sweeping
+        # past an open cabinet door on its way back, with contacts on, pushed it from 1.22 to
+        # 1.08 rad (closed again by the threshold)
         status = "not planned"
         for attempt in range(1, RETRACT_TRIES + 1):
             # from inside a doorway or beside an open cabinet door the way back is narrow: each
@@ -841,12 +857,14 @@ class _Opening:
                 for q in interpolate(plan.path)[1:]:
                     self.execute(q)
                     yield from self.tick()
+                self.set_contacts_with_object(True)
                 return None
             status = plan.status
             pose = self.base()  # step back from the object and try again
             back = BasePose(pose.x - self.config.base_step * math.cos(pose.yaw), pose.y - self.config.base_step * math.sin(pose.yaw), pose.yaw)
             if self.try_base(back):
                 yield from self.tick(self.config.base_step)
+        self.set_contacts_with_object(True)
         return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {self.body.joint_position:.2f}; {status})")
 
     def fail_and_retract(self, failure: OpeningFailure, message: str) -> OpeningSteps:
