@@ -27,7 +27,9 @@ class SGoLAM(SelectorBackend):
     6. local exploration as the last resort.
 
     Each object is given up after ``retries`` failed attempts, so a locked door does not
-    trap it.
+    trap it. An object it has no path to (behind a closed door) is skipped, not given up,
+    until another door opens: counting those as attempts gave up doors that only became
+    reachable later, and shut SGoLAM+ out of rooms (seen_06, k = 2).
 
     In a tree::
 
@@ -45,18 +47,24 @@ class SGoLAM(SelectorBackend):
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
         self._failures: dict[int, int] = {}  # by instance label: slots are reused once done
+        self._unreachable: set[int] = set()  # labels with no path now, retried once a door opens
+        self._doors_open = 0
         self._ctx = ctx
 
     def _candidates(self, ctx: SkillContext, mask: np.ndarray, kind: SemanticClass) -> list[tuple[float, int]]:
         found = []
         for mapped in ctx.registry.mapped(kind):
             action = FIRST_INSTANCE_ACTION + mapped.slot
-            if mask[action] and self._failures.get(mapped.label, 0) <= self.config.retries:
+            if mask[action] and mapped.label not in self._unreachable and self._failures.get(mapped.label, 0) <= self.config.retries:
                 x, y = ctx.registry.position(mapped)
                 found.append((math.hypot(x - ctx.pose.x, y - ctx.pose.y), action))
         return sorted(found)
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
+        doors_open = sum(d.is_open for d in ctx.world.doors)
+        if doors_open != self._doors_open:  # new ways: what had no path may have one now
+            self._doors_open = doors_open
+            self._unreachable.clear()
         for kind in (SemanticClass.TARGET, SemanticClass.CONTAINER):
             candidates = self._candidates(ctx, mask, kind)
             if candidates:
@@ -75,5 +83,9 @@ class SGoLAM(SelectorBackend):
     def observe(self, action: int, outcome: SkillOutcome) -> None:
         if action >= FIRST_INSTANCE_ACTION and not outcome.succeeded and outcome.reason != FailureReason.PRECONDITION:
             mapped = self._ctx.instance(action - FIRST_INSTANCE_ACTION)  # slots change only between decisions
-            if mapped is not None:
+            if mapped is None:
+                return
+            if outcome.reason == FailureReason.PLANNING:
+                self._unreachable.add(mapped.label)
+            else:
                 self._failures[mapped.label] = self._failures.get(mapped.label, 0) + 1

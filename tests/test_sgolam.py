@@ -1,0 +1,62 @@
+"""SGoLAM+: a door it has no path to yet is skipped until another door opens, never given up.
+
+Found in evaluation (seen_06, k = 2): three 0-step "no path" failures at a door behind another
+closed door counted as its three attempts, so SGoLAM+ never opened it once it was reachable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from himos_skills.envs.high_level import default_actions
+from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, NUM_ACTIONS
+from himos_skills.selectors.sgolam import SGoLAM
+from himos_skills.sim.episode import sample_episode
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.sim.world import World
+from himos_skills.sim.world_cache import WorldCache
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import FailureReason, SkillOutcome, Status
+
+
+@pytest.fixture(scope="module")
+def world() -> Iterator[World]:
+    worlds = WorldCache()
+    yield worlds.get("seen_01", "tiago")  # several doors
+    worlds.close()
+
+
+def failure(reason: FailureReason) -> SkillOutcome:
+    return SkillOutcome(skill="open_instance", arguments={}, status=Status.FAILURE, reason=reason)
+
+
+def test_no_path_skips_a_door_until_another_opens_but_failed_openings_count(world: World) -> None:
+    layout = sample_episode(world.apartment, world.catalog, 3, world.robot.spec.base_radius)
+    ctx = SkillContext.start(world, layout, "train", 1)
+    doors = [i for i in world.semantics.instances.values() if i.kind == SemanticClass.DOOR]
+    counts = np.zeros(256, dtype=np.int64)
+    counts[doors[0].label] = 100
+    ctx.registry.update(ctx.semantic_map, ctx.steps, counts)
+    door = ctx.registry.by_label[doors[0].label]
+    action = FIRST_INSTANCE_ACTION + door.slot
+    mask = np.zeros(NUM_ACTIONS, dtype=bool)
+    mask[[LOCAL_EXPLORATION, FRONTIER_EXPLORATION, action]] = True
+    sgolam = SGoLAM(door_radius=100.0, retries=1)
+    actions = default_actions("train")
+    sgolam.reset(ctx, actions, np.random.default_rng(0))
+    assert sgolam.select(ctx, actions, mask) == action
+    for _ in range(3):  # no path, again and again: skipped, not given up
+        sgolam.observe(action, failure(FailureReason.PLANNING))
+        assert sgolam.select(ctx, actions, mask) == FRONTIER_EXPLORATION
+    other = next(d for i, d in enumerate(world.doors) if i != door.index and not d.locked)
+    other.set_joint_position(other.magic_open_position)  # a way opened: try it again
+    try:
+        assert sgolam.select(ctx, actions, mask) == action
+        for _ in range(2):  # openings that fail do count: retries = 1 gives up after two
+            sgolam.observe(action, failure(FailureReason.EXECUTION))
+        assert sgolam.select(ctx, actions, mask) == FRONTIER_EXPLORATION
+    finally:
+        other.set_joint_position(0.0)
