@@ -228,6 +228,10 @@ def plan_arm_motion(
     if blocked:  # OMPL would only log "invalid start state"
         kinematics.write_pybullet(start)
         return ArmPlan(path=None, status=f"the start configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=1)
+    blocked = checker.collisions(goal)
+    if blocked:  # OMPL would search until its budget ran out (minutes beside a training job) and say "Invalid goal"
+        kinematics.write_pybullet(start)
+        return ArmPlan(path=None, status=f"the goal configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=2)
     for resolution in (SEARCH_RESOLUTION, CHECK_RESOLUTION):
         path, status, extent = _rrt_connect(checker, start, goal, time_limit, max_checks, resolution)
         if path is None:

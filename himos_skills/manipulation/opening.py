@@ -58,22 +58,26 @@ FOLLOW_GAIN = 1.0  # of the handle's motion per increment that the base follows
 IK_CENTRING = 0.02  # rad per IK iteration towards mid-range, in the null space, while following the handle
 SWEET_REACH = 0.6  # m straight ahead of the shoulder where both arms reach a handle most easily
 REPOSITION_SPOT_WEIGHT = 1.0  # m of travel that one metre between the point and that spot counts as
-REPOSITION_CANDIDATES = 14  # base poses tried at most
+REPOSITION_CANDIDATES = 20  # base poses tried at most
 REPOSITION_LATERAL = (0.0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4, -0.5, 0.5)  # m sideways (the differential base turns, drives and turns back)
 ARC_TRAVEL_WEIGHT = 0.3  # of the travel in the ranking by the handle's arc: where the whole arc is comfortable is worth a longer move
-HINGE_SIDESTEP = 0.3  # m towards a hinged part's hinge that the third ranking prefers (see reposition_candidates)
+HINGE_SIDESTEP = 0.3  # m towards a hinged part's hinge that the hinge ranking prefers (see reposition_candidates)
+HINGE_FORWARD = 0.1  # m forward along the heading that it prefers with it
 SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
-REPOSITION_RESTARTS = 12  # random IK seeds per base pose
-REHEARSALS = 24  # kinematic rehearsals of the whole opening (one per collision-free pre-grasp solution) at most
+REPOSITION_RESTARTS = 32  # random IK seeds per base pose (12 left a room door to the luck of the seed: most poses got no collision-free solution)
+REHEARSALS = 34  # kinematic rehearsals of the whole opening (one per collision-free pre-grasp solution) at most
 # per base pose: the first pose's 24 IK restarts used to spend the whole budget, and base
 # poses that put the handle where the arm can follow it (TIAGo beside a cabinet's hinge
 # side) were never rehearsed
-REHEARSALS_PER_POSE = 3
+REHEARSALS_PER_POSE = 2
+# ... except where navigation left the robot: a pushed room door needs depth there (which of
+# many IK solutions keeps the elbow off the wall beside the doorway), a cabinet breadth
+REHEARSALS_AT_START = 10
 STALL_TICKS = 8  # low-level steps without progress after which the push stops
 BEHIND_INCREMENTS = 1.5  # increments the object may lag the replayed gripper before the replay waits for it
 FOLLOW_MODES = ("straight", "turn")  # how the base follows the handle, rehearsed in this order (see follow_moves)
 MAX_FOLLOW_TURN = 0.2  # rad the base may turn per increment when it turns with the handle
-RETRACT_TRIES = 4  # plans back to the tuck, each with a larger check budget, the base backing off between them
+RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base backing off a step between them
 
 
 class OpeningFailure(enum.Enum):
@@ -103,7 +107,7 @@ class OpeningConfig:
     plan_time: float = PLAN_TIME_LIMIT  # s of wall clock per query at most (a safety cap)
     door_accept_margin: float = 0.1  # rad past the open threshold at which a push the arm cannot continue counts as done
     drawer_accept_margin: float = 0.02  # m past the open threshold, the same for a drawer
-    ik_restarts: int = 24  # random IK seeds for the pre-grasp pose
+    ik_restarts: int = 40  # random IK seeds for the pre-grasp pose at the start
     max_ticks: int = 300  # low-level steps the whole opening may take
 
 
@@ -405,9 +409,9 @@ class _Opening:
         sideways by turning, driving and turning back; the omnidirectional TIAGo Pro steps
         sideways directly. A handle well to the side of the arm, or too close to the shoulder
         for the gripper to point at it, needs such a move. Up to three rankings are
-        interleaved: by the pre-grasp point alone, by the whole ``arc`` the handle will
-        travel (pre-grasp, mid-way, open), and for a hinged part by a sidestep of about
-        ``HINGE_SIDESTEP`` towards the hinge. A cabinet door's handle swings towards the
+        interleaved: for a hinged part that is pulled by a sidestep of about ``HINGE_SIDESTEP`` towards the
+        hinge and ``HINGE_FORWARD`` ahead, by the pre-grasp point alone, and by the whole
+        ``arc`` the handle will travel (pre-grasp, mid-way, open). A cabinet door's handle swings towards the
         robot's side, where TIAGo's shoulder meets its torso column; TIAGo follows it only
         from a pose 0.1-0.5 m towards the hinge (a grid of base poses, rehearsed: see
         docs/dev/physical_door_opening.md), which neither reach-based ranking ever reaches.
@@ -417,7 +421,8 @@ class _Opening:
         side = np.array([-heading[1], heading[0]])
         differential = self.world.robot.spec.drive == "differential"
         hinge_side = 0.0
-        if self.joint.revolute:
+        pulled = float((arc[-1][:2] - arc[0][:2]) @ (pose.xy - arc[0][:2])) > 0.0  # the handle comes towards the robot
+        if self.joint.revolute and pulled:
             origin, _ = self.joint.frame()
             hinge_side = float(np.sign((origin[:2] - pose.xy) @ side))
         scored = []
@@ -439,13 +444,18 @@ class _Opening:
                     off_spot = float(np.linalg.norm(point[:2] - spot))
                     off_arc = float(np.mean([np.linalg.norm(a[:2] - spot) for a in arc]))
                     travel = abs(along) + abs(across) + REPOSITION_TURN_COST * abs(turn) + (SIDESTEP_COST if differential and across else 0.0)
-                    sidestep = abs(across * hinge_side - HINGE_SIDESTEP) + abs(along) + REPOSITION_TURN_COST * abs(turn) if across * hinge_side > 0 else math.inf
+                    sidestep = (
+                        abs(across * hinge_side - HINGE_SIDESTEP) + abs(along - HINGE_FORWARD) + REPOSITION_TURN_COST * abs(turn) if across * hinge_side > 0 else math.inf
+                    )
                     scored.append((travel + REPOSITION_SPOT_WEIGHT * off_spot, ARC_TRAVEL_WEIGHT * travel + REPOSITION_SPOT_WEIGHT * off_arc, sidestep, candidate))
         by_point = [c for *_, c in sorted(scored, key=lambda item: item[0])]
         by_arc = [c for *_, c in sorted(scored, key=lambda item: item[1])]
         by_hinge = [c for *_, s, c in sorted(scored, key=lambda item: item[2]) if s < math.inf]
         chosen: list[BasePose] = []
-        for ranks in itertools.zip_longest(by_point, by_arc, by_hinge):
+        # a pulled hinged part's hinge-side poses first: from the pose navigation delivers, the
+        # reach-based rankings' best poses fail the same way the start pose did (a pushed room
+        # door has no hinge ranking: its base has to follow it through the doorway instead)
+        for ranks in itertools.zip_longest(by_hinge, by_point, by_arc):
             for candidate in ranks:
                 if candidate is None:
                     continue
@@ -517,7 +527,7 @@ class _Opening:
             rehearsed: list[tuple[OpeningFailure, str]] = []
 
             def accept(q: np.ndarray) -> bool:
-                if budget[0] <= 0 or len(rehearsed) >= REHEARSALS_PER_POSE or not self.checker.valid(q):
+                if budget[0] <= 0 or len(rehearsed) >= (REHEARSALS_AT_START if i == 0 else REHEARSALS_PER_POSE) or not self.checker.valid(q):
                     return False
                 budget[0] -= 1
                 for mode in FOLLOW_MODES:
@@ -851,8 +861,8 @@ class _Opening:
         status = "not planned"
         for attempt in range(1, RETRACT_TRIES + 1):
             # from inside a doorway or beside an open cabinet door the way back is narrow: each
-            # try gets a larger budget, and the base backs off a step before the next
-            plan = plan_arm_motion(self.checker, self.q(), self.kinematics.rest, self.config.plan_time, self.config.plan_checks * attempt)
+            # try after the first gets a double budget, and the base backs off a step before the next
+            plan = plan_arm_motion(self.checker, self.q(), self.kinematics.rest, self.config.plan_time, self.config.plan_checks * min(attempt, 2))
             if plan.found:
                 for q in interpolate(plan.path)[1:]:
                     self.execute(q)
@@ -860,7 +870,7 @@ class _Opening:
                 self.set_contacts_with_object(True)
                 return None
             status = plan.status
-            pose = self.base()  # step back from the object and try again
+            pose = self.base()  # step back from the object and try again (the tuck may touch an open door)
             back = BasePose(pose.x - self.config.base_step * math.cos(pose.yaw), pose.y - self.config.base_step * math.sin(pose.yaw), pose.yaw)
             if self.try_base(back):
                 yield from self.tick(self.config.base_step)
