@@ -252,6 +252,9 @@ def run_training(config: RunConfig, recipe: Recipe, resume: bool = False, progre
 
     start = 0
     env = None
+    # what this segment runs is what its processes import now: a warm start may take many
+    # minutes, during which the checkout can move on
+    revision, started = git_revision(), time.strftime("%Y-%m-%dT%H:%M:%S%z")
     try:
         if previous is not None:
             start = int(previous.name[len(recipe.prefix) : -len(CHECKPOINT_SUFFIX)])
@@ -269,7 +272,7 @@ def run_training(config: RunConfig, recipe: Recipe, resume: bool = False, progre
         else:
             env = recipe.make_env(config, config.seed)
             model = recipe.new_model(config, env)
-        segment: dict[str, Any] = {"from": start, "to": start, "seed": config.seed + start, "git": git_revision(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        segment: dict[str, Any] = {"from": start, "to": start, "seed": config.seed + start, "git": revision, "started": started}
         card["segments"].append(segment)
         card["config"]["total_timesteps"] = config.total_timesteps  # the card keeps the latest target
         card["config"]["checkpoint_every"] = config.checkpoint_every
