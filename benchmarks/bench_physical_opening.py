@@ -8,6 +8,7 @@ succeeded (open and the arm back in its tuck), median seconds per attempt, and t
 reasons seen.
 
     python benchmarks/bench_physical_opening.py --attempts 30 --robot tiago
+    python benchmarks/bench_physical_opening.py --attempts 30 --first-seed 30 --robot tiago   # 30 more
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ def attempt(world: World, kind: str, seed: int) -> tuple[bool, bool, str, float]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--attempts", type=int, default=100, help="attempts per object kind")
+    parser.add_argument("--first-seed", type=int, default=0, help="seed of the first attempt (to add attempts to an earlier run)")
     parser.add_argument("--robot", default="tiago")
     parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
     args = parser.parse_args()
@@ -73,7 +75,7 @@ def main() -> None:
     with World(apartment, robot=args.robot) as world:
         for kind in args.kinds:
             successes, skill_successes, times, reasons = 0, 0, [], collections.Counter()
-            for seed in tqdm(range(args.attempts), desc=f"{args.robot} {kind}"):
+            for seed in tqdm(range(args.first_seed, args.first_seed + args.attempts), desc=f"{args.robot} {kind}"):
                 opened, skill_ok, reason, seconds = attempt(world, kind, seed)
                 successes += opened
                 skill_successes += skill_ok
@@ -81,6 +83,7 @@ def main() -> None:
                 if reason:
                     reasons[reason] += 1
             rows.append((kind, args.attempts, successes / args.attempts, skill_successes / args.attempts, statistics.median(times), reasons))
+    print(f"seeds {args.first_seed}-{args.first_seed + args.attempts - 1}")
     print("| robot | kind | attempts | opened (joint) | skill success | median s/attempt | failures |\n|---|---|---|---|---|---|---|")
     for kind, n, rate, skill_rate, median, reasons in rows:
         failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
