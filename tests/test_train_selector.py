@@ -140,7 +140,7 @@ def test_each_shipped_ablation_config_changes_one_key_of_the_shipped_config(abla
     from himos_skills.learning.config import config_differences
 
     configs = POLICIES_DIR / "configs"
-    main = load_config(configs / "himos_selector.yaml").identity()
+    main = load_config(configs / "himos_selector_warm.yaml").identity()  # the shipped selector's config
     variant = load_config(configs / f"himos_selector_{ablation}.yaml").identity()
     assert config_differences(main, variant) == sorted([key, "out"])
     assert variant["ablation"][key.split(".")[1]] is value

@@ -9,7 +9,7 @@ root:
     name: decide
     backend: learned
     # policy: a checkpoint .zip, or a training run's folder (its 'latest' checkpoint);
-    # relative paths are looked up under the repository first, then the working directory
+    # relative paths are looked up under the working directory first, then the repository
     config: {policy: policies/himos_selector/policy.zip}
     actions:
       local_exploration: {skill: local_exploration, steps_eval: 20}
