@@ -55,3 +55,16 @@ def test_robot_is_invisible_to_its_own_camera(two_rooms) -> None:
         world.robot.set_pose(world.robot.pose.__class__(2.0, 2.0, 0.0))
         frame, _ = world.render()
         assert not (frame.body == world.robot.body).any()
+
+
+def test_a_new_episode_starts_with_every_joint_at_rest(two_rooms) -> None:
+    """A physical opening moves head and fingers too; the next episode must not inherit them."""
+    with World(two_rooms, robot="tiago") as world:
+        robot, client = world.robot, world.client
+        gripper = robot.joints[robot.spec.gripper_joints[0]]
+        head = robot.joints["head_2_joint"]
+        client.resetJointState(robot.body, gripper, 0.5, 0.0)
+        client.resetJointState(robot.body, head, 0.3, 0.0)
+        robot.set_rest_configuration()
+        assert client.getJointState(robot.body, gripper)[0] == pytest.approx(0.0)
+        assert client.getJointState(robot.body, head)[0] == pytest.approx(robot.spec.rest_positions["head_2_joint"])

@@ -65,8 +65,13 @@ class Robot:
         self.pose = BasePose(0.0, 0.0, 0.0)
 
     def set_rest_configuration(self) -> None:
-        for name, value in self.spec.rest_positions.items():
-            self.client.resetJointState(self.body, self.joints[name], value, 0.0)
+        """Every joint to its rest position (0 where the spec names none), at rest.
+
+        All of them, not only the listed ones: a physical opening moves the head and fingers
+        too, and an episode must not start from where the previous one left them.
+        """
+        for name, index in self.joints.items():
+            self.client.resetJointState(self.body, index, self.spec.rest_positions.get(name, 0.0), 0.0)
 
     def set_visible(self, visible: bool) -> None:
         """Hide the robot from the head camera (design.md section 6) or show it in pictures.
