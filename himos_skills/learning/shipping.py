@@ -21,9 +21,8 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from himos_skills.errors import HimosError
-from himos_skills.learning.training_run import CARD, LATEST, _atomic_text, _atomic_write, git_revision
+from himos_skills.learning.training_run import CARD, IMITATION_FILE, LATEST, _atomic_text, _atomic_write, git_revision
 
-IMITATION_FILE = "imitation.json"  # both trainings' warm-start record (train_local, train_selector)
 POLICY_FILE = "policy.zip"
 PROGRESS_FILE = "progress.csv"
 

@@ -7,7 +7,6 @@ and the local exploration skill runs it (``policy: policies/local_exploration/po
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from pathlib import Path
@@ -17,10 +16,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecTransposeImage
 from himos_skills.learning import training_run
 from himos_skills.learning.config import LocalTrainConfig
 from himos_skills.learning.local_policy import DirectionAwarePolicy, DirectionAwarePPO, LocalExplorerExtractor
-from himos_skills.learning.training_run import Recipe, TrainResult, _atomic_text
+from himos_skills.learning.training_run import IMITATION_FILE, Recipe, TrainResult  # noqa: F401 - IMITATION_FILE: importable from here
 
 CHECKPOINT_PREFIX = "local_exploration_"
-IMITATION_FILE = "imitation.json"  # what the warm start did (a fresh run with imitation.steps > 0)
 log = logging.getLogger(__name__)
 
 
@@ -58,9 +56,7 @@ def _warm_start(config: LocalTrainConfig, model: DirectionAwarePPO) -> None:
     del observations
     record = {**result.as_dict(), "teacher": options.teacher, "seconds": round(time.perf_counter() - started, 1)}
     log.info("imitation: %s", record)
-    out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
-    _atomic_text(out / IMITATION_FILE, json.dumps(record, indent=2) + "\n")
+    training_run.write_imitation_record(Path(config.out), record)
 
 
 def _fresh_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:

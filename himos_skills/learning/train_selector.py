@@ -7,7 +7,6 @@ fresh run may first warm-start from a rule-based selector
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from pathlib import Path
@@ -18,14 +17,13 @@ from himos_skills.learning import training_run
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
 from himos_skills.learning.config import TrainConfig
 from himos_skills.learning.encoders import SelectorExtractor
-from himos_skills.learning.training_run import CARD, LATEST, Recipe, TrainResult, _atomic_text, _atomic_write, latest_checkpoint
+from himos_skills.learning.training_run import CARD, IMITATION_FILE, LATEST, Recipe, TrainResult, _atomic_write, latest_checkpoint
 
 CHECKPOINT_PREFIX = "selector_"
-IMITATION_FILE = "imitation.json"  # what the warm start did (a fresh run with imitation.decisions > 0)
 WARM_START_FILE = "warm_start.zip"  # the model right after the warm start, before any PPO update
 log = logging.getLogger(__name__)
 
-__all__ = ["CARD", "LATEST", "TrainResult", "checkpoint_name", "latest_checkpoint", "make_env", "train_selector"]
+__all__ = ["CARD", "IMITATION_FILE", "LATEST", "TrainResult", "WARM_START_FILE", "checkpoint_name", "latest_checkpoint", "make_env", "train_selector"]
 
 
 def checkpoint_name(timesteps: int) -> str:
@@ -69,7 +67,7 @@ def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
     record = {**result.as_dict(), "teacher": options.teacher, "teacher_config": options.teacher_config, "collect_seconds": round(collected, 1), "seconds": round(time.perf_counter() - started, 1)}
     log.info("imitation: %s", record)
     _atomic_write(out / WARM_START_FILE, lambda handle: model.save(handle))  # type: ignore[arg-type]  # to evaluate the warm start alone
-    _atomic_text(out / IMITATION_FILE, json.dumps(record, indent=2) + "\n")
+    training_run.write_imitation_record(out, record)
 
 
 def _fresh_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:

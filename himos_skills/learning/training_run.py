@@ -44,6 +44,7 @@ from himos_skills.paths import DATA_ROOT
 log = logging.getLogger(__name__)
 
 CARD = "card.json"
+IMITATION_FILE = "imitation.json"  # a warm-started run's record of its imitation (both trainings); shipped on the card
 LATEST = "latest"
 LOGS = "logs"
 CHECKPOINT_SUFFIX = "_steps.zip"
@@ -113,6 +114,12 @@ def _atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
 
 def _atomic_text(path: Path, text: str) -> None:
     _atomic_write(path, lambda handle: handle.write(text.encode()))
+
+
+def write_imitation_record(out: Path, record: dict[str, Any]) -> None:
+    """Keep what a warm start did beside the run's checkpoints (``himos train ship`` copies it onto the card)."""
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_text(out / IMITATION_FILE, json.dumps(record, indent=2) + "\n")
 
 
 def latest_checkpoint(out: Path) -> Path | None:

@@ -75,10 +75,11 @@ class InstanceRegistry:
         that got a slot. The others wait for :meth:`recycle`."""
         counts = semantic_map.label_counts() if counts is None else counts  # callers that have them pass them
         new = []
+        waiting = {label for label, _ in self.waiting}
         for label, inst in self._known.items():
-            if label in self.by_label or label in self._waiting_labels() or counts[label] < self.config.instance_min_cells:
+            if label in self.by_label or label in waiting or counts[label] < self.config.instance_min_cells:
                 continue
-            if self._is_open(inst):  # mapped already open: nothing to do with it, so no slot
+            if self.is_open(inst):  # mapped already open: nothing to do with it, so no slot
                 self.by_label[label] = MappedInstance(-1, label, inst.kind, inst.name, inst.index, done_colour(inst.kind), step, released=True)
                 continue
             mapped = self._assign(label, step)
@@ -114,16 +115,6 @@ class InstanceRegistry:
         self.by_label[label] = mapped
         return mapped
 
-    def _waiting_labels(self) -> set[int]:
-        return {label for label, _ in self.waiting}
-
-    def _is_open(self, inst: Instance) -> bool:
-        if inst.kind == SemanticClass.DOOR:
-            return self.world.doors[inst.index].is_open
-        if inst.kind == SemanticClass.CONTAINER:
-            return self.world.containers[inst.index].is_open
-        return False
-
     def _is_done(self, mapped: MappedInstance, found: set[int]) -> bool:
         if mapped.kind == SemanticClass.TARGET:
             return mapped.label in found
@@ -132,7 +123,7 @@ class InstanceRegistry:
     def in_slot(self, slot: int) -> MappedInstance | None:
         return self.slots[slot] if 0 <= slot < len(self.slots) else None
 
-    def body_of(self, mapped: MappedInstance) -> Articulated | None:
+    def body_of(self, mapped: MappedInstance | Instance) -> Articulated | None:
         """The door or container behind an instance (None for targets)."""
         if mapped.kind == SemanticClass.DOOR:
             return self.world.doors[mapped.index]
@@ -140,7 +131,7 @@ class InstanceRegistry:
             return self.world.containers[mapped.index]
         return None
 
-    def is_open(self, mapped: MappedInstance) -> bool:
+    def is_open(self, mapped: MappedInstance | Instance) -> bool:
         body = self.body_of(mapped)
         return body is not None and body.is_open
 

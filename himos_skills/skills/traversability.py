@@ -23,12 +23,11 @@ RESOLUTION = 0.05  # m per cell of the navigation grid
 # a cell centre may lie up to half a diagonal (3.5 cm) off the true pose, and the world's
 # collision margin is 5 mm: waypoints must be collision-free for the real footprint
 GRID_MARGIN = 0.75 * RESOLUTION + 0.005
-LEAF_THICKNESS = 0.06  # m: the 4 cm leaf and its handles
 
 
 def leaf_footprint(door: DoorBody) -> np.ndarray:
     """Footprint of a door's leaf at its current angle (an open leaf stands in the room)."""
-    return door_leaf_box(door.spec, door.joint_position, LEAF_THICKNESS)
+    return door_leaf_box(door.spec, door.joint_position)
 
 
 class TraversabilityCache:
