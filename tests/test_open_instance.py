@@ -106,3 +106,34 @@ def test_a_robot_in_the_doors_arc_blocks_the_swing_even_if_clear_of_the_open_lea
                 (in_arc if _swing_hits_robot(world, door) else open_only).append((x, y))
     assert in_arc, "some pose must stand in the arc but clear of the open leaf"
     assert door.joint_position == 0.0  # the check leaves the door where it was
+
+
+@pytest.mark.parametrize("give_up_after", [3, 1, 0])
+def test_an_object_that_keeps_failing_to_open_is_given_up_and_leaves_its_slot(two_rooms, give_up_after: int) -> None:
+    from himos_skills.mapping import palette
+    from himos_skills.mapping.encoding import colour_table
+    from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, ActionSet
+    from himos_skills.sim.world import World
+
+    data = two_rooms.model_dump()
+    data["doors"][0]["locked"] = True
+    with World(type(two_rooms).model_validate(data)) as world:
+        ctx = make_context(world, start=(2.6, 2.0, 0.0))
+        slot = slot_of(ctx, SemanticClass.DOOR)
+        door = ctx.instance(slot)
+        skill = OpenInstance(failure_probability=0.0, give_up_after=give_up_after)
+        actions = ActionSet(open=skill)
+        tries = give_up_after or 5
+        for attempt in range(1, tries + 1):
+            ctx.prepare_decision()
+            assert actions.mask(ctx)[FIRST_INSTANCE_ACTION + slot], f"offered before failed opening {attempt}"
+            assert skill.run(ctx, slot=slot).reason == FailureReason.EXECUTION
+            assert door.failed_openings == attempt
+        ctx.prepare_decision()
+        offered = bool(actions.mask(ctx)[FIRST_INSTANCE_ACTION + slot])
+        if give_up_after:
+            assert door.given_up and door.released and not offered and ctx.instance(slot) is None
+            assert tuple(colour_table(ctx.registry, set())[door.label]) == palette.OBSTACLE  # drawn as a wall, not as opened
+        else:
+            assert not door.given_up and offered and ctx.instance(slot) is door
+

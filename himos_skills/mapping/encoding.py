@@ -40,6 +40,8 @@ def colour_table(registry: InstanceRegistry, found: set[int], hidden_instances: 
             mapped = registry.by_label.get(label)
             if hidden_instances:
                 table[label] = palette.OBSTACLE
+            elif mapped is not None and mapped.given_up and mapped.released:  # a closed door given up on: a wall to the robot
+                table[label] = palette.OBSTACLE
             elif mapped is not None and (mapped.released or mapped.searched):
                 table[label] = palette.done_colour(kind)
             elif mapped is not None:

@@ -7,7 +7,8 @@ the first time enough of it is in the map ("randomly assigned whenever a new ins
 detected"), so its colour changes between episodes but names the slot within one: the map
 shows the policy where each action's instance is.
 
-A slot whose instance is done (a target found, a door or container opened) is freed at the
+A slot whose instance is done (a target found, a door or container opened, or one the opening
+skill gave up on after repeated failed openings, a locked door above all) is freed at the
 next decision and given to an instance that waited for one. Done instances are never valid
 actions (the paper masks opened doors and cabinets), so freeing their slot loses nothing;
 without it, apartments with more than ten doors, containers and targets ran out of slots and
@@ -46,6 +47,8 @@ class MappedInstance:
     first_mapped_step: int
     searched: bool = False  # containers: opened and looked into
     released: bool = False  # done, its slot given back (drawn in its kind's "done" colour)
+    failed_openings: int = 0  # openings tried from in front of it that left it closed
+    given_up: bool = False  # the opening skill stopped offering it (too many failed openings)
 
     @property
     def kind_name(self) -> str:
@@ -118,7 +121,7 @@ class InstanceRegistry:
     def _is_done(self, mapped: MappedInstance, found: set[int]) -> bool:
         if mapped.kind == SemanticClass.TARGET:
             return mapped.label in found
-        return mapped.searched or self.is_open(mapped)
+        return mapped.searched or mapped.given_up or self.is_open(mapped)
 
     def in_slot(self, slot: int) -> MappedInstance | None:
         return self.slots[slot] if 0 <= slot < len(self.slots) else None

@@ -9,6 +9,7 @@ import numpy as np
 from pydantic import Field
 
 from himos_skills.manipulation.opening import OpeningFailure, open_physically
+from himos_skills.mapping.instances import MappedInstance
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
@@ -121,12 +122,20 @@ class OpenInstance(Skill):
     a locked door never opens. Whether it opened is read from the joint. Opening a container
     lets the camera look in (the container is then marked searched).
 
+    After ``give_up_after`` failed openings (3 by default: the first try and the two retries
+    the Greedy baseline allows) the object is given up: its slot is freed at the next decision
+    and it is drawn as an obstacle, so no selector is offered it again. This is failure
+    feedback through the valid-action mask (the paper masks opened objects; its conclusion
+    asks for finer failure feedback): without it the learned selector, which cannot tell a
+    locked door from an unlucky one, spent a third of its steps pushing locked doors.
+
     In a tree::
 
         - skill: open_instance
           opening: magic            # magic (training) or physical (OMPL arm plan, grasp, push/pull with IK)
           failure_probability: 0.15
           navigation: teleport
+          give_up_after: 3          # failed openings before the object is no longer offered (0: never)
 
     and invoked with ``slot: 3``.
     """
@@ -146,6 +155,9 @@ class OpenInstance(Skill):
         steps: int = Field(8, ge=1, le=100, description="low-level steps the opening motion takes")
         navigation: NavigationMode = Field("teleport", description="how the robot gets in front of the object")
         max_navigation_steps: int = Field(300, ge=1, description="step limit of the approach")
+        give_up_after: int = Field(
+            3, ge=0, le=100, description="failed openings after which the object is no longer offered to a selector (0: never give up)"
+        )
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         mapped = ctx.instance(args["slot"])
@@ -155,31 +167,41 @@ class OpenInstance(Skill):
             return approach
         body = ctx.registry.body_of(mapped)
         assert body is not None
-        if self.config.opening == "physical":
-            result = yield from self._physical_open(ctx, body)
-            if result.status != Status.SUCCESS:
-                return result
-        elif isinstance(body, DoorBody) and body.locked:
-            for _ in range(min(self.config.steps, ctx.steps_left)):
-                ctx.wait()
-                yield
-            return Execution.failure(FailureReason.EXECUTION, f"{mapped.name} is locked")
-        else:
-            failed = ctx.rng.random() < self.config.failure_probability
-            yield from _clear_the_swing(ctx, body)
-            if _swing_hits_robot(ctx.world, body):  # cornered: stand somewhere else around it
-                moved = yield from _stand_elsewhere(ctx, body, self.config.navigation, self.config.max_navigation_steps)
-                if moved.status != Status.SUCCESS:
-                    return moved
-            result = yield from self._magic_open(ctx, body, failed)
-            if result.status != Status.SUCCESS:
-                return result
+        result = yield from self._open(ctx, mapped, body)
+        if result.status != Status.SUCCESS:
+            if result.reason != FailureReason.TIMEOUT:
+                self._count_failed_opening(mapped)
+            return result
         if mapped.kind == SemanticClass.DOOR:
             ctx.reward(RewardComponent.DOOR_OPENED, DOOR_REWARD)
             ctx.traversability.invalidate()  # type: ignore[union-attr]
         else:
             ctx.mark_searched(mapped)
         return Execution.success()
+
+    def _open(self, ctx: SkillContext, mapped: MappedInstance, body: Articulated) -> StepGenerator:
+        """One opening attempt from in front of the object (it is reached already)."""
+        if self.config.opening == "physical":
+            return (yield from self._physical_open(ctx, body))
+        if isinstance(body, DoorBody) and body.locked:
+            for _ in range(min(self.config.steps, ctx.steps_left)):
+                ctx.wait()
+                yield
+            return Execution.failure(FailureReason.EXECUTION, f"{mapped.name} is locked")
+        failed = ctx.rng.random() < self.config.failure_probability
+        yield from _clear_the_swing(ctx, body)
+        if _swing_hits_robot(ctx.world, body):  # cornered: stand somewhere else around it
+            moved = yield from _stand_elsewhere(ctx, body, self.config.navigation, self.config.max_navigation_steps)
+            if moved.status != Status.SUCCESS:
+                return moved
+        return (yield from self._magic_open(ctx, body, failed))
+
+    def _count_failed_opening(self, mapped: MappedInstance) -> None:
+        """Give the object up after ``give_up_after`` failed openings: it is released from its
+        slot at the next decision, so no selector is offered it again (a locked door above all)."""
+        mapped.failed_openings += 1
+        if self.config.give_up_after and mapped.failed_openings >= self.config.give_up_after:
+            mapped.given_up = True
 
     def _physical_open(self, ctx: SkillContext, body: Articulated) -> StepGenerator:
         """The arm really opens it (himos_skills.manipulation.opening); a locked door is found locked by pushing."""
