@@ -36,5 +36,5 @@ total_timesteps: 200000  # a ceiling: the shipped run stopped at the checkpoint 
 n_envs: 2                # one per core
 seed: 0
 checkpoint_every: 2048   # every 4 rollouts
-out: out/train/himos_selector_warm
+out: out/train/himos_selector_giveup
 device: cpu
