@@ -91,3 +91,26 @@ def test_partial_evaluations_are_marked(tmp_path: Path) -> None:
         assert (tmp_path / name).stat().st_size > 0
     plot_summaries({"a": summary, "b": full("b", 0.3)}, tmp_path / "both.png")
     assert (tmp_path / "both.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def _folder(path: Path, tree: str, records: list[dict[str, Any]]) -> Path:
+    import json
+
+    path.mkdir(parents=True)
+    (path / "plan.json").write_text(json.dumps({"tree": f"trees/{tree}.yaml"}))
+    (path / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    return path
+
+
+def test_folders_of_one_tree_on_different_splits_share_a_row_and_overlapping_ones_do_not(tmp_path: Path) -> None:
+    from himos_skills.evaluation.summary import combine_summaries
+
+    seen = _folder(tmp_path / "g_seen", "greedy", [record("seen", 1, 0, True, 0.5)])
+    unseen = _folder(tmp_path / "g_unseen", "greedy", [record("unseen", 1, 0, True, 0.4, seed=s) for s in range(3)])
+    again = _folder(tmp_path / "g_again", "greedy", [record("unseen", 1, 0, False, 0.0)])
+    combined = combine_summaries([seen, unseen])
+    assert list(combined) == ["greedy"]
+    assert combined["greedy"].cell("seen", 1).episodes == 1 and combined["greedy"].cell("unseen", 1).episodes == 3
+    assert combined["greedy"].cell("unseen", 1).spl == pytest.approx(0.4)
+    apart = combine_summaries([unseen, again])  # the same split twice: two protocols, two rows
+    assert list(apart) == ["greedy", "greedy (g_again)"] and apart["greedy (g_again)"].cell("unseen", 1).success == 0.0

@@ -14,7 +14,7 @@ import typer
 from himos_skills.cli import run as run_cli
 from himos_skills.errors import HimosError
 from himos_skills.evaluation.protocol import EPISODES_PER_APARTMENT, TRAINING_SEEDS, EvaluationPlan, evaluate
-from himos_skills.evaluation.summary import PAPER_KS, SPLIT_ORDER, Summary, load_summary, markdown_table, plot_summaries
+from himos_skills.evaluation.summary import PAPER_KS, SPLIT_ORDER, combine_summaries, markdown_table, plot_summaries
 
 DEFAULT_OUT = Path("out/eval")
 BOTH = "both"
@@ -73,24 +73,14 @@ def eval_command(
     typer.echo(f"\nresults: {out_dir}/summary.json, table.md, plot.png, episodes.jsonl")
 
 
-def _named(dirs: list[Path]) -> dict[str, Summary]:
-    """Summaries by tree name; folders of the same tree keep their folder name to stay apart."""
-    named: dict[str, Summary] = {}
-    for directory in dirs:
-        summary = load_summary(directory)
-        name = summary.tree if summary.tree not in named else f"{summary.tree} ({directory.name})"
-        named[name] = summary
-    return named
-
-
 @app.command(name="eval-table")
 def eval_table_command(
     dirs: Annotated[list[Path], typer.Argument(help="evaluation folders (himos eval --out)", metavar="DIR...")],
     out: Annotated[Path | None, typer.Option(help="also write the table to this markdown file")] = None,
     plot: Annotated[Path | None, typer.Option(help="also plot success and SPL against k for all trees (PNG)")] = None,
 ) -> None:
-    """Combine several evaluation folders into one Table I, a row per tree."""
-    summaries = _named(dirs)
+    """Combine several evaluation folders into one Table I, a row per tree (folders of one tree covering different splits share its row)."""
+    summaries = combine_summaries(dirs)
     table = markdown_table(summaries)
     typer.echo(table)
     if out is not None:
@@ -117,7 +107,7 @@ def eval_local_command(
     if split not in SPLIT_ORDER:
         raise HimosError(f"--split: one of {', '.join(SPLIT_ORDER)} (got '{split}')")
     scores = [score_local_policy(p, split=split, episodes=episodes, max_steps=steps, seed=seed) for p in policies]
-    typer.echo(f"| policy | episodes | targets found | all found | collisions / 100 steps | m² mapped / 100 steps |\n| --- | --- | --- | --- | --- | --- |")
+    typer.echo("| policy | episodes | targets found | all found | collisions / 100 steps | m² mapped / 100 steps |\n| --- | --- | --- | --- | --- | --- |")
     for s in scores:
         typer.echo(f"| `{s.policy}` | {s.episodes} x {s.steps_per_episode} steps ({s.split}) | {100 * s.targets_found:.1f} % | {100 * s.success:.1f} % | {s.collisions_per_100_steps:.1f} | {s.mapped_m2_per_100_steps:.1f} |")
     if json_out is not None:

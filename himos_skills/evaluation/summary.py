@@ -212,10 +212,35 @@ def summarize_dir(out_dir: Path, tree: str | None = None) -> Summary:
     if not path.exists():
         raise HimosError(f"{out_dir}: no {EPISODES_FILE}; is this an evaluation folder (himos eval --out)?")
     records, _ = read_episodes(path)
-    if tree is None:
-        plan = out_dir / "plan.json"
-        tree = Path(json.loads(plan.read_text())["tree"]).stem if plan.exists() else out_dir.name
-    return summarize(records, tree)
+    return summarize(records, tree_of(out_dir) if tree is None else tree)
+
+
+def tree_of(out_dir: Path) -> str:
+    """The tree an evaluation folder evaluated (its plan.json), else the folder's name."""
+    plan = out_dir / "plan.json"
+    return Path(json.loads(plan.read_text())["tree"]).stem if plan.exists() else out_dir.name
+
+
+def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
+    """Summaries by tree name for ``eval-table``: folders of one tree that cover different
+    splits (say 3 seeds on unseen, 1 on seen) become one row, summarised from all their
+    episodes; folders of one tree that overlap in a split stay separate rows, named after
+    their folder, so no cell silently mixes two protocols."""
+    named: dict[str, Summary] = {}
+    groups: dict[str, list[Path]] = {}
+    for directory in dirs:
+        groups.setdefault(tree_of(directory), []).append(directory)
+    for tree, folders in groups.items():
+        summaries = [load_summary(folder) for folder in folders]
+        split_sets = [set(summary.splits) for summary in summaries]
+        disjoint = sum(len(splits) for splits in split_sets) == len(set().union(*split_sets))
+        if len(folders) > 1 and disjoint and all((folder / EPISODES_FILE).exists() for folder in folders):
+            records = [record for folder in folders for record in read_episodes(folder / EPISODES_FILE)[0]]
+            named[tree] = summarize(records, tree)
+            continue
+        for folder, summary in zip(folders, summaries):
+            named[tree if tree not in named else f"{tree} ({folder.name})"] = summary
+    return named
 
 
 def load_summary(out_dir: Path) -> Summary:
