@@ -58,11 +58,23 @@ FOLLOW_GAIN = 1.0  # of the handle's motion per increment that the base follows
 IK_CENTRING = 0.02  # rad per IK iteration towards mid-range, in the null space, while following the handle
 SWEET_REACH = 0.6  # m straight ahead of the shoulder where both arms reach a handle most easily
 REPOSITION_SPOT_WEIGHT = 1.0  # m of travel that one metre between the point and that spot counts as
-REPOSITION_CANDIDATES = 20  # base poses tried at most
+# base poses tried at most: with 20, TIAGo pushed a room door from the pose navigation
+# delivers (its hand at the fingers' rest, as every episode now starts) only where the IK seeds
+# were lucky; 40 found a pose for those seeds too (a failing attempt takes ~10 s instead of ~3)
+REPOSITION_CANDIDATES = 40
 REPOSITION_LATERAL = (0.0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4, -0.5, 0.5)  # m sideways (the differential base turns, drives and turns back)
 ARC_TRAVEL_WEIGHT = 0.3  # of the travel in the ranking by the handle's arc: where the whole arc is comfortable is worth a longer move
 HINGE_SIDESTEP = 0.3  # m towards a hinged part's hinge that the hinge ranking prefers (see reposition_candidates)
 HINGE_FORWARD = 0.1  # m forward along the heading that it prefers with it
+# A room door that swings towards the robot: navigation leaves it 1.35 m from the doorway,
+# clear of the leaf's sweep and out of the arm's reach. A grid of base poses in front of the
+# doorway, rehearsed (docs/dev/physical_door_opening.md, third round), showed that both robots
+# pull the leaf open from 0.65-0.95 m in front of the handle and 0.2-0.6 m towards the hinge,
+# the base backing away round the hinge as the leaf comes (the "turn" follow mode); TIAGo
+# best when also turned a little away from the hinge. Those poses are anchored on the handle:
+PULL_STANDOFFS = (0.8, 0.7, 0.9)  # m from the grasp point out along the handle's normal, in order of preference
+PULL_HINGE_OFFSETS = (0.4, 0.3, 0.5, 0.2)  # m from the grasp point towards the hinge
+PULL_TURNS = (0.0, 0.35, -0.35)  # rad the base's heading turns away from the hinge (from facing the leaf)
 SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
 REPOSITION_RESTARTS = 32  # random IK seeds per base pose (12 left a room door to the luck of the seed: most poses got no collision-free solution)
 REHEARSALS = 34  # kinematic rehearsals of the whole opening (one per collision-free pre-grasp solution) at most
@@ -402,7 +414,30 @@ class _Opening:
             return False
         return True
 
-    def reposition_candidates(self, point: np.ndarray, arc: list[np.ndarray]) -> list[BasePose]:
+    def pull_candidates(self, grasp: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+        """Base poses anchored on the handle from which a room door that swings towards the robot can be pulled open.
+
+        Navigation stops 1.35 m from the doorway on the swing side, where the arm cannot
+        reach the handle and the usual base moves (at most 0.2 m forward) do not bring it
+        there. From ``PULL_STANDOFFS`` in front of the handle and ``PULL_HINGE_OFFSETS``
+        towards the hinge the base starts inside the leaf's sweep, which the rehearsal checks:
+        it backs away around the hinge while the leaf comes. Ordered by preference, standoff
+        first varying slowest; poses in collision are left to the caller's check.
+        """
+        origin, _ = self.joint.frame()
+        towards_hinge = origin[:2] - grasp[:2]
+        towards_hinge -= normal[:2] * float(towards_hinge @ normal[:2])  # along the closed leaf's face
+        towards_hinge /= max(1e-9, float(np.linalg.norm(towards_hinge)))
+        facing = math.atan2(-normal[1], -normal[0])
+        # +1 where turning the heading counter-clockwise turns it towards the hinge
+        hinge_turn = float(np.sign(-normal[0] * towards_hinge[1] + normal[1] * towards_hinge[0]))
+        candidates = []
+        for standoff, offset, turn in itertools.product(PULL_STANDOFFS, PULL_HINGE_OFFSETS, PULL_TURNS):
+            xy = grasp[:2] + standoff * normal[:2] + offset * towards_hinge
+            candidates.append(BasePose(float(xy[0]), float(xy[1]), facing - hinge_turn * turn))
+        return candidates
+
+    def reposition_candidates(self, point: np.ndarray, arc: list[np.ndarray], pull: list[BasePose] | None = None) -> list[BasePose]:
         """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
 
         The differential TIAGo drives along its heading, turns on the spot, and steps
@@ -455,7 +490,9 @@ class _Opening:
         # a pulled hinged part's hinge-side poses first: from the pose navigation delivers, the
         # reach-based rankings' best poses fail the same way the start pose did (a pushed room
         # door has no hinge ranking: its base has to follow it through the doorway instead)
-        for ranks in itertools.zip_longest(by_hinge, by_point, by_arc):
+        # a room door pulled towards the robot: the handle-anchored poses (``pull``) stand in
+        # for the hinge ranking, which steps sideways from where navigation left the robot
+        for ranks in itertools.zip_longest(pull or by_hinge, by_point, by_arc):
             for candidate in ranks:
                 if candidate is None:
                     continue
@@ -519,7 +556,9 @@ class _Opening:
         goal, _ = self.goal_and_increment()
         travel = goal - self.body.joint_position
         arc = [pre, self.joint.move_point(grasp, travel / 2), self.joint.move_point(grasp, travel)]
-        for i, pose in enumerate([start, *self.reposition_candidates(pre, arc)]):
+        pulled_door = isinstance(self.body, DoorBody) and float((arc[-1][:2] - arc[0][:2]) @ (start.xy - arc[0][:2])) > 0.0
+        pull = self.pull_candidates(grasp, normal) if pulled_door else None
+        for i, pose in enumerate([start, *self.reposition_candidates(pre, arc, pull)]):
             if budget[0] <= 0:
                 break
             if i > 0 and not self.try_base(pose):
