@@ -119,3 +119,78 @@ def _layout_with(kind: str):
     from himos_skills.sim.episode import EpisodeLayout
 
     return EpisodeLayout("two_rooms", 0, [ContainerPlacement(kind, 2.0, 0.31, np.pi / 2)], [], (2.0, 1.6, -np.pi / 2), shortest_path=math.inf)
+
+
+def _arm_out(world, point: np.ndarray, collision_free: bool) -> np.ndarray:
+    """Put the arm out, its gripper at ``point`` (a seeded IK solution), held there as an opening leaves it."""
+    from himos_skills.manipulation.arm_planner import CollisionChecker
+    from himos_skills.manipulation.kinematics import ArmKinematics
+    from himos_skills.manipulation.tuck import hold_arm
+
+    kinematics = ArmKinematics(world.robot)
+    checker = CollisionChecker(world, kinematics)
+    accept = checker.valid if collision_free else (lambda q: bool(checker.collisions(q)))
+    solution = kinematics.solve_with_restarts(kinematics.rest, point, None, world.robot.pose, np.random.default_rng(0), 32, accept=accept)
+    assert solution.success, "no arm configuration for the test"
+    hold_arm(world, kinematics, solution.q)
+    return solution.q
+
+
+def _drive(ctx, goal):
+    """Run go_to in drive mode; returns its outcome and whether the base ever moved while the arm was out."""
+    from himos_skills.manipulation.tuck import arm_is_tucked
+    from himos_skills.skills.motion import go_to
+
+    start, moved_with_arm_out = ctx.pose, False
+    steps = go_to(ctx, goal, "drive", 300)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value, moved_with_arm_out
+        if not arm_is_tucked(ctx.world.robot) and np.linalg.norm(ctx.pose.xy - start.xy) > 1e-6:
+            moved_with_arm_out = True
+
+
+def test_navigation_tucks_the_arm_before_the_base_moves(world) -> None:
+    """An arm left out (an opening that found no way back) is tucked, planned and collision-checked, before the base drives."""
+    from himos_skills.manipulation.tuck import arm_is_tucked
+    from himos_skills.skills.motion import Goal
+
+    ctx = make_context(world, start=(1.5, 2.0, 0.0))
+    _arm_out(world, np.array([2.1, 2.0, 0.9]), collision_free=True)
+    assert not arm_is_tucked(world.robot)
+    outcome, moved_with_arm_out = _drive(ctx, Goal((1.0, 1.5), 0.2))
+    assert outcome.status == Status.SUCCESS, outcome.message
+    assert not moved_with_arm_out
+    assert arm_is_tucked(world.robot)
+    assert np.linalg.norm(ctx.pose.xy - np.array([1.0, 1.5])) < 0.35  # and then it drove there
+
+
+def test_navigation_refuses_to_drive_with_the_arm_out_and_no_way_back(world) -> None:
+    """With the hand in the table (no collision-free path to the tuck) the base stays where it is."""
+    from himos_skills.manipulation.tuck import arm_is_tucked
+    from himos_skills.skills.motion import Goal
+
+    ctx = make_context(world, start=(2.0, 1.95, math.pi / 2))  # facing the table (y 2.6-3.4, 0.75 m high)
+    q = _arm_out(world, np.array([2.0, 2.75, 0.7]), collision_free=False)
+    start = ctx.pose
+    outcome, moved_with_arm_out = _drive(ctx, Goal((1.0, 1.5), 0.2))
+    assert outcome.status == Status.FAILURE and outcome.reason == FailureReason.EXECUTION
+    assert "no collision-free arm path to the tuck" in outcome.message
+    assert not moved_with_arm_out and ctx.pose == start
+    assert not arm_is_tucked(world.robot)
+    from himos_skills.manipulation.kinematics import ArmKinematics
+
+    assert np.allclose(ArmKinematics(world.robot).read_pybullet(), q, atol=1e-6)  # the arm was not dragged through the table either
+
+
+def test_a_room_door_that_swings_towards_the_robot_is_pulled_open(world) -> None:
+    """From the far side of the two-room door (it opens into the right room) the robot pulls the leaf past 1.1 rad."""
+    ctx = make_context(world, start=(5.4, 2.0, math.pi))
+    slot = next(m.slot for m in ctx.registry.mapped(SemanticClass.DOOR))
+    outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=slot)
+    door = world.doors[0]
+    assert outcome.status == Status.SUCCESS, outcome.message
+    assert door.joint_position > door.open_threshold  # read from the joint
+    assert not world.robot_in_collision()

@@ -34,6 +34,7 @@ import pybullet as p
 
 from himos_skills.manipulation.arm_planner import PLAN_CHECK_BUDGET, PLAN_TIME_LIMIT, CollisionChecker, interpolate, plan_arm_motion
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
+from himos_skills.manipulation.tuck import ARM_HOLD_FORCE, arm_is_tucked, hold_arm
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
@@ -47,7 +48,6 @@ COMFORT_REACH = 0.55  # m, horizontal shoulder-to-grasp distance the base moves 
 MAX_REACH = 0.80  # m, horizontal shoulder-to-grasp distance beyond which the base must follow
 JOINT_LIMIT_MARGIN = 0.02  # rad or m below the object's upper joint limit where the push stops
 SETTLE_TICKS = 2
-ARM_HOLD_FORCE = 1000.0  # N m of the position motors that keep the kinematic arm where it was set
 GOAL_TOLERANCE = 0.5  # of an increment: the object lags the gripper a little, this close is there
 REPOSITION_BACK = 0.4  # m the base may back off along its heading to reach the pre-grasp pose
 REPOSITION_FORWARD = 0.2  # m it may drive forward for it
@@ -89,7 +89,8 @@ STALL_TICKS = 8  # low-level steps without progress after which the push stops
 BEHIND_INCREMENTS = 1.5  # increments the object may lag the replayed gripper before the replay waits for it
 FOLLOW_MODES = ("straight", "turn")  # how the base follows the handle, rehearsed in this order (see follow_moves)
 MAX_FOLLOW_TURN = 0.2  # rad the base may turn per increment when it turns with the handle
-RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base backing off a step between them
+RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base stepping away between them
+ESCAPE_TURN = 0.15  # rad the base turns between retract plans where it cannot back off (see escape_moves)
 
 
 class OpeningFailure(enum.Enum):
@@ -133,6 +134,7 @@ class OpeningResult:
     joint_position: float
     ticks: int
     base_travel: float  # m the base moved while opening
+    arm_tucked: bool = True  # the arm ended in its tuck (if not, navigation tucks it before the base moves, or refuses to)
 
 
 OpeningSteps = Generator[float, None, OpeningResult]
@@ -272,6 +274,7 @@ class _Opening:
             joint_position=self.body.joint_position,
             ticks=self.ticks,
             base_travel=self.base_travel,
+            arm_tucked=arm_is_tucked(self.world.robot),
         )
 
     def tick(self, moved: float = 0.0) -> Generator[float, None, None]:
@@ -296,11 +299,7 @@ class _Opening:
         joints would sag under gravity during every physics step.
         """
         self.q_exec = np.asarray(q, dtype=float).copy()
-        self.kinematics.write_pybullet(self.q_exec)
-        joints = self.kinematics.pybullet_joints
-        self.world.client.setJointMotorControlArray(
-            self.world.robot.body, joints, p.POSITION_CONTROL, targetPositions=self.q_exec.tolist(), forces=[ARM_HOLD_FORCE] * len(joints)
-        )
+        hold_arm(self.world, self.kinematics, self.q_exec)
 
     def restore(self) -> None:
         self.kinematics.write_pybullet(self.q_exec)
@@ -909,12 +908,27 @@ class _Opening:
                 self.set_contacts_with_object(True)
                 return None
             status = plan.status
-            pose = self.base()  # step back from the object and try again (the tuck may touch an open door)
-            back = BasePose(pose.x - self.config.base_step * math.cos(pose.yaw), pose.y - self.config.base_step * math.sin(pose.yaw), pose.yaw)
-            if self.try_base(back):
-                yield from self.tick(self.config.base_step)
+            before = self.base()  # step away from the object and try again (the tuck may touch an open door)
+            if any(self.try_base(pose) for pose in self.escape_moves()):
+                yield from self.tick(float(np.linalg.norm(self.base().xy - before.xy)))
         self.set_contacts_with_object(True)
         return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {self.body.joint_position:.2f}; {status})")
+
+    def escape_moves(self) -> list[BasePose]:
+        """Base moves that may free the way back to the tuck, in order: a step back, then turns and (omnidirectional) sidesteps.
+
+        Backing off alone stays blocked where a wall or furniture stands behind the robot;
+        a turn swings the arm's side away from an open leaf.
+        """
+        pose, step = self.base(), self.config.base_step
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+        side = np.array([-heading[1], heading[0]])
+        back = pose.xy - step * heading
+        moves = [BasePose(float(back[0]), float(back[1]), pose.yaw)]
+        moves += [BasePose(pose.x, pose.y, pose.yaw + turn) for turn in (ESCAPE_TURN, -ESCAPE_TURN)]
+        if self.world.robot.spec.drive != "differential":
+            moves += [BasePose(float(x), float(y), pose.yaw) for x, y in (pose.xy + sign * step * side for sign in (1.0, -1.0))]
+        return moves
 
     def fail_and_retract(self, failure: OpeningFailure, message: str) -> OpeningSteps:
         """Report a failure after bringing the arm back (a robot must not drive off with it out)."""

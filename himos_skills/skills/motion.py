@@ -5,6 +5,10 @@ Plans on the traversability map (current doors), cuts the path into waypoints ev
 mode: fast), or *drives* with the base controller (physical mode). On failure the robot is
 left at the last feasible waypoint, so the selector decides again from there. Every
 waypoint costs -0.05 (paper Sec. IV-C).
+
+The base never moves with the arm out (a physical opening that found no way back to the
+tuck): the arm is tucked first, planned and collision-checked, and where that fails too the
+navigation fails without moving the base.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from typing import Literal
 
 import numpy as np
 
+from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset, tuck_arm
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.planning.grid_planner import plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
@@ -89,8 +94,37 @@ def _face(ctx: SkillContext, look_at: tuple[float, float] | None) -> StepGenerat
     return Execution.success()
 
 
+def _tuck_first(ctx: SkillContext) -> StepGenerator:
+    """Bring the arm back to its tuck before the base moves (one low-level step per arm waypoint).
+
+    The traversability map clears the tucked footprint only: driving with the arm out
+    sweeps it through walls and door leaves (an episode that did so collided 720 times).
+    Fails, with the base where it is, if no collision-free arm path to the tuck exists.
+    """
+    offset = arm_offset(ctx.world.robot)
+    steps = tuck_arm(ctx.world)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            why = stop.value
+            break
+        if ctx.steps_left == 0:
+            steps.close()
+            return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while tucking the arm")
+        ctx.wait()
+        yield
+    if why is not None:
+        return Execution.failure(FailureReason.EXECUTION, f"the arm is out ({offset:.2f} off its tuck) and {why}: the base does not move with it out")
+    return Execution.success()
+
+
 def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -> StepGenerator:
-    """Navigate to a goal; yields after every low-level step."""
+    """Navigate to a goal; yields after every low-level step. The arm is tucked first if it is out."""
+    if not arm_is_tucked(ctx.world.robot):
+        tucked = yield from _tuck_first(ctx)
+        if tucked.status.value != "success":
+            return tucked
     ctx.navigation_goal = (goal.point, goal.tolerance)
     assert ctx.traversability is not None
     traversable, grid = ctx.traversability.get()

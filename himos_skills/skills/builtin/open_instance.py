@@ -220,9 +220,12 @@ class OpenInstance(Skill):
                 world.step_physics(force=True)  # the grasp moved: physics must run even though nothing moves yet
             ctx.wait()
             yield
+        # the opening tucks the arm before it returns; where it found no way back, the next
+        # navigation tucks it before the base moves, or refuses to move (skills.motion.go_to)
+        out = "" if outcome.arm_tucked else "; the arm is still out: navigation tucks it before the base moves, or refuses to move"
         if outcome.failure is not None or not body.is_open:
             reason = outcome.failure or OpeningFailure.JOINT_LIMIT
-            return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}")
+            return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}{out}")
         return Execution.success()
 
     def _magic_open(self, ctx: SkillContext, body: Articulated, failed: bool) -> StepGenerator:

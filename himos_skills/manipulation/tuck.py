@@ -1,0 +1,89 @@
+"""The arm's tuck: whether the arm is in it, and a planned, collision-checked way back to it.
+
+A base that drives with the arm out sweeps the arm through walls and doorways that the
+traversability map only cleared for the tucked footprint (a TIAGo Pro episode drove on after
+an opening found no way back and collided 720 times). The physical opening tucks the arm
+before it returns; where even that found no path, navigation (``skills.motion.go_to``) asks
+:func:`arm_is_tucked` first and tucks the arm with :func:`tuck_arm` before it moves the base,
+or refuses to move it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+
+import numpy as np
+import pybullet as p
+
+from himos_skills.manipulation.arm_planner import PLAN_CHECK_BUDGET, PLAN_TIME_LIMIT, CollisionChecker, interpolate, plan_arm_motion
+from himos_skills.manipulation.kinematics import ArmKinematics
+from himos_skills.sim.robot import Robot
+from himos_skills.sim.world import World
+
+# rad (m for the torso) any planned joint may lie off its rest position in the tuck: the
+# position motors hold the arm within ~1e-3 of it; an arm that is out lies tenths off
+TUCK_TOLERANCE = 0.05
+ARM_HOLD_FORCE = 1000.0  # N m of the position motors that keep the kinematic arm where it was set
+TUCK_TRIES = 3  # plans from where the arm is to the tuck, the check budget growing with each
+
+
+def planned_joints(robot: Robot) -> list[str]:
+    """The joints the arm planner moves (torso lift, then the manipulating arm), in its order."""
+    return [robot.spec.torso_joint, *robot.spec.arm_joints]
+
+
+def arm_offset(robot: Robot) -> float:
+    """How far the torso and arm are from their rest positions: the largest joint's offset (rad or m)."""
+    names = planned_joints(robot)
+    now = np.array([robot.client.getJointState(robot.body, robot.joints[n])[0] for n in names])
+    rest = np.array([robot.spec.rest_positions.get(n, 0.0) for n in names])
+    return float(np.abs(now - rest).max())
+
+
+def arm_is_tucked(robot: Robot) -> bool:
+    """Whether the torso and arm are in the rest configuration (within ``TUCK_TOLERANCE``)."""
+    return arm_offset(robot) <= TUCK_TOLERANCE
+
+
+def hold_arm(world: World, kinematics: ArmKinematics, q: np.ndarray) -> None:
+    """Set the arm kinematically and hold it there with stiff position motors.
+
+    The robot's multibody is simulated too: without motors holding them, the arm joints
+    would sag under gravity during every physics step (TIAGo's by 2 rad in 300 steps).
+    """
+    q = np.asarray(q, dtype=float)
+    kinematics.write_pybullet(q)
+    joints = kinematics.pybullet_joints
+    world.client.setJointMotorControlArray(world.robot.body, joints, p.POSITION_CONTROL, targetPositions=q.tolist(), forces=[ARM_HOLD_FORCE] * len(joints))
+
+
+def tuck_arm(
+    world: World, checker: CollisionChecker | None = None, time_limit: float = PLAN_TIME_LIMIT, max_checks: int = PLAN_CHECK_BUDGET
+) -> Generator[None, None, str | None]:
+    """Plan from where the arm is to the tuck (OMPL RRTConnect, collision-checked) and execute it, one step per yield.
+
+    Returns None once the arm is tucked, else why it could not be (it then stays where it
+    was). Up to ``TUCK_TRIES`` plans, the check budget growing with each: the way back from
+    beside an open door is narrow. TIAGo's padding box around the hand is left out of the
+    checks if the arm cannot even start with it (the real hand links stay in).
+    """
+    kinematics = checker.kinematics if checker is not None else ArmKinematics(world.robot)
+    checker = checker if checker is not None else CollisionChecker(world, kinematics)
+    start = kinematics.read_pybullet()
+    if checker.collisions(start) and not checker.ignore_padding:
+        checker.ignore_padding = True
+        if checker.collisions(start):
+            checker.ignore_padding = False
+    status = "not planned"
+    for attempt in range(1, TUCK_TRIES + 1):
+        plan = plan_arm_motion(checker, start, kinematics.rest, time_limit, max_checks * attempt)
+        if plan.found:
+            for q in interpolate(plan.path)[1:]:
+                hold_arm(world, kinematics, q)
+                yield
+            return None
+        status = plan.status
+        if status.startswith("the start configuration touches") or status.startswith("the goal configuration touches"):
+            break  # another search will not change that
+    kinematics.write_pybullet(start)
+    return f"no collision-free arm path to the tuck ({status})"
