@@ -13,15 +13,20 @@ must be pulled). With both, a ``door (both sides)`` row adds them up.
 
     python benchmarks/bench_physical_opening.py --attempts 30 --robot tiago
     python benchmarks/bench_physical_opening.py --attempts 30 --first-seed 30 --robot tiago   # 30 more
+    python benchmarks/bench_physical_opening.py --attempts 50 --robot tiago --csv tiago.csv     # keep every attempt
+    python benchmarks/bench_physical_opening.py --table-from tiago.csv tiago_more.csv        # one table of several runs
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import csv
 import math
+import os
 import statistics
 import time
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -41,8 +46,23 @@ START_JITTER = 0.3  # m of the start position
 KINDS = ("door_push", "door_pull", "cabinet", "drawer")
 
 
-def attempt(world: World, kind: str, seed: int) -> tuple[bool, bool, str, float]:
-    """One seeded attempt: (opened by the joint, skill succeeded (opened and the arm back in its tuck), failure, seconds)."""
+@dataclass(frozen=True)
+class Attempt:
+    """One seeded attempt's outcome: ``opened`` is read from the joint, whatever the skill said."""
+
+    robot: str
+    kind: str
+    seed: int
+    opened: bool
+    skill_ok: bool  # opened and the arm back in its tuck
+    reason: str  # the failure's typed reason ("" on success)
+    seconds: float
+    joint_position: float
+    message: str
+
+
+def attempt(world: World, kind: str, seed: int) -> Attempt:
+    """One seeded attempt of the physical opening of ``kind``, from the pose navigation delivers."""
     rng = np.random.default_rng(seed)
     target = [TargetPlacement("vase", 7.3, 3.3)]
     if kind == "door_push":  # in the left room: the door swings into the right room, away from the robot
@@ -60,7 +80,7 @@ def attempt(world: World, kind: str, seed: int) -> tuple[bool, bool, str, float]
     wanted = SemanticClass.DOOR if door else SemanticClass.CONTAINER
     mapped = ctx.registry.mapped(wanted)
     if not mapped:
-        return False, False, "not mapped from the start pose", 0.0
+        return Attempt(world.robot.spec.name, kind, seed, False, False, "not mapped from the start pose", 0.0, 0.0, "")
     began = time.perf_counter()
     outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
     seconds = time.perf_counter() - began
@@ -68,7 +88,44 @@ def attempt(world: World, kind: str, seed: int) -> tuple[bool, bool, str, float]
     opened = body.is_open  # read from the joint, whatever the skill said
     skill_ok = outcome.status == Status.SUCCESS
     reason = "" if skill_ok else (outcome.message.split(":")[0] if outcome.message else str(outcome.reason))
-    return opened, skill_ok, reason, seconds
+    return Attempt(world.robot.spec.name, kind, seed, opened, skill_ok, reason, seconds, body.joint_position, "" if skill_ok else outcome.message)
+
+
+def table(attempts: list[Attempt]) -> str:
+    """The markdown table per robot and kind, plus each robot's room door from both sides together."""
+    groups: dict[tuple[str, str], list[Attempt]] = collections.defaultdict(list)
+    for a in attempts:
+        groups[(a.robot, a.kind)].append(a)
+    for robot in sorted({a.robot for a in attempts}):
+        if (robot, "door_push") in groups and (robot, "door_pull") in groups:
+            groups[(robot, "door (both sides)")] = groups[(robot, "door_push")] + groups[(robot, "door_pull")]
+    order = [*KINDS, "door (both sides)"]
+    lines = ["| robot | kind | attempts | seeds | opened (joint) | skill success | median s/attempt | failures |", "|---|---|---|---|---|---|---|---|"]
+    for (robot, kind), group in sorted(groups.items(), key=lambda item: (item[0][0], order.index(item[0][1]))):
+        n = len(group)
+        opened, skill_ok = sum(a.opened for a in group), sum(a.skill_ok for a in group)
+        reasons = collections.Counter(a.reason for a in group if a.reason)
+        failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
+        seeds = sorted({a.seed for a in group})
+        lines.append(
+            f"| {robot} | {kind} | {n} | {seeds[0]}-{seeds[-1]} | {opened}/{n} ({opened / n:.0%}) | {skill_ok}/{n} ({skill_ok / n:.0%}) "
+            f"| {statistics.median(a.seconds for a in group):.1f} | {failures} |"
+        )
+    return "\n".join(lines)
+
+
+def read_csv(paths: list[Path]) -> list[Attempt]:
+    out = []
+    for path in paths:
+        with open(path, newline="") as handle:
+            for row in csv.DictReader(handle):
+                out.append(
+                    Attempt(
+                        row["robot"], row["kind"], int(row["seed"]), row["opened"] == "True", row["skill_ok"] == "True", row["reason"],
+                        float(row["seconds"]), float(row["joint_position"]), row["message"],
+                    )
+                )
+    return out
 
 
 def main() -> None:
@@ -77,37 +134,26 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=0, help="seed of the first attempt (to add attempts to an earlier run)")
     parser.add_argument("--robot", default="tiago")
     parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    parser.add_argument("--csv", type=Path, help="append every attempt to this CSV file (to merge runs with --table-from)")
+    parser.add_argument("--table-from", type=Path, nargs="+", help="print the table of earlier runs' CSV files instead of running")
     args = parser.parse_args()
+    if args.table_from:
+        print(table(read_csv(args.table_from)))
+        return
     apartment = load_apartment(APARTMENT)
-    rows = []
-    with World(apartment, robot=args.robot) as world:
+    attempts: list[Attempt] = []
+    new_file = args.csv is not None and not args.csv.exists()
+    with World(apartment, robot=args.robot) as world, open(args.csv or os.devnull, "a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=[f.name for f in fields(Attempt)])
+        if new_file:
+            writer.writeheader()
         for kind in args.kinds:
-            successes, skill_successes, times, reasons = 0, 0, [], collections.Counter()
             for seed in tqdm(range(args.first_seed, args.first_seed + args.attempts), desc=f"{args.robot} {kind}"):
-                opened, skill_ok, reason, seconds = attempt(world, kind, seed)
-                successes += opened
-                skill_successes += skill_ok
-                times.append(seconds)
-                if reason:
-                    reasons[reason] += 1
-            rows.append((kind, args.attempts, successes, skill_successes, times, reasons))
-    doors = [row for row in rows if row[0] in ("door_push", "door_pull")]
-    if len(doors) == 2:  # the hinged room door kind: both sides together
-        rows.append(
-            (
-                "door (both sides)",
-                sum(r[1] for r in doors),
-                sum(r[2] for r in doors),
-                sum(r[3] for r in doors),
-                [t for r in doors for t in r[4]],
-                sum((r[5] for r in doors), collections.Counter()),
-            )
-        )
-    print(f"seeds {args.first_seed}-{args.first_seed + args.attempts - 1}")
-    print("| robot | kind | attempts | opened (joint) | skill success | median s/attempt | failures |\n|---|---|---|---|---|---|---|")
-    for kind, n, opened, skill_ok, times, reasons in rows:
-        failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
-        print(f"| {args.robot} | {kind} | {n} | {opened}/{n} ({opened / n:.0%}) | {skill_ok}/{n} ({skill_ok / n:.0%}) | {statistics.median(times):.1f} | {failures} |")
+                result = attempt(world, kind, seed)
+                attempts.append(result)
+                writer.writerow(asdict(result))
+                handle.flush()
+    print(table(attempts))
 
 
 if __name__ == "__main__":
