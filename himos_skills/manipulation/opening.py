@@ -264,6 +264,7 @@ class _Opening:
         # the last rehearsal's push: (base pose, arm configuration, object position) per increment
         self.rehearsal: list[tuple[BasePose, np.ndarray, float]] = []
         self.motion: list[tuple[BasePose, np.ndarray, float]] = []  # the rehearsal that is executed
+        self.start = world.robot.pose  # where navigation left the robot (the base returns there afterwards)
 
     # ----------------------------------------------------------------- helpers
     def result(self, failure: OpeningFailure | None, message: str) -> OpeningResult:
@@ -547,7 +548,7 @@ class _Opening:
         pre = grasp + normal * self.config.pregrasp_distance
         # 1. a base pose and an arm configuration at the pre-grasp pose from which the whole
         # opening works when rehearsed kinematically, and an arm path there
-        start = self.base()
+        start = self.start = self.base()
         chosen: tuple[BasePose, np.ndarray] | None = None
         why = "no collision-free arm configuration in front of the handle"
         failure = OpeningFailure.IK_FAILURE
@@ -656,6 +657,7 @@ class _Opening:
         retracted = yield from self.retract()
         if retracted is not None:
             return self.result(*retracted)
+        yield from self.return_to_start()
         if not self.body.is_open:
             return self.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {self.body.joint_position:.2f}, short of {self.body.open_threshold:.2f}")
         return self.result(None, f"opened to {self.body.joint_position:.2f}")
@@ -934,8 +936,22 @@ class _Opening:
         """Report a failure after bringing the arm back (a robot must not drive off with it out)."""
         self.release()
         retracted = yield from self.retract()
+        if retracted is None:
+            yield from self.return_to_start()
         suffix = "" if retracted is None else "; " + retracted[1]
         return self.result(failure, message + suffix)
+
+    def return_to_start(self) -> Generator[float, None, None]:
+        """Drive the base, arm tucked, back to where navigation left it (in checked steps; it stops where blocked).
+
+        A push leaves the robot in the doorway beside the open leaf, turned towards the
+        jamb; driving on from there, TIAGo's base met the jamb at every try and the episode
+        stalled (seen_01, seed 1). Navigation chose the pose it started from as free.
+        """
+        pose = self.base()
+        turn = math.remainder(self.start.yaw - pose.yaw, math.tau)  # the short way round
+        if float(np.linalg.norm(pose.xy - self.start.xy)) > 1e-3 or abs(turn) > 1e-3:
+            yield from self.drive_base(BasePose(self.start.x, self.start.y, pose.yaw + turn))
 
 
 def open_physically(
