@@ -9,9 +9,11 @@ reasons seen.
 
 A robot meets a room door from either side: ``door_push`` starts it in the left room (the
 leaf swings away from it), ``door_pull`` in the right room (the leaf swings towards it and
-must be pulled). With both, a ``door (both sides)`` row adds them up.
+must be pulled). The kind ``door`` alternates them (even seeds push, odd seeds pull); the
+table reports each side and a ``door (both sides)`` row that adds them up.
 
-    python benchmarks/bench_physical_opening.py --attempts 30 --robot tiago
+    python benchmarks/bench_physical_opening.py --attempts 30 --robot tiago                       # door, cabinet, drawer
+    python benchmarks/bench_physical_opening.py --attempts 10 --kinds door_pull --robot tiago_pro  # one side only
     python benchmarks/bench_physical_opening.py --attempts 30 --first-seed 30 --robot tiago   # 30 more
     python benchmarks/bench_physical_opening.py --attempts 50 --robot tiago --csv tiago.csv     # keep every attempt
     python benchmarks/bench_physical_opening.py --table-from tiago.csv tiago_more.csv        # one table of several runs
@@ -43,7 +45,9 @@ from himos_skills.skills.outcome import Status
 APARTMENT = Path(__file__).parent.parent / "tests" / "data" / "two_rooms.yaml"
 PLACEMENT_JITTER = 0.4  # m along the wall for containers
 START_JITTER = 0.3  # m of the start position
-KINDS = ("door_push", "door_pull", "cabinet", "drawer")
+KINDS = ("door", "cabinet", "drawer")  # the issue's three kinds; "door" alternates the side per seed
+SIDES = ("door_push", "door_pull")  # one side of the room door only
+ROWS = ("door_push", "door_pull", "door (both sides)", "cabinet", "drawer")  # the table's order
 
 
 @dataclass(frozen=True)
@@ -62,7 +66,12 @@ class Attempt:
 
 
 def attempt(world: World, kind: str, seed: int) -> Attempt:
-    """One seeded attempt of the physical opening of ``kind``, from the pose navigation delivers."""
+    """One seeded attempt of the physical opening of ``kind``, from the pose navigation delivers.
+
+    ``door`` pushes for even seeds and pulls for odd ones (recorded as the side it ran).
+    """
+    if kind == "door":
+        kind = SIDES[seed % 2]
     rng = np.random.default_rng(seed)
     target = [TargetPlacement("vase", 7.3, 3.3)]
     if kind == "door_push":  # in the left room: the door swings into the right room, away from the robot
@@ -99,7 +108,7 @@ def table(attempts: list[Attempt]) -> str:
     for robot in sorted({a.robot for a in attempts}):
         if (robot, "door_push") in groups and (robot, "door_pull") in groups:
             groups[(robot, "door (both sides)")] = groups[(robot, "door_push")] + groups[(robot, "door_pull")]
-    order = [*KINDS, "door (both sides)"]
+    order = list(ROWS)
     lines = ["| robot | kind | attempts | seeds | opened (joint) | skill success | median s/attempt | failures |", "|---|---|---|---|---|---|---|---|"]
     for (robot, kind), group in sorted(groups.items(), key=lambda item: (item[0][0], order.index(item[0][1]))):
         n = len(group)
@@ -133,7 +142,7 @@ def main() -> None:
     parser.add_argument("--attempts", type=int, default=100, help="attempts per object kind")
     parser.add_argument("--first-seed", type=int, default=0, help="seed of the first attempt (to add attempts to an earlier run)")
     parser.add_argument("--robot", default="tiago")
-    parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=[*KINDS, *SIDES])
     parser.add_argument("--csv", type=Path, help="append every attempt to this CSV file (to merge runs with --table-from)")
     parser.add_argument("--table-from", type=Path, nargs="+", help="print the table of earlier runs' CSV files instead of running")
     args = parser.parse_args()
