@@ -9,8 +9,10 @@ reasons seen.
 
 A robot meets a room door from either side: ``door_push`` starts it in the left room (the
 leaf swings away from it), ``door_pull`` in the right room (the leaf swings towards it and
-must be pulled). The kind ``door`` alternates them (even seeds push, odd seeds pull); the
-table reports each side and a ``door (both sides)`` row that adds them up.
+must be pulled). The kind ``door`` alternates them (even seeds push, odd seeds pull) and
+hangs the door on the doorway's other jamb for every other pair of seeds (:func:`mirrored`):
+seeds 0, 1, 2, 3 push, pull, push mirrored, pull mirrored. The table reports each side and a
+``door (both sides)`` row that adds them up; the CSV says which attempts were mirrored.
 
     python benchmarks/bench_physical_opening.py --attempts 30 --robot tiago                       # door, cabinet, drawer
     python benchmarks/bench_physical_opening.py --attempts 10 --kinds door_pull --robot tiago_pro  # one side only
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import csv
 import math
 import os
@@ -34,7 +37,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from himos_skills.sim.apartment import load_apartment
+from himos_skills.sim.apartment import Apartment, load_apartment
 from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout, TargetPlacement
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.world import World
@@ -63,15 +66,38 @@ class Attempt:
     seconds: float
     joint_position: float
     message: str
+    mirrored: bool = False  # a door attempt with the door hung on its other jamb (see mirrored)
 
 
-def attempt(world: World, kind: str, seed: int) -> Attempt:
+def mirrored(apartment: Apartment) -> Apartment:
+    """The same apartment with every door hung on the other jamb of its doorway, swinging into the same room.
+
+    A door's hand matters: TIAGo's arm is on its right, so a leaf hinged on the robot's
+    left is another reach problem than one hinged on its right. The mirrored copy keeps the
+    doorway and the swing side; only the hinge and latch trade places.
+    """
+    doors = [door.model_copy(update={"hinge": door.latch, "yaw": door.yaw + math.pi, "opens": "left" if door.opens == "right" else "right"}) for door in apartment.doors]
+    return apartment.model_copy(update={"doors": doors})
+
+
+def door_variant(kind: str, seed: int) -> tuple[str, bool]:
+    """The side and hand a door attempt runs: ``door`` cycles push, pull, push mirrored, pull mirrored over
+    the seeds; ``door_push`` and ``door_pull`` alternate the hand."""
+    if kind == "door":
+        return SIDES[seed % 2], (seed // 2) % 2 == 1
+    return kind, kind in SIDES and seed % 2 == 1
+
+
+def attempt(world: World, kind: str, seed: int, mirrored_world: World | None = None) -> Attempt:
     """One seeded attempt of the physical opening of ``kind``, from the pose navigation delivers.
 
-    ``door`` pushes for even seeds and pulls for odd ones (recorded as the side it ran).
+    ``door`` pushes for even seeds and pulls for odd ones (recorded as the side it ran), in
+    ``mirrored_world`` (the door on its other jamb) for every other pair of seeds.
     """
-    if kind == "door":
-        kind = SIDES[seed % 2]
+    kind, mirror = door_variant(kind, seed)
+    if mirror:
+        assert mirrored_world is not None, "a mirrored door attempt needs the mirrored world"
+        world = mirrored_world
     rng = np.random.default_rng(seed)
     target = [TargetPlacement("vase", 7.3, 3.3)]
     if kind == "door_push":  # in the left room: the door swings into the right room, away from the robot
@@ -89,7 +115,7 @@ def attempt(world: World, kind: str, seed: int) -> Attempt:
     wanted = SemanticClass.DOOR if door else SemanticClass.CONTAINER
     mapped = ctx.registry.mapped(wanted)
     if not mapped:
-        return Attempt(world.robot.spec.name, kind, seed, False, False, "not mapped from the start pose", 0.0, 0.0, "")
+        return Attempt(world.robot.spec.name, kind, seed, False, False, "not mapped from the start pose", 0.0, 0.0, "", mirror)
     began = time.perf_counter()
     outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
     seconds = time.perf_counter() - began
@@ -97,7 +123,7 @@ def attempt(world: World, kind: str, seed: int) -> Attempt:
     opened = body.is_open  # read from the joint, whatever the skill said
     skill_ok = outcome.status == Status.SUCCESS
     reason = "" if skill_ok else (outcome.message.split(":")[0] if outcome.message else str(outcome.reason))
-    return Attempt(world.robot.spec.name, kind, seed, opened, skill_ok, reason, seconds, body.joint_position, "" if skill_ok else outcome.message)
+    return Attempt(world.robot.spec.name, kind, seed, opened, skill_ok, reason, seconds, body.joint_position, "" if skill_ok else outcome.message, mirror)
 
 
 def table(attempts: list[Attempt]) -> str:
@@ -131,7 +157,7 @@ def read_csv(paths: list[Path]) -> list[Attempt]:
                 out.append(
                     Attempt(
                         row["robot"], row["kind"], int(row["seed"]), row["opened"] == "True", row["skill_ok"] == "True", row["reason"],
-                        float(row["seconds"]), float(row["joint_position"]), row["message"],
+                        float(row["seconds"]), float(row["joint_position"]), row["message"], row.get("mirrored") == "True",
                     )
                 )
     return out
@@ -152,13 +178,18 @@ def main() -> None:
     apartment = load_apartment(APARTMENT)
     attempts: list[Attempt] = []
     new_file = args.csv is not None and not args.csv.exists()
-    with World(apartment, robot=args.robot) as world, open(args.csv or os.devnull, "a", newline="") as handle:
+    doors = any(kind in ("door", *SIDES) for kind in args.kinds)
+    with (
+        World(apartment, robot=args.robot) as world,
+        World(mirrored(apartment), robot=args.robot) if doors else contextlib.nullcontext() as mirrored_world,
+        open(args.csv or os.devnull, "a", newline="") as handle,
+    ):
         writer = csv.DictWriter(handle, fieldnames=[f.name for f in fields(Attempt)])
         if new_file:
             writer.writeheader()
         for kind in args.kinds:
             for seed in tqdm(range(args.first_seed, args.first_seed + args.attempts), desc=f"{args.robot} {kind}"):
-                result = attempt(world, kind, seed)
+                result = attempt(world, kind, seed, mirrored_world)
                 attempts.append(result)
                 writer.writerow(asdict(result))
                 handle.flush()
