@@ -188,3 +188,28 @@ def test_a_folder_stands_for_its_latest_checkpoint_or_its_policy_zip(tmp_path: P
     (run / "latest").write_text("selector_99_steps.zip\n")
     with pytest.raises(HimosError, match=r"names selector_99_steps.zip, which does not exist"):
         LearnedSelector(policy=str(run))
+
+
+@pytest.mark.parametrize("remember", [True, False])
+def test_an_instance_without_a_path_is_masked_until_a_door_opens(env: HighLevelEnv, checkpoint: Path, remember: bool) -> None:
+    from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION
+    from himos_skills.skills.outcome import FailureReason, SkillOutcome, Status
+
+    env.reset(seed=0)
+    for _ in range(30):  # explore until an instance is mapped
+        mask = env.action_masks()
+        instance_actions = np.flatnonzero(mask[FIRST_INSTANCE_ACTION:]) + FIRST_INSTANCE_ACTION
+        if len(instance_actions):
+            break
+        env.step(1 if mask[1] else 0)
+    assert len(instance_actions), "exploring the two rooms maps the door or a target"
+    backend = LearnedSelector(policy=str(checkpoint), remember_no_path=remember)
+    backend.reset(env.ctx, env.actions, np.random.default_rng(0))
+    action = int(instance_actions[0])
+    backend.observe(action, SkillOutcome("navigate_to_instance", {"slot": action - FIRST_INSTANCE_ACTION}, Status.FAILURE, FailureReason.PLANNING, "no path"))
+    chosen = {backend.select(env.ctx, env.actions, mask) for _ in range(20)}
+    seen_valid = backend.observation.build(env.ctx, backend._without_no_path(env.ctx, mask))["valid"]
+    assert (action not in chosen and seen_valid[action] == 0.0) if remember else seen_valid[action] == 1.0
+    door = env.ctx.world.doors[0]
+    env.ctx.world.set_open(door)  # another door opens: paths may exist now
+    assert backend._without_no_path(env.ctx, mask)[action]

@@ -25,9 +25,10 @@ from pydantic import Field
 from himos_skills.envs.high_level_observation import HighLevelObservation, map_size_of
 from himos_skills.errors import HimosError
 from himos_skills.paths import data_path_candidates
-from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet, describe
+from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, NUM_ACTIONS, ActionSet, describe
 from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
 from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import FailureReason, SkillOutcome
 
 SHIPPED_POLICY = "policies/himos_selector/policy.zip"  # where the trained selector ships (trees/himos.yaml)
 POLICY_FILE = "policy.zip"  # the checkpoint a policy folder holds, when it has no 'latest' pointer
@@ -143,6 +144,9 @@ class LearnedSelector(SelectorBackend):
         )
         deterministic: bool = Field(True, description="take the most probable valid action (false: sample it, seeded per episode)")
         device: str = Field("cpu", description="torch device the policy runs on (cpu, cuda, auto)")
+        remember_no_path: bool = Field(
+            True, description="mask an instance whose path planning failed until another door opens, as Greedy and SGoLAM+ do"
+        )
 
     def __init__(self, **config: Any) -> None:
         super().__init__(**config)
@@ -153,12 +157,44 @@ class LearnedSelector(SelectorBackend):
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
         self.observation.reset()
+        self._ctx = ctx
+        self._no_path: set[int] = set()  # labels whose planning failed since the doors last changed
+        self._doors_open = self._count_open_doors(ctx)
+
+    @staticmethod
+    def _count_open_doors(ctx: SkillContext) -> int:
+        return sum(door.is_open for door in ctx.world.doors)
+
+    def _without_no_path(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
+        """The node's mask less the instances known to have no path (cleared when a door opens).
+
+        A failed plan costs no step and changes nothing, so a policy that chose such an object
+        once would choose it again: with argmax, for ever (the episode stalls). The rule-based
+        selectors keep the same memory. Nothing is removed if that would leave no valid action."""
+        doors_open = self._count_open_doors(ctx)
+        if doors_open != self._doors_open:
+            self._doors_open = doors_open
+            self._no_path.clear()
+        if not self.config.remember_no_path or not self._no_path:
+            return mask
+        reduced = np.array(mask, dtype=bool)
+        for slot, mapped in enumerate(ctx.registry.slots):
+            if mapped is not None and mapped.label in self._no_path:
+                reduced[FIRST_INSTANCE_ACTION + slot] = False
+        return reduced if reduced.any() else np.asarray(mask, dtype=bool)
+
+    def observe(self, action: int, outcome: SkillOutcome) -> None:
+        if action >= FIRST_INSTANCE_ACTION and outcome.reason == FailureReason.PLANNING:
+            mapped = self._ctx.instance(action - FIRST_INSTANCE_ACTION)
+            if mapped is not None:
+                self._no_path.add(mapped.label)
 
     def observe_now(self, ctx: SkillContext, mask: np.ndarray) -> dict[str, np.ndarray]:
         """The observation the policy would decide on now (the env's, for the same state)."""
         return self.observation.build(ctx, mask)
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
+        mask = self._without_no_path(ctx, mask)
         obs = self.observe_now(ctx, mask)
         action = self._predict(obs, np.asarray(mask, dtype=bool))
         if not 0 <= action < len(mask) or not mask[action]:
