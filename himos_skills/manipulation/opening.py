@@ -615,7 +615,7 @@ class _Opening:
         self.checker.ignore_padding = True
         # the kinematic hand would push a cabinet door up to 0.12 rad in past its stop on the
         # way in; grasped there, the replayed push no longer matched the rehearsed handle
-        self.set_contacts_with_object(False)
+        self.contacts_off_with_object()
         n = max(1, int(math.ceil(self.config.pregrasp_distance / APPROACH_STEP)))
         for k in range(1, n + 1):
             point = pre + (grasp - pre) * k / n
@@ -861,20 +861,23 @@ class _Opening:
             for part in range(-1, client.getNumJoints(self.body.body)):
                 client.setCollisionFilterPair(wall, self.body.body, -1, part, int(enabled))
 
-    def set_contacts_with_object(self, enabled: bool) -> None:
-        """Switch physics contacts between the robot and the object off while it is held (and on again).
+    def contacts_off_with_object(self) -> None:
+        """Keep physics contacts between the robot and the object off, explicitly, for the whole opening and after.
 
-        The arm is kinematic: a hand overlapping the handle by a millimetre would push on the
-        object with whatever impulse the solver finds. While holding, only the grasp
-        constraint moves the object; the collision checker keeps every other robot link clear of it.
-        They come back once the hand has backed off (not while it still overlaps the handle).
+        The world gives the robot no physics contacts at all (``sim.robot``: the base is
+        kinematic and collisions are queried); the arm is kinematic too, so a hand overlapping
+        the handle by a millimetre would push on the object with whatever impulse the solver
+        finds. Only the grasp constraint moves the object; the collision checker keeps the
+        robot clear of it. Earlier versions switched these pairs "on again" once the arm was
+        tucked, which turned on contacts the world never had: the base driving back past an
+        open room door then knocked it from 1.35 to 0.69 rad, and the pairs stayed on for
+        the next attempt with the pooled object (the hand pushing a cabinet door past its stop
+        on the way in was one).
         """
         client, robot, body = self.world.client, self.world.robot.body, self.body.body
-        if enabled and client.getClosestPoints(robot, body, 0.0):
-            return  # the hand still overlaps the handle: contacts now would kick the object away
         for link in self.checker.all_links:
             for part in range(-1, client.getNumJoints(body)):
-                client.setCollisionFilterPair(robot, body, link, part, int(enabled))
+                client.setCollisionFilterPair(robot, body, link, part, 0)
 
     def retract(self) -> Generator[float, None, tuple[OpeningFailure, str] | None]:
         """Back off along the gripper's approach axis, then plan to the rest configuration."""
@@ -895,9 +898,9 @@ class _Opening:
             # would reject the start as invalid, so the gripper may touch the object on the way
             self.checker.ignore_gripper_contacts([self.body.body])
         self.restore()
-        # contacts with the object stay off until the arm is tucked: the kinematic arm sweeping
-        # past an open cabinet door on its way back, with contacts on, pushed it from 1.22 to
-        # 1.08 rad (closed again by the threshold)
+        # contacts with the object stay off (contacts_off_with_object): the kinematic arm
+        # sweeping past an open cabinet door on its way back, with contacts on, pushed it from
+        # 1.22 to 1.08 rad (closed again by the threshold)
         status = "not planned"
         for attempt in range(1, RETRACT_TRIES + 1):
             # from inside a doorway or beside an open cabinet door the way back is narrow: each
@@ -907,13 +910,11 @@ class _Opening:
                 for q in interpolate(plan.path)[1:]:
                     self.execute(q)
                     yield from self.tick()
-                self.set_contacts_with_object(True)
                 return None
             status = plan.status
             before = self.base()  # step away from the object and try again (the tuck may touch an open door)
             if any(self.try_base(pose) for pose in self.escape_moves()):
                 yield from self.tick(float(np.linalg.norm(self.base().xy - before.xy)))
-        self.set_contacts_with_object(True)
         return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {self.body.joint_position:.2f}; {status})")
 
     def escape_moves(self) -> list[BasePose]:
