@@ -24,7 +24,7 @@ install: $(STAMP)
 # its choices: better than its argmax on the seen split, docs/results.md) on the unseen apartments, k = 1..3, one episode each, in two worker processes; resumable (run it
 # again and it continues), table printed at the end.
 demo: $(STAMP)
-	$(BIN)/himos eval trees/himos_sampled.yaml --split unseen --objects 1,2,3 --episodes 1 --seeds 0 --workers 2 --out out/demo
+	$(BIN)/himos eval trees/himos.yaml --split unseen --objects 1,2,3 --episodes 1 --seeds 0 --workers 2 --out out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
