@@ -231,15 +231,14 @@ def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
     for directory in dirs:
         groups.setdefault(tree_of(directory), []).append(directory)
     for tree, folders in groups.items():
-        summaries = [load_summary(folder) for folder in folders]
-        split_sets = [set(summary.splits) for summary in summaries]
-        disjoint = sum(len(splits) for splits in split_sets) == len(set().union(*split_sets))
-        if len(folders) > 1 and disjoint and all((folder / EPISODES_FILE).exists() for folder in folders):
-            records = [record for folder in folders for record in read_episodes(folder / EPISODES_FILE)[0]]
-            named[tree] = summarize(records, tree)
-            continue
-        for folder, summary in zip(folders, summaries):
-            named[tree if tree not in named else f"{tree} ({folder.name})"] = summary
+        records = [read_episodes(folder / EPISODES_FILE)[0] if (folder / EPISODES_FILE).exists() else None for folder in folders]
+        if len(folders) > 1 and all(r is not None for r in records):
+            split_sets = [{record["split"] for record in rs} for rs in records]  # type: ignore[union-attr]
+            if sum(len(splits) for splits in split_sets) == len(set().union(*split_sets)):  # disjoint
+                named[tree] = summarize([record for rs in records for record in rs], tree)  # type: ignore[union-attr]
+                continue
+        for folder, rs in zip(folders, records):
+            named[tree if tree not in named else f"{tree} ({folder.name})"] = summarize(rs, tree) if rs is not None else load_summary(folder)
     return named
 
 

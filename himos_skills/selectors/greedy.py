@@ -51,7 +51,7 @@ class Greedy(SelectorBackend):
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
         self._enqueue_new(ctx)
-        doors_open = sum(d.is_open for d in ctx.world.doors)
+        doors_open = ctx.world.open_door_count()
         if doors_open != self._doors_open:
             self._doors_open = doors_open
             self._queue += self._blocked

@@ -159,11 +159,7 @@ class LearnedSelector(SelectorBackend):
         self.observation.reset()
         self._ctx = ctx
         self._no_path: set[int] = set()  # labels whose planning failed since the doors last changed
-        self._doors_open = self._count_open_doors(ctx)
-
-    @staticmethod
-    def _count_open_doors(ctx: SkillContext) -> int:
-        return sum(door.is_open for door in ctx.world.doors)
+        self._doors_open = ctx.world.open_door_count()
 
     def _without_no_path(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
         """The node's mask less the instances known to have no path (cleared when a door opens).
@@ -171,7 +167,7 @@ class LearnedSelector(SelectorBackend):
         A failed plan costs no step and changes nothing, so a policy that chose such an object
         once would choose it again: with argmax, for ever (the episode stalls). The rule-based
         selectors keep the same memory. Nothing is removed if that would leave no valid action."""
-        doors_open = self._count_open_doors(ctx)
+        doors_open = ctx.world.open_door_count()
         if doors_open != self._doors_open:
             self._doors_open = doors_open
             self._no_path.clear()

@@ -61,7 +61,7 @@ class SGoLAM(SelectorBackend):
         return sorted(found)
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
-        doors_open = sum(d.is_open for d in ctx.world.doors)
+        doors_open = ctx.world.open_door_count()
         if doors_open != self._doors_open:  # new ways: what had no path may have one now
             self._doors_open = doors_open
             self._unreachable.clear()

@@ -169,6 +169,10 @@ class World:
             table.add_instance(target.body, SemanticClass.TARGET, target.category, i)
         table.rebuild(self.client.getNumBodies())
 
+    def open_door_count(self) -> int:
+        """How many doors are open now: selectors retry what had no path once this changes."""
+        return sum(door.is_open for door in self.doors)
+
     # ----------------------------------------------------------------- episodes
     def apply_layout(self, layout: "EpisodeLayout") -> None:
         """Place this episode's containers, targets and robot; close every door."""

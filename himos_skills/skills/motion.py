@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from collections.abc import Generator
+from typing import Literal, TypeVar
 
 import numpy as np
 
@@ -28,6 +29,8 @@ from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, RewardComponent
 from himos_skills.skills.skill import Execution, StepGenerator
+
+T = TypeVar("T")
 
 NavigationMode = Literal["teleport", "drive"]
 WAYPOINT_SPACING = 0.5  # m, paper Sec. IV-B
@@ -94,6 +97,29 @@ def _face(ctx: SkillContext, look_at: tuple[float, float] | None) -> StepGenerat
     return Execution.success()
 
 
+def play_motion(
+    ctx: SkillContext, motion: Generator[None, None, T], doing: str, keep_physics: bool = False
+) -> Generator[None, None, tuple[T | None, Execution | None]]:
+    """Play an arm motion (a generator stepping the simulation) one low-level step per yield.
+
+    Returns ``(its result, None)``, or ``(None, a TIMEOUT failure)`` once the episode runs out
+    of steps (the motion is closed then). ``keep_physics`` steps physics even when the world
+    looks settled: a grasp constraint moved, nothing else has yet.
+    """
+    while True:
+        try:
+            next(motion)
+        except StopIteration as stop:
+            return stop.value, None
+        if ctx.steps_left == 0:
+            motion.close()
+            return None, Execution.failure(FailureReason.TIMEOUT, f"the episode ran out of steps while {doing}")
+        if keep_physics and ctx.world.is_settled():
+            ctx.world.step_physics(force=True)
+        ctx.wait()
+        yield
+
+
 def _tuck_first(ctx: SkillContext) -> StepGenerator:
     """Bring the arm back to its tuck before the base moves (one low-level step per arm waypoint).
 
@@ -102,18 +128,9 @@ def _tuck_first(ctx: SkillContext) -> StepGenerator:
     Fails, with the base where it is, if no collision-free arm path to the tuck exists.
     """
     offset = arm_offset(ctx.world.robot)
-    steps = tuck_arm(ctx.world)
-    while True:
-        try:
-            next(steps)
-        except StopIteration as stop:
-            why = stop.value
-            break
-        if ctx.steps_left == 0:
-            steps.close()
-            return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while tucking the arm")
-        ctx.wait()
-        yield
+    why, timeout = yield from play_motion(ctx, tuck_arm(ctx.world), "tucking the arm")
+    if timeout is not None:
+        return timeout
     if why is not None:
         return Execution.failure(FailureReason.EXECUTION, f"the arm is out ({offset:.2f} off its tuck) and {why}: the base does not move with it out")
     return Execution.success()

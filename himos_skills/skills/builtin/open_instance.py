@@ -18,7 +18,7 @@ from himos_skills.skills import conditions as C
 from himos_skills.skills.builtin.navigate_to_instance import SLOT
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract
-from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal
+from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal, play_motion
 from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 
@@ -205,21 +205,10 @@ class OpenInstance(Skill):
 
     def _physical_open(self, ctx: SkillContext, body: Articulated) -> StepGenerator:
         """The arm really opens it (himos_skills.manipulation.opening); a locked door is found locked by pushing."""
-        world = ctx.world
-        steps = open_physically(world, body, rng=np.random.default_rng(int(ctx.rng.integers(1 << 31))))
-        while True:
-            try:
-                next(steps)
-            except StopIteration as stop:
-                outcome = stop.value
-                break
-            if ctx.steps_left == 0:
-                steps.close()
-                return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while opening")
-            if world.is_settled():
-                world.step_physics(force=True)  # the grasp moved: physics must run even though nothing moves yet
-            ctx.wait()
-            yield
+        rng = np.random.default_rng(int(ctx.rng.integers(1 << 31)))
+        outcome, timeout = yield from play_motion(ctx, open_physically(ctx.world, body, rng=rng), "opening", keep_physics=True)
+        if timeout is not None:
+            return timeout
         # the opening tucks the arm before it returns; where it found no way back, the next
         # navigation tucks it before the base moves, or refuses to move (skills.motion.go_to)
         out = "" if outcome.arm_tucked else "; the arm is still out: navigation tucks it before the base moves, or refuses to move"
