@@ -185,6 +185,45 @@ def test_navigation_refuses_to_drive_with_the_arm_out_and_no_way_back(world) -> 
     assert np.allclose(ArmKinematics(world.robot).read_pybullet(), q, atol=1e-6)  # the arm was not dragged through the table either
 
 
+def _explore_locally(ctx):
+    """Run the local exploration skill; returns its outcome and whether the base ever moved while the arm was out."""
+    from himos_skills.manipulation.tuck import arm_is_tucked
+    from himos_skills.skills.builtin import LocalExploration
+
+    start, moved_with_arm_out = ctx.pose, False
+    steps = LocalExploration().execute(ctx, {})
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value, moved_with_arm_out
+        if not arm_is_tucked(ctx.world.robot) and np.linalg.norm(ctx.pose.xy - start.xy) > 1e-6:
+            moved_with_arm_out = True
+
+
+def test_local_exploration_tucks_the_arm_before_the_base_moves(world) -> None:
+    """Local exploration drives the base itself: an arm left out is tucked first, as navigation does."""
+    from himos_skills.manipulation.tuck import arm_is_tucked
+
+    ctx = make_context(world, start=(1.5, 2.0, 0.0))
+    _arm_out(world, np.array([2.1, 2.0, 0.9]), collision_free=True)
+    outcome, moved_with_arm_out = _explore_locally(ctx)
+    assert outcome.status == Status.SUCCESS, outcome.message
+    assert not moved_with_arm_out and arm_is_tucked(world.robot)
+    assert np.linalg.norm(ctx.pose.xy - np.array([1.5, 2.0])) > 0.05  # and then it explored
+
+
+def test_local_exploration_does_not_drive_with_the_arm_out_and_no_way_back(world) -> None:
+    """With the hand in the table the local explorer fails with a typed reason and the base stays put."""
+    ctx = make_context(world, start=(2.0, 1.95, math.pi / 2))
+    _arm_out(world, np.array([2.0, 2.75, 0.7]), collision_free=False)
+    start = ctx.pose
+    outcome, moved_with_arm_out = _explore_locally(ctx)
+    assert outcome.status == Status.FAILURE and outcome.reason == FailureReason.EXECUTION
+    assert "no collision-free arm path to the tuck" in outcome.message
+    assert not moved_with_arm_out and ctx.pose == start
+
+
 def test_a_room_door_that_swings_towards_the_robot_is_pulled_open(world) -> None:
     """From the far side of the two-room door (it opens into the right room) the robot pulls the leaf past 1.1 rad."""
     ctx = make_context(world, start=(5.4, 2.0, math.pi))

@@ -38,6 +38,17 @@ def test_robot_loads_with_its_arm_tucked_inside_the_footprint(two_rooms, name: s
         assert max(reach(link) for link in arm_links) <= robot.spec.base_radius + 0.02
 
 
+@pytest.mark.parametrize("name", ["tiago", "tiago_pro"])
+def test_the_arm_stays_tucked_while_physics_runs(two_rooms, name: str) -> None:
+    """A door swinging steps the whole multibody: the arm must not sag out of its tuck meanwhile."""
+    from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset
+
+    with World(two_rooms, robot=name) as world:
+        for _ in range(300):
+            world.step_physics(force=True)
+        assert arm_is_tucked(world.robot), f"the arm sagged {arm_offset(world.robot):.2f} off its tuck"
+
+
 def test_differential_drive_cannot_move_sideways_but_omnidirectional_can(two_rooms) -> None:
     with World(two_rooms, robot="tiago") as diff:
         diff.robot.set_pose(diff.robot.pose.__class__(2.0, 2.0, 0.0))

@@ -312,20 +312,7 @@ class _Opening:
         drift from one opening to the next (the Hey5 fingers fold into the handle, the
         checker's geometry no longer matches pinocchio's locked model). Wheels are left alone.
         """
-        client, body = self.world.client, self.world.robot.body
-        planned = set(self.kinematics.pybullet_joints)
-        joints, targets = [], []
-        for j in range(client.getNumJoints(body)):
-            info = client.getJointInfo(body, j)
-            lower, upper = float(info[8]), float(info[9])
-            if j in planned or info[2] not in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC) or lower > upper:
-                continue  # fixed, planned, or continuous (a wheel)
-            value = float(np.clip(self.world.robot.spec.rest_positions.get(info[1].decode(), 0.0), lower, upper))
-            joints.append(j)
-            targets.append(value)
-        if joints:
-            p.resetJointStatesMultiDof(body, joints, [[v] for v in targets], physicsClientId=client._client)
-            client.setJointMotorControlArray(body, joints, p.POSITION_CONTROL, targetPositions=targets, forces=[ARM_HOLD_FORCE] * len(joints))
+        self.world.robot.hold_at_rest(skip=frozenset(self.kinematics.pybullet_joints), reset=True)
 
     def base(self) -> BasePose:
         return self.world.robot.pose

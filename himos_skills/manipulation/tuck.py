@@ -17,13 +17,12 @@ import pybullet as p
 
 from himos_skills.manipulation.arm_planner import PLAN_CHECK_BUDGET, PLAN_TIME_LIMIT, CollisionChecker, interpolate, plan_arm_motion
 from himos_skills.manipulation.kinematics import ArmKinematics
-from himos_skills.sim.robot import Robot
+from himos_skills.sim.robot import ARM_HOLD_FORCE, Robot
 from himos_skills.sim.world import World
 
 # rad (m for the torso) any planned joint may lie off its rest position in the tuck: the
 # position motors hold the arm within ~1e-3 of it; an arm that is out lies tenths off
 TUCK_TOLERANCE = 0.05
-ARM_HOLD_FORCE = 1000.0  # N m of the position motors that keep the kinematic arm where it was set
 TUCK_TRIES = 3  # plans from where the arm is to the tuck, the check budget growing with each
 
 

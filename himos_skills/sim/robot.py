@@ -21,6 +21,11 @@ from himos_skills.sim.quiet import quiet_stdout
 from himos_skills.sim.robots import RobotSpec, resolved_urdf
 
 INVISIBLE = [1.0, 1.0, 1.0, 0.0]
+# kg m^2: the least principal inertia a robot link with mass gets. The TIAGo URDF has 62 links
+# below it (the Hey5 hand's virtual finger links have none at all); at our 6 ms physics step
+# such links made the multibody unstable and the held arm swung 2-3 rad out of its tuck.
+MIN_LINK_INERTIA = 1e-4
+ARM_HOLD_FORCE = 1000.0  # N m (N for the torso) of the position motors that keep the arm where it was set
 
 
 @dataclass(frozen=True)
@@ -60,9 +65,17 @@ class Robot:
         # so the solver needs no robot contacts: that saves most of a physics step's cost.
         for link in range(-1, client.getNumJoints(self.body)):
             client.setCollisionFilterGroupMask(self.body, link, 0, 0)
+        self._floor_link_inertia()
         self.set_rest_configuration()
         self.set_visible(False)
         self.pose = BasePose(0.0, 0.0, 0.0)
+
+    def _floor_link_inertia(self) -> None:
+        """Raise every link's principal inertia to at least ``MIN_LINK_INERTIA`` (numerical stability, not realism)."""
+        for link in range(self.client.getNumJoints(self.body)):
+            mass, _, inertia = self.client.getDynamicsInfo(self.body, link)[:3]
+            if mass > 0 and min(inertia) < MIN_LINK_INERTIA:
+                self.client.changeDynamics(self.body, link, localInertiaDiagonal=[max(i, MIN_LINK_INERTIA) for i in inertia])
 
     def set_rest_configuration(self) -> None:
         """Every joint to its rest position (0 where the spec names none), at rest.
@@ -72,6 +85,30 @@ class Robot:
         """
         for name, index in self.joints.items():
             self.client.resetJointState(self.body, index, self.spec.rest_positions.get(name, 0.0), 0.0)
+        self.hold_at_rest()
+
+    def hold_at_rest(self, skip: frozenset[int] = frozenset(), reset: bool = False) -> None:
+        """Stiff position motors on every limited joint (torso, arms, head, fingers) at its rest position.
+
+        The multibody is simulated whenever a door or drawer moves: unheld (PyBullet's weak
+        default motors), TIAGo's arm swung up to 2.9 rad out of its tuck in 300 physics steps,
+        dragged by the light Hey5 fingers, and every navigation then planned a tuck first.
+        Wheels (continuous joints) are left alone. ``skip``: joints a physical opening holds
+        itself; ``reset``: also put the joints there at once.
+        """
+        joints, targets = [], []
+        for j in range(self.client.getNumJoints(self.body)):
+            info = self.client.getJointInfo(self.body, j)
+            lower, upper = float(info[8]), float(info[9])
+            if j in skip or info[2] not in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC) or lower > upper:
+                continue  # skipped, fixed, or continuous (a wheel)
+            joints.append(j)
+            targets.append(float(np.clip(self.spec.rest_positions.get(info[1].decode(), 0.0), lower, upper)))
+        if not joints:
+            return
+        if reset:
+            p.resetJointStatesMultiDof(self.body, joints, [[v] for v in targets], physicsClientId=self.client._client)
+        self.client.setJointMotorControlArray(self.body, joints, p.POSITION_CONTROL, targetPositions=targets, forces=[ARM_HOLD_FORCE] * len(joints))
 
     def set_visible(self, visible: bool) -> None:
         """Hide the robot from the head camera (design.md section 6) or show it in pictures.

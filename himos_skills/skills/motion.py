@@ -120,13 +120,17 @@ def play_motion(
         yield
 
 
-def _tuck_first(ctx: SkillContext) -> StepGenerator:
+def tuck_before_moving(ctx: SkillContext) -> StepGenerator:
     """Bring the arm back to its tuck before the base moves (one low-level step per arm waypoint).
 
-    The traversability map clears the tucked footprint only: driving with the arm out
-    sweeps it through walls and door leaves (an episode that did so collided 720 times).
-    Fails, with the base where it is, if no collision-free arm path to the tuck exists.
+    Every skill that moves the base calls this first (navigation, local exploration; a custom
+    skill that drives the base should too). The traversability map clears the tucked
+    footprint only: driving with the arm out sweeps it through walls and door leaves (an
+    episode that did so collided 720 times). Succeeds at once, with no step, if the arm is
+    tucked; fails, with the base where it is, if no collision-free arm path to the tuck exists.
     """
+    if arm_is_tucked(ctx.world.robot):
+        return Execution.success("the arm is tucked")
     offset = arm_offset(ctx.world.robot)
     why, timeout = yield from play_motion(ctx, tuck_arm(ctx.world), "tucking the arm")
     if timeout is not None:
@@ -138,10 +142,9 @@ def _tuck_first(ctx: SkillContext) -> StepGenerator:
 
 def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -> StepGenerator:
     """Navigate to a goal; yields after every low-level step. The arm is tucked first if it is out."""
-    if not arm_is_tucked(ctx.world.robot):
-        tucked = yield from _tuck_first(ctx)
-        if tucked.status.value != "success":
-            return tucked
+    tucked = yield from tuck_before_moving(ctx)
+    if tucked.status.value != "success":
+        return tucked
     ctx.navigation_goal = (goal.point, goal.tolerance)
     assert ctx.traversability is not None
     traversable, grid = ctx.traversability.get()

@@ -11,6 +11,7 @@ from himos_skills.errors import HimosError
 from himos_skills.paths import resolve_data_path
 from himos_skills.tree.registry import import_path
 from himos_skills.skills.context import SkillContext
+from himos_skills.skills.motion import tuck_before_moving
 from himos_skills.skills.contract import Contract
 from himos_skills.skills.outcome import FailureReason, RewardComponent
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
@@ -114,6 +115,9 @@ class LocalExploration(Skill):
         if callable(reset):  # a stateful policy starts each invocation fresh: episodes stay independent
             reset()
         steps = self.config.steps_train if ctx.mode == "train" else self.config.steps_eval
+        tucked = yield from tuck_before_moving(ctx)  # a physical opening may have left the arm out
+        if tucked.status.value != "success":
+            return tucked
         for i in range(steps):
             if ctx.steps_left == 0:
                 return Execution.failure(FailureReason.TIMEOUT, f"the episode ran out of steps after {i} of {steps}")
