@@ -185,6 +185,27 @@ def test_navigation_refuses_to_drive_with_the_arm_out_and_no_way_back(world) -> 
     assert np.allclose(ArmKinematics(world.robot).read_pybullet(), q, atol=1e-6)  # the arm was not dragged through the table either
 
 
+def test_the_base_travel_of_an_arm_motion_counts_in_the_path_length(world) -> None:
+    """A physical opening moves the base kinematically and yields the metres of each step: SPL must see them."""
+    from himos_skills.skills.motion import play_motion
+
+    ctx = make_context(world, start=(1.5, 2.0, 0.0))
+
+    def following_the_door():
+        for moved in (0.1, 0.0, 0.25):
+            yield moved
+        return "done"
+
+    before_length, before_steps = ctx.task.path_length, ctx.steps
+    player = play_motion(ctx, following_the_door(), "opening")
+    with pytest.raises(StopIteration) as stop:
+        while True:
+            next(player)
+    assert stop.value.value == ("done", None)
+    assert ctx.steps - before_steps == 3
+    assert ctx.task.path_length - before_length == pytest.approx(0.35)
+
+
 def _explore_locally(ctx):
     """Run the local exploration skill; returns its outcome and whether the base ever moved while the arm was out."""
     from himos_skills.manipulation.tuck import arm_is_tucked

@@ -186,9 +186,13 @@ class SkillContext:
         self._after_step(math.hypot(pose.x - before.x, pose.y - before.y), False)
         return True
 
-    def wait(self) -> None:
-        """One low-level step in which the base stays (an arm motion, a magic opening)."""
-        self._after_step(0.0, False)
+    def wait(self, moved: float = 0.0) -> None:
+        """One low-level step of an arm motion or a magic opening.
+
+        ``moved``: metres the base was moved kinematically in it (a physical opening follows
+        the door with the base); they count in the episode's path length, hence its SPL.
+        """
+        self._after_step(moved, False)
 
     def _after_step(self, moved: float, collided: bool) -> None:
         self.world.step_physics()

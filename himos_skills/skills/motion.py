@@ -98,7 +98,7 @@ def _face(ctx: SkillContext, look_at: tuple[float, float] | None) -> StepGenerat
 
 
 def play_motion(
-    ctx: SkillContext, motion: Generator[None, None, T], doing: str, keep_physics: bool = False
+    ctx: SkillContext, motion: Generator[float | None, None, T], doing: str, keep_physics: bool = False
 ) -> Generator[None, None, tuple[T | None, Execution | None]]:
     """Play an arm motion (a generator stepping the simulation) one low-level step per yield.
 
@@ -108,7 +108,7 @@ def play_motion(
     """
     while True:
         try:
-            next(motion)
+            moved = next(motion)  # a physical opening yields the metres its base moved in the step
         except StopIteration as stop:
             return stop.value, None
         if ctx.steps_left == 0:
@@ -116,7 +116,7 @@ def play_motion(
             return None, Execution.failure(FailureReason.TIMEOUT, f"the episode ran out of steps while {doing}")
         if keep_physics and ctx.world.is_settled():
             ctx.world.step_physics(force=True)
-        ctx.wait()
+        ctx.wait(float(moved or 0.0))
         yield
 
 
