@@ -20,8 +20,9 @@ $(STAMP): pyproject.toml examples/himos_example_plugin/pyproject.toml
 
 install: $(STAMP)
 
-# The main job: the HIMOS tree (the shipped learned selector, policies/himos_selector, sampling
-# its choices: better than its argmax on the seen split, docs/results.md) on the unseen apartments, k = 1..3, one episode each, in two worker processes; resumable (run it
+# The main job: the HIMOS tree (the shipped learned selector, policies/himos_selector, taking its
+# most likely valid choice: better than sampling on the seen split, docs/results.md) on the
+# unseen apartments, k = 1..3, one episode each, in two worker processes; resumable (run it
 # again and it continues), table printed at the end.
 demo: $(STAMP)
 	$(BIN)/himos eval trees/himos.yaml --split unseen --objects 1,2,3 --episodes 1 --seeds 0 --workers 2 --out out/demo
