@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from himos_skills.manipulation.arm_planner import seed_planner
 from himos_skills.sim.episode import sample_episode
 from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.context import SkillContext
@@ -90,6 +91,8 @@ def run_episode(
     worlds = worlds or WorldCache()
     try:
         started = time.perf_counter()
+        # the arm planner's random stream: a process's first episode fixes it (himos run replays)
+        seed_planner(spec.layout_seed)
         ctx = start_episode(spec, worlds, mode=tree.mode)
         if on_context is not None:
             on_context(ctx)

@@ -30,7 +30,10 @@ PLAN_TIME_LIMIT = 60.0  # s of wall clock for RRTConnect: a safety cap only, the
 # machine and timed out beside a training job (2 shared cores), so the same seed succeeded or
 # failed with the load. ~1800 (TIAGo) to ~2500 (TIAGo Pro) checks take one CPU second.
 PLAN_CHECK_BUDGET = 3000
-SIMPLIFY_TIME_LIMIT = 0.3  # s of path shortcutting
+# Path shortcutting, budgeted in validity checks as the search is (a time limit made the same
+# seed simplify differently beside a training job); the time limit is a safety cap only.
+SIMPLIFY_CHECK_BUDGET = 800
+SIMPLIFY_TIME_LIMIT = 5.0
 WORLD_MARGIN = 0.005  # m: a robot link closer than this to an obstacle collides (as the base check)
 SELF_MARGIN = 0.0  # m: robot links collide with each other only when they interpenetrate
 REST_CONTACT_MARGIN = 0.001  # m: pairs this close in the rest configuration are never checked (the tuck)
@@ -44,6 +47,34 @@ try:  # OMPL's console logging drowns test output; warnings and errors still sho
     _ompl_util.setLogLevel(_ompl_util.LOG_WARN)
 except ImportError:  # pragma: no cover - OMPL is a dependency, but keep kinematics importable
     pass
+
+_planner_seed: int | None = None  # the seed OMPL's random numbers were started with in this process
+
+
+def seed_planner(seed: int) -> bool:
+    """Seed OMPL's random numbers, if no plan has drawn any in this process yet.
+
+    OMPL has one seed per process, fixed when its first random number generator is made
+    (RRTConnect's sampler, at the first plan); every later generator takes the next seed of
+    that stream. So seeding before the first plan makes the process's sequence of plans
+    replay exactly (``himos run`` seeds it with the episode's seed); later calls cannot reseed
+    and return False (an evaluation worker's later episodes continue the stream).
+    """
+    global _planner_seed
+    if _planner_seed is not None:
+        return _planner_seed == seed
+    from ompl import util as ou
+
+    ou.RNG.setSeed(int(seed) % (1 << 31) + 1)  # OMPL reserves 0 for "not set"
+    _planner_seed = seed
+    return True
+
+
+def _mark_planner_started() -> None:
+    """The first plan of a process starts OMPL's stream: an unseeded one gets a time-based seed."""
+    global _planner_seed
+    if _planner_seed is None:
+        _planner_seed = -1
 
 
 def _ancestry(link: int, parents: dict[int, int]) -> list[int]:
@@ -251,6 +282,7 @@ def _rrt_connect(
     from ompl import base as ob
     from ompl import geometric as og
 
+    _mark_planner_started()
     kinematics = checker.kinematics
     dof = len(start)
     space = ob.RealVectorStateSpace(dof)
@@ -273,7 +305,12 @@ def _rrt_connect(
     )
     path = None
     if status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION:  # an approximate one stops short
-        setup.simplifySolution(SIMPLIFY_TIME_LIMIT)
+        simplify_began, simplify_check = time.perf_counter(), checker.checks
+        setup.simplifySolution(
+            ob.PlannerTerminationCondition(
+                lambda: checker.checks - simplify_check >= SIMPLIFY_CHECK_BUDGET or time.perf_counter() - simplify_began >= SIMPLIFY_TIME_LIMIT
+            )
+        )
         solution = setup.getSolutionPath()
         path = np.array([[solution.getState(k)[i] for i in range(dof)] for k in range(solution.getStateCount())])
     return path, str(status), float(space.getMaximumExtent())

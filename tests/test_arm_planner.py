@@ -1,0 +1,49 @@
+"""The arm planner (OMPL RRTConnect): a seeded process replays its plans exactly."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+PLAN_TWICE = """
+import json, sys
+import numpy as np
+from himos_skills.manipulation.arm_planner import CollisionChecker, plan_arm_motion, seed_planner
+from himos_skills.manipulation.kinematics import ArmKinematics
+from himos_skills.sim.apartment import load_apartment
+from himos_skills.sim.robot import BasePose
+from himos_skills.sim.world import World
+
+seed = int(sys.argv[1])
+if seed >= 0:
+    assert seed_planner(seed)
+with World(load_apartment(sys.argv[2])) as world:
+    world.robot.set_pose(BasePose(1.5, 2.0, 0.0))
+    kinematics = ArmKinematics(world.robot)
+    checker = CollisionChecker(world, kinematics)
+    goal = kinematics.solve_with_restarts(kinematics.rest, np.array([2.1, 2.0, 0.9]), None, world.robot.pose, np.random.default_rng(0), 32, accept=checker.valid)
+    plans = [plan_arm_motion(checker, kinematics.rest, goal.q) for _ in range(2)]
+    print(json.dumps([[p.checks, p.path.round(9).tolist()] for p in plans]))
+"""
+
+
+def _plans(seed: int, apartment: Path) -> list:
+    """Two plans in a fresh process (OMPL's seed is per process): their check counts and paths."""
+    done = subprocess.run([sys.executable, "-c", PLAN_TWICE, str(seed), str(apartment)], capture_output=True, text=True, timeout=120, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_a_seeded_process_replays_its_plans_exactly(two_rooms_path: Path) -> None:
+    """Same seed, same searches (RRTConnect's samples and the check-budgeted shortcutting)."""
+    first, again = _plans(3, two_rooms_path), _plans(3, two_rooms_path)
+    assert first == again
+
+
+def test_seeding_after_the_first_plan_is_refused(two_rooms) -> None:
+    """OMPL fixes its seed at its first random number: a later seed cannot take effect, and says so."""
+    from himos_skills.manipulation import arm_planner
+
+    arm_planner._mark_planner_started()  # as any plan in this test process does
+    assert arm_planner.seed_planner(12345) is False
