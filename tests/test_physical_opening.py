@@ -35,6 +35,7 @@ def test_the_skill_opens_a_drawer_physically(world) -> None:
     drawer = world.containers[0]
     assert outcome.status == Status.SUCCESS, outcome.message
     assert drawer.joint_position > drawer.open_threshold  # read from the joint
+    assert outcome.message == f"opened the drawer physically to {drawer.joint_position:.2f} m"  # what himos run prints
     arm = [world.client.getJointState(world.robot.body, world.robot.joints[n])[0] for n in world.robot.spec.arm_joints]
     rest = [world.robot.spec.rest_positions[n] for n in world.robot.spec.arm_joints]
     assert np.allclose(arm, rest, atol=1e-3)  # the arm is back in its tuck

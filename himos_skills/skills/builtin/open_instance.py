@@ -113,6 +113,15 @@ def _stand_elsewhere(ctx: SkillContext, body: Articulated, mode: NavigationMode,
     return Execution.failure(FailureReason.PLANNING, "no reachable pose around it leaves room to open it")
 
 
+def _kind_of(body: Articulated) -> str:
+    return "room door" if isinstance(body, DoorBody) else str(getattr(body, "kind", "container"))
+
+
+def _joint_text(body: Articulated) -> str:
+    """The object's joint as a reader checks it: radians for a hinge, metres for a drawer."""
+    return f"{body.joint_position:.2f} m" if _kind_of(body) == "drawer" else f"{body.joint_position:.2f} rad"
+
+
 class OpenInstance(Skill):
     """Interaction (paper Sec. IV-B): open a mapped, closed door or container.
 
@@ -177,7 +186,7 @@ class OpenInstance(Skill):
             ctx.traversability.invalidate()  # type: ignore[union-attr]
         else:
             ctx.mark_searched(mapped)
-        return Execution.success()
+        return result
 
     def _open(self, ctx: SkillContext, mapped: MappedInstance, body: Articulated) -> StepGenerator:
         """One opening attempt from in front of the object (it is reached already)."""
@@ -215,7 +224,7 @@ class OpenInstance(Skill):
         if outcome.failure is not None or not body.is_open:
             reason = outcome.failure or OpeningFailure.JOINT_LIMIT
             return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}{out}")
-        return Execution.success()
+        return Execution.success(f"opened the {_kind_of(body)} physically to {_joint_text(body)}")
 
     def _magic_open(self, ctx: SkillContext, body: Articulated, failed: bool) -> StepGenerator:
         """Raise the joint over the configured steps to its largest collision-free value."""
