@@ -77,6 +77,18 @@ def test_shipped_trees_are_the_baselines_and_ablations() -> None:
     assert isinstance(load_tree(TREES_DIR / "sgolam.yaml").root.backend, SGoLAM)
 
 
+@pytest.mark.parametrize("name", ["greedy", "himos"])
+def test_a_physical_tree_is_its_magic_tree_with_every_motion_physical(name: str) -> None:
+    """trees/X_physical.yaml: the same selector; the base drives every path, the arm opens."""
+    magic, physical = load_tree(TREES_DIR / f"{name}.yaml").root, load_tree(TREES_DIR / f"{name}_physical.yaml").root
+    assert type(physical.backend) is type(magic.backend) and physical.backend.config == magic.backend.config
+    actions = physical.actions
+    assert actions.frontier_exploration.config.mode == "drive"
+    assert actions.navigate.config.mode == "drive"
+    assert actions.open.config.opening == "physical" and actions.open.config.navigation == "drive"
+    assert magic.actions.open.config.opening == "magic" and magic.actions.navigate.config.mode == "teleport"
+
+
 def test_shipped_tree_by_name() -> None:
     assert resolve_tree_path("greedy") == TREES_DIR / "greedy.yaml"
     assert resolve_tree_path("somewhere/else.yaml") == Path("somewhere/else.yaml")
