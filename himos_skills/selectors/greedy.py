@@ -7,6 +7,7 @@ from pydantic import Field
 
 from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, ActionSet
 from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
+from himos_skills.selectors.no_path_memory import OpenDoorWatch
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, SkillOutcome
 
@@ -36,7 +37,7 @@ class Greedy(SelectorBackend):
         self._queue: list[int] = []
         self._failures: dict[int, int] = {}
         self._blocked: list[int] = []  # unreachable when tried (a closed door): retried once a door opens
-        self._doors_open = 0
+        self._doors = OpenDoorWatch(ctx)
         self._ctx = ctx
 
     def _enqueue_new(self, ctx: SkillContext) -> None:
@@ -51,9 +52,7 @@ class Greedy(SelectorBackend):
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
         self._enqueue_new(ctx)
-        doors_open = ctx.world.open_door_count()
-        if doors_open != self._doors_open:
-            self._doors_open = doors_open
+        if self._doors.changed(ctx):  # what had no path goes back in the queue, in order
             self._queue += self._blocked
             self._blocked = []
         while self._queue:

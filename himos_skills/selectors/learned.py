@@ -27,6 +27,7 @@ from himos_skills.errors import HimosError
 from himos_skills.paths import data_path_candidates
 from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, NUM_ACTIONS, ActionSet, describe
 from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
+from himos_skills.selectors.no_path_memory import NoPathMemory
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, SkillOutcome
 
@@ -158,8 +159,7 @@ class LearnedSelector(SelectorBackend):
         super().reset(ctx, actions, rng)
         self.observation.reset()
         self._ctx = ctx
-        self._no_path: set[int] = set()  # labels whose planning failed since the doors last changed
-        self._doors_open = ctx.world.open_door_count()
+        self._no_path = NoPathMemory(ctx)
 
     def _without_no_path(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
         """The node's mask less the instances known to have no path (cleared when a door opens).
@@ -167,10 +167,7 @@ class LearnedSelector(SelectorBackend):
         A failed plan costs no step and changes nothing, so a policy that chose such an object
         once would choose it again: with argmax, for ever (the episode stalls). The rule-based
         selectors keep the same memory. Nothing is removed if that would leave no valid action."""
-        doors_open = ctx.world.open_door_count()
-        if doors_open != self._doors_open:
-            self._doors_open = doors_open
-            self._no_path.clear()
+        self._no_path.refresh(ctx)
         if not self.config.remember_no_path or not self._no_path:
             return mask
         reduced = np.array(mask, dtype=bool)
@@ -183,7 +180,7 @@ class LearnedSelector(SelectorBackend):
         if action >= FIRST_INSTANCE_ACTION and outcome.reason == FailureReason.PLANNING:
             mapped = self._ctx.instance(action - FIRST_INSTANCE_ACTION)
             if mapped is not None:
-                self._no_path.add(mapped.label)
+                self._no_path.remember(mapped.label)
 
     def observe_now(self, ctx: SkillContext, mask: np.ndarray) -> dict[str, np.ndarray]:
         """The observation the policy would decide on now (the env's, for the same state)."""

@@ -10,6 +10,7 @@ from pydantic import Field
 
 from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, ActionSet
 from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
+from himos_skills.selectors.no_path_memory import NoPathMemory
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, SkillOutcome
@@ -47,8 +48,7 @@ class SGoLAM(SelectorBackend):
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
         self._failures: dict[int, int] = {}  # by instance label: slots are reused once done
-        self._unreachable: set[int] = set()  # labels with no path now, retried once a door opens
-        self._doors_open = 0
+        self._unreachable = NoPathMemory(ctx)  # labels with no path now, retried once a door opens
         self._ctx = ctx
 
     def _candidates(self, ctx: SkillContext, mask: np.ndarray, kind: SemanticClass) -> list[tuple[float, int]]:
@@ -61,10 +61,7 @@ class SGoLAM(SelectorBackend):
         return sorted(found)
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
-        doors_open = ctx.world.open_door_count()
-        if doors_open != self._doors_open:  # new ways: what had no path may have one now
-            self._doors_open = doors_open
-            self._unreachable.clear()
+        self._unreachable.refresh(ctx)  # new ways: what had no path may have one now
         for kind in (SemanticClass.TARGET, SemanticClass.CONTAINER):
             candidates = self._candidates(ctx, mask, kind)
             if candidates:
@@ -86,6 +83,6 @@ class SGoLAM(SelectorBackend):
             if mapped is None:
                 return
             if outcome.reason == FailureReason.PLANNING:
-                self._unreachable.add(mapped.label)
+                self._unreachable.remember(mapped.label)
             else:
                 self._failures[mapped.label] = self._failures.get(mapped.label, 0) + 1

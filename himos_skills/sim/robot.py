@@ -22,7 +22,7 @@ from himos_skills.sim.robots import RobotSpec, resolved_urdf
 
 INVISIBLE = [1.0, 1.0, 1.0, 0.0]
 # kg m^2: the least principal inertia a robot link with mass gets. The TIAGo URDF has 62 links
-# below it (the Hey5 hand's virtual finger links have none at all); at our 6 ms physics step
+# below it (the Hey5 hand's virtual finger links have none at all); at our 25 ms physics step
 # such links made the multibody unstable and the held arm swung 2-3 rad out of its tuck.
 MIN_LINK_INERTIA = 1e-4
 ARM_HOLD_FORCE = 1000.0  # N m (N for the torso) of the position motors that keep the arm where it was set
