@@ -34,7 +34,7 @@ import pybullet as p
 
 from himos_skills.manipulation.arm_planner import PLAN_CHECK_BUDGET, PLAN_TIME_LIMIT, CollisionChecker, interpolate, plan_arm_motion
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
-from himos_skills.manipulation.tuck import ARM_HOLD_FORCE, arm_is_tucked, hold_arm
+from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World

@@ -56,7 +56,10 @@ class SkillOutcome:
         return float(sum(self.rewards.values()))
 
     def summary(self) -> str:
-        result = (f"ok ({self.message})" if self.message else "ok") if self.succeeded else f"failed ({self.reason.value if self.reason else '?'}: {self.message})"
+        if self.succeeded:
+            result = f"ok ({self.message})" if self.message else "ok"
+        else:
+            result = f"failed ({self.reason.value if self.reason else '?'}: {self.message})"
         args = ", ".join(f"{k}={v}" for k, v in self.arguments.items())
         found = f", found {', '.join(self.found)}" if self.found else ""
         return f"{self.skill}({args}) -> {result}; {self.duration} steps, {self.path_length:.1f} m, reward {self.reward:+.2f}{found}"
