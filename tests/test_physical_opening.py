@@ -137,13 +137,11 @@ def _arm_out(world, point: np.ndarray, collision_free: bool) -> np.ndarray:
     return solution.q
 
 
-def _drive(ctx, goal):
-    """Run go_to in drive mode; returns its outcome and whether the base ever moved while the arm was out."""
+def _run_watching_the_arm(ctx, steps):
+    """Run a skill's step generator; returns its outcome and whether the base ever moved while the arm was out."""
     from himos_skills.manipulation.tuck import arm_is_tucked
-    from himos_skills.skills.motion import go_to
 
     start, moved_with_arm_out = ctx.pose, False
-    steps = go_to(ctx, goal, "drive", 300)
     while True:
         try:
             next(steps)
@@ -151,6 +149,13 @@ def _drive(ctx, goal):
             return stop.value, moved_with_arm_out
         if not arm_is_tucked(ctx.world.robot) and np.linalg.norm(ctx.pose.xy - start.xy) > 1e-6:
             moved_with_arm_out = True
+
+
+def _drive(ctx, goal):
+    """Run go_to in drive mode, watching the arm."""
+    from himos_skills.skills.motion import go_to
+
+    return _run_watching_the_arm(ctx, go_to(ctx, goal, "drive", 300))
 
 
 def test_navigation_tucks_the_arm_before_the_base_moves(world) -> None:
@@ -208,19 +213,10 @@ def test_the_base_travel_of_an_arm_motion_counts_in_the_path_length(world) -> No
 
 
 def _explore_locally(ctx):
-    """Run the local exploration skill; returns its outcome and whether the base ever moved while the arm was out."""
-    from himos_skills.manipulation.tuck import arm_is_tucked
+    """Run the local exploration skill, watching the arm."""
     from himos_skills.skills.builtin import LocalExploration
 
-    start, moved_with_arm_out = ctx.pose, False
-    steps = LocalExploration().execute(ctx, {})
-    while True:
-        try:
-            next(steps)
-        except StopIteration as stop:
-            return stop.value, moved_with_arm_out
-        if not arm_is_tucked(ctx.world.robot) and np.linalg.norm(ctx.pose.xy - start.xy) > 1e-6:
-            moved_with_arm_out = True
+    return _run_watching_the_arm(ctx, LocalExploration().execute(ctx, {}))
 
 
 def test_local_exploration_tucks_the_arm_before_the_base_moves(world) -> None:

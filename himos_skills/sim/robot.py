@@ -66,6 +66,7 @@ class Robot:
         for link in range(-1, client.getNumJoints(self.body)):
             client.setCollisionFilterGroupMask(self.body, link, 0, 0)
         self._floor_link_inertia()
+        self._held_rest = self._limited_joint_rest_positions()  # read once: the URDF's joints do not change
         self.set_rest_configuration()
         self.set_visible(False)
         self.pose = BasePose(0.0, 0.0, 0.0)
@@ -76,6 +77,16 @@ class Robot:
             mass, _, inertia = self.client.getDynamicsInfo(self.body, link)[:3]
             if mass > 0 and min(inertia) < MIN_LINK_INERTIA:
                 self.client.changeDynamics(self.body, link, localInertiaDiagonal=[max(i, MIN_LINK_INERTIA) for i in inertia])
+
+    def _limited_joint_rest_positions(self) -> list[tuple[int, float]]:
+        """(joint index, rest position within its limits) of every limited joint; wheels (continuous) are left out."""
+        held = []
+        for j in range(self.client.getNumJoints(self.body)):
+            info = self.client.getJointInfo(self.body, j)
+            lower, upper = float(info[8]), float(info[9])
+            if info[2] in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC) and lower <= upper:
+                held.append((j, float(np.clip(self.spec.rest_positions.get(info[1].decode(), 0.0), lower, upper))))
+        return held
 
     def set_rest_configuration(self) -> None:
         """Every joint to its rest position (0 where the spec names none), at rest.
@@ -96,14 +107,8 @@ class Robot:
         Wheels (continuous joints) are left alone. ``skip``: joints a physical opening holds
         itself; ``reset``: also put the joints there at once.
         """
-        joints, targets = [], []
-        for j in range(self.client.getNumJoints(self.body)):
-            info = self.client.getJointInfo(self.body, j)
-            lower, upper = float(info[8]), float(info[9])
-            if j in skip or info[2] not in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC) or lower > upper:
-                continue  # skipped, fixed, or continuous (a wheel)
-            joints.append(j)
-            targets.append(float(np.clip(self.spec.rest_positions.get(info[1].decode(), 0.0), lower, upper)))
+        joints = [j for j, _ in self._held_rest if j not in skip]
+        targets = [q for j, q in self._held_rest if j not in skip]
         if not joints:
             return
         if reset:
