@@ -12,6 +12,8 @@ from scipy import ndimage
 from himos_skills.planning.grid_planner import (
     CostField,
     PlanResult,
+    disk_footprint,
+    disk_minimum,
     distance_field,
     inflate,
     plan_path,
@@ -169,3 +171,13 @@ def test_one_cost_field_answers_many_goals() -> None:
         assert field.distance_to(goal) == pytest.approx(direct.length, rel=1e-9)
         assert field.path_to(goal).cells == direct.cells
     assert field.distances[grid.world_to_cell(1.0, 1.0)] == 0.0
+
+
+@pytest.mark.parametrize("radius", [0, 1, 3, 10, 12])
+def test_disk_minimum_is_scipys_minimum_filter_over_the_disk(radius: int) -> None:
+    """The frontier's reachability takes each cell's nearest reachable cell within a disk."""
+    rng = np.random.default_rng(radius)
+    field = rng.uniform(0.0, 20.0, size=(57, 43))
+    field[rng.random(field.shape) < 0.4] = np.inf  # unreachable cells, as behind a closed door
+    expected = ndimage.minimum_filter(field, footprint=disk_footprint(radius), mode="constant", cval=np.inf)
+    np.testing.assert_array_equal(disk_minimum(field, radius), expected)

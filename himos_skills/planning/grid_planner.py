@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from skimage.draw import disk
 from skimage.graph import MCP_Geometric
 
 from himos_skills.sim.occupancy import Grid
@@ -219,6 +220,38 @@ def plan_path(
 def distance_field(traversable: np.ndarray, grid: Grid, start: Point | np.ndarray) -> np.ndarray:
     """Metres from ``start`` (snapped to a traversable cell) to every cell; inf where unreachable."""
     return CostField(traversable, grid, start).distances
+
+
+def disk_footprint(radius: int) -> np.ndarray:
+    """A round ``(2r+1, 2r+1)`` footprint: the cells within ``radius + 0.5`` of its centre."""
+    footprint = np.zeros((2 * radius + 1, 2 * radius + 1), dtype=bool)
+    footprint[disk((radius, radius), radius + 0.5, shape=footprint.shape)] = True
+    return footprint
+
+
+def disk_minimum(field: np.ndarray, radius: int) -> np.ndarray:
+    """Each cell's minimum over the round :func:`disk_footprint` around it (inf beyond the edge).
+
+    Exactly ``ndimage.minimum_filter(field, footprint=disk_footprint(radius), mode="constant",
+    cval=inf)``, about five times faster: a disk is a stack of centred row spans, so the filter
+    is one running 1-D minimum per span width and a row-shifted minimum per span, each linear
+    in the grid. The frontier choice runs it once per high-level decision.
+    """
+    field = np.asarray(field, dtype=float)
+    footprint = disk_footprint(radius)
+    rows = field.shape[0]
+    result = np.full(field.shape, np.inf)
+    by_width: dict[int, np.ndarray] = {}
+    for offset in range(-radius, radius + 1):
+        half = int(np.count_nonzero(footprint[offset + radius])) // 2
+        if half not in by_width:
+            by_width[half] = ndimage.minimum_filter1d(field, size=2 * half + 1, axis=1, mode="constant", cval=np.inf)
+        spans = by_width[half]
+        # result[r] takes spans[r + offset] for the rows where that row exists
+        lo, hi = max(0, -offset), min(rows, rows - offset)
+        if lo < hi:
+            np.minimum(result[lo:hi], spans[lo + offset : hi + offset], out=result[lo:hi])
+    return result
 
 
 def waypoints(points: np.ndarray, spacing: float = WAYPOINT_SPACING) -> np.ndarray:

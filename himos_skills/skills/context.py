@@ -24,7 +24,7 @@ from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_
 from himos_skills.mapping.frontiers import choose_frontier, frontier_clusters, project_to_circle
 from himos_skills.mapping.instances import InstanceRegistry, MappedInstance
 from himos_skills.mapping.semantic_map import SemanticMap
-from himos_skills.planning.grid_planner import distance_field
+from himos_skills.planning.grid_planner import disk_minimum, distance_field
 from himos_skills.sim.episode import EpisodeLayout
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.semantics import SemanticClass
@@ -291,9 +291,7 @@ class SkillContext:
         traversable, grid = self.traversability.get()
         field = distance_field(traversable, grid, (self.pose.x, self.pose.y))
         radius = int(round(FRONTIER_REACH / grid.resolution))
-        footprint = np.zeros((2 * radius + 1, 2 * radius + 1), dtype=bool)
-        footprint[disk((radius, radius), radius + 0.5, shape=footprint.shape)] = True  # round, as the planner's tolerance
-        field = ndimage.minimum_filter(field, footprint=footprint, mode="constant", cval=np.inf)
+        field = disk_minimum(field, radius)  # round, as the planner's tolerance
         rows, cols = np.indices(self.semantic_map.shape)
         x, y = self.semantic_map.cell_to_world(rows, cols)
         nav_rows, nav_cols = grid.world_to_cell(x, y)
