@@ -3,6 +3,7 @@ is reported with its file, line and key, all problems at once, never a traceback
 
 from __future__ import annotations
 
+import json
 import shutil
 import textwrap
 from pathlib import Path
@@ -393,3 +394,18 @@ def test_a_copied_shipped_tree_still_resolves_its_includes(tmp_path: Path) -> No
         shutil.copy(TREES_DIR / name, tmp_path / name)
     shutil.copy(TREES_DIR / "examples" / "guarded.yaml", tmp_path / "examples" / "guarded.yaml")
     assert load_tree(tmp_path / "examples" / "guarded.yaml").name == "guarded"
+
+
+@pytest.mark.parametrize("ablation,action", [("no_frontier", "frontier_exploration")])
+def test_a_himos_ablation_tree_is_the_himos_tree_less_one_action_with_its_own_selector(ablation: str, action: str) -> None:
+    """trees/himos_no_X.yaml: the action left out, the other skills as in himos.yaml, and the
+    policy the one trained for that ablation (its card says so)."""
+    himos, ablated = load_tree(TREES_DIR / "himos.yaml").root, load_tree(TREES_DIR / f"himos_{ablation}.yaml").root
+    assert getattr(ablated.actions, action) is None and getattr(himos.actions, action) is not None
+    for name in ("local_exploration", "frontier_exploration", "navigate", "open"):
+        if name != action:
+            assert getattr(ablated.actions, name).config == getattr(himos.actions, name).config, name
+    assert type(ablated.backend) is type(himos.backend)
+    assert ablated.backend.config.model_copy(update={"policy": himos.backend.config.policy}) == himos.backend.config
+    card = json.loads((Path(ablated.backend.path).parent / "card.json").read_text())
+    assert card["config"]["ablation"][ablation] is True
