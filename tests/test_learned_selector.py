@@ -213,3 +213,27 @@ def test_an_instance_without_a_path_is_masked_until_a_door_opens(env: HighLevelE
     door = env.ctx.world.doors[0]
     env.ctx.world.set_open(door)  # another door opens: paths may exist now
     assert backend._without_no_path(env.ctx, mask)[action]
+
+
+@pytest.mark.parametrize("masking", [True, False])
+def test_without_masking_the_policy_is_offered_every_action(env: HighLevelEnv, checkpoint: Path, masking: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The "w/o IAM" ablation: the policy sees the valid actions in its observation but may
+    choose any, as in its training env (whose action_masks() is all True then)."""
+    backend = LearnedSelector(policy=str(checkpoint), masking=masking)
+    assert backend.chooses_invalid is (not masking)
+    offered: list[np.ndarray] = []
+    predict = backend.model.predict
+
+    def spy(obs: dict[str, np.ndarray], action_masks: np.ndarray, deterministic: bool) -> tuple[np.ndarray, None]:
+        offered.append(np.asarray(action_masks).copy())
+        return predict(obs, action_masks=action_masks, deterministic=deterministic)
+
+    monkeypatch.setattr(backend.model, "predict", spy)
+    env.reset(seed=0)
+    backend.reset(env.ctx, env.actions, np.random.default_rng(0))
+    mask = env.valid_actions()
+    assert not mask.all()  # empty instance slots at the start
+    obs = backend.observe_now(env.ctx, mask)
+    backend.select(env.ctx, env.actions, mask)
+    np.testing.assert_array_equal(offered[0], mask if masking else np.ones(NUM_ACTIONS, dtype=bool))
+    np.testing.assert_array_equal(obs["valid"], mask.astype(np.float32))  # the observation shows the true mask either way

@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
+
+from himos_skills.errors import HimosError
 from himos_skills.evaluation.episode import EpisodeSpec, WorldCache, run_episode
 from himos_skills.paths import TREES_DIR
+from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
+from himos_skills.selectors.greedy import Greedy
+from himos_skills.skills.context import SkillContext
+from himos_skills.tree.behaviours import INVALID_CHOICE
 from himos_skills.tree.loader import load_tree
+from himos_skills.tree.skill_tree import SkillTree
 
 
 def test_greedy_tree_runs_an_episode() -> None:
@@ -30,3 +39,48 @@ def test_guarded_example_falls_back_after_its_step_budget() -> None:
     assert result.steps > 5
     nodes = {d.node for d in tree.runtime.statistics.decisions}
     assert "greedy_phase" in nodes and nodes & {"far_frontier", "sgolam_phase"}
+
+
+class _PicksAnInvalidActionFirst(Greedy):
+    """Greedy, but its first ``invalid`` decisions take an empty instance slot, never valid."""
+
+    def __init__(self, invalid: int, allowed: bool, **config: object) -> None:
+        super().__init__(**config)
+        self.invalid, self.allowed = invalid, allowed
+
+    @property
+    def chooses_invalid(self) -> bool:
+        return self.allowed
+
+    def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
+        if self.invalid > 0:
+            self.invalid -= 1
+            return NUM_ACTIONS - 1  # the last instance slot: empty at the start of an episode
+        return super().select(ctx, actions, mask)
+
+
+def _greedy_tree_with(backend: Greedy) -> SkillTree:
+    tree = load_tree(TREES_DIR / "greedy.yaml")
+    tree.root.backend = backend
+    return tree
+
+
+def test_an_invalid_choice_costs_one_idle_step_where_the_backend_may_make_one() -> None:
+    """The "without masking" ablation in a tree: as in training, an invalid choice runs nothing,
+    costs one step and -2.5, and the selector decides again."""
+    tree = _greedy_tree_with(_PicksAnInvalidActionFirst(invalid=2, allowed=True))
+    spec = EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0)
+    result = run_episode(spec, tree=tree)
+    first = tree.runtime.statistics.decisions[:3]
+    assert [d.outcome.skill for d in first[:2]] == [INVALID_CHOICE, INVALID_CHOICE] and first[2].outcome.skill != INVALID_CHOICE
+    assert [d.step for d in first] == [0, 1, 2] and all(d.outcome.duration == 1 and d.outcome.reward == -2.5 for d in first[:2])
+    assert result.skills[INVALID_CHOICE]["calls"] == 2 and result.skills[INVALID_CHOICE]["steps"] == 2
+    baseline = run_episode(EpisodeSpec(tree=str(TREES_DIR / "greedy.yaml"), split="seen", scene="seen_01", num_objects=1, episode=0))
+    assert result.steps == baseline.steps + 2 and result.success == baseline.success  # the rest of the episode as without them
+
+
+def test_an_invalid_choice_is_a_bug_for_a_backend_that_may_not_make_one() -> None:
+    tree = _greedy_tree_with(_PicksAnInvalidActionFirst(invalid=1, allowed=False))
+    spec = EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0)
+    with pytest.raises(HimosError, match="which is not valid now"):
+        run_episode(spec, tree=tree)

@@ -30,10 +30,8 @@ from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.builtin import FrontierExploration, LocalExploration, NavigateToInstance, OpenInstance
 from himos_skills.skills.builtin.local_exploration import DEFAULT_POLICY as DEFAULT_LOCAL_POLICY
 from himos_skills.skills.context import SkillContext
-from himos_skills.skills.outcome import RewardComponent, SkillOutcome
+from himos_skills.skills.outcome import INVALID_ACTION_PENALTY, RewardComponent, SkillOutcome
 from himos_skills.task.config import TaskConfig
-
-INVALID_ACTION_PENALTY = -2.5  # Sec. V-B, "w/o IAM"
 
 
 def default_actions(

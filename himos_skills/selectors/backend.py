@@ -31,6 +31,16 @@ class SelectorBackend:
         self.config = validated_config(self.Config, f"selector '{self.name}'", config)
         self.rng = np.random.default_rng(0)
 
+    @property
+    def chooses_invalid(self) -> bool:
+        """Whether this backend may choose an action whose preconditions do not hold.
+
+        False for every rule-based backend: the node treats such a choice as a bug. True for
+        the learned selector of the "without masking" ablation, whose invalid choices the node
+        spends one idle step on, as the training env does.
+        """
+        return False
+
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         """A new episode starts; ``rng`` is the episode's generator for this backend."""
         self.rng = rng

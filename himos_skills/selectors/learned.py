@@ -119,7 +119,9 @@ class LearnedSelector(SelectorBackend):
 
     The observation is the one ``himos/HighLevel-v0`` gives (coarse map at the checkpoint's
     map size, goal, valid actions, robot state with the last 16 chosen actions); the policy is
-    given the node's valid-action mask, so it only ever chooses a valid action.
+    given the node's valid-action mask, so it only ever chooses a valid action (``masking:
+    false``, the paper's "w/o IAM" ablation: it is not, and the node spends one idle step on
+    an invalid choice, as ``himos/HighLevel-v0`` does in training).
     ``deterministic: false`` samples from the masked action distribution with a seed drawn
     from the episode's generator, so a sampled episode is reproducible too.
 
@@ -148,12 +150,21 @@ class LearnedSelector(SelectorBackend):
         remember_no_path: bool = Field(
             True, description="mask an instance whose path planning failed until another door opens, as Greedy and SGoLAM+ do"
         )
+        masking: bool = Field(
+            True,
+            description="give the policy the valid-action mask (false: the 'without masking' ablation; the policy chooses among all "
+            "actions and an invalid choice wastes a step, as in its training)",
+        )
 
     def __init__(self, **config: Any) -> None:
         super().__init__(**config)
         self.path = resolve_policy_path(self.config.policy)
         self.model = load_selector_policy(self.path, self.config.device)
         self.observation = HighLevelObservation(map_size_of(self.model.observation_space))
+
+    @property
+    def chooses_invalid(self) -> bool:
+        return not self.config.masking
 
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
@@ -189,8 +200,10 @@ class LearnedSelector(SelectorBackend):
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
         mask = self._without_no_path(ctx, mask)
         obs = self.observe_now(ctx, mask)
-        action = self._predict(obs, np.asarray(mask, dtype=bool))
-        if not 0 <= action < len(mask) or not mask[action]:
+        # without masking (an ablation) the policy sees the valid actions but may pick any, as in its training env
+        offered = np.asarray(mask, dtype=bool) if self.config.masking else np.ones(len(mask), dtype=bool)
+        action = self._predict(obs, offered)
+        if not 0 <= action < len(mask) or not offered[action]:
             raise HimosError(
                 f"learned selector ({self.path}) chose {describe(action)} (action {action}), which the valid-action mask forbids; "
                 "a MaskablePPO policy given the mask never does, so the checkpoint or sb3-contrib is not what this backend expects"

@@ -22,6 +22,9 @@ class FailureReason(str, Enum):
     TIMEOUT = "timeout"  # the skill's own step limit or the episode's ran out
 
 
+INVALID_ACTION_PENALTY = -2.5  # Sec. V-B, "w/o IAM": an invalid choice costs this and one idle step
+
+
 class RewardComponent(str, Enum):
     """Reward terms collected while skills run (paper Sec. IV-C; design.md section 3)."""
 

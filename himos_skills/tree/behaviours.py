@@ -23,7 +23,7 @@ from himos_skills.selectors.actions import ActionSet, Invocation, describe
 from himos_skills.selectors.backend import SelectorBackend
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Condition
-from himos_skills.skills.outcome import SkillOutcome
+from himos_skills.skills.outcome import INVALID_ACTION_PENALTY, FailureReason, RewardComponent, SkillOutcome, Status
 from himos_skills.skills.skill import Skill
 from himos_skills.tree.statistics import RunStatistics
 
@@ -70,6 +70,25 @@ def _advance(generator: Generator[None, None, SkillOutcome]) -> SkillOutcome | N
         return None
     except StopIteration as stop:
         return stop.value
+
+
+INVALID_CHOICE = "invalid_choice"  # the statistics' name for a decision whose action was not valid
+
+
+def _invalid_choice(ctx: SkillContext, action: int) -> Generator[None, None, SkillOutcome]:
+    """What an invalid choice costs, as in ``himos/HighLevel-v0`` without masking: one idle
+    step and the -2.5 penalty (paper Sec. V-B, "w/o IAM"), so the episode always moves on."""
+    ctx.wait()
+    yield
+    return SkillOutcome(
+        skill=INVALID_CHOICE,
+        arguments={"action": describe(action)},
+        status=Status.FAILURE,
+        reason=FailureReason.PRECONDITION,
+        message=f"{describe(action)} is not valid now",
+        duration=1,
+        rewards={RewardComponent.INVALID_ACTION: INVALID_ACTION_PENALTY},
+    )
 
 
 class SkillLeaf(py_trees.behaviour.Behaviour):
@@ -165,8 +184,12 @@ class SelectorNode(py_trees.behaviour.Behaviour):
             self.feedback_message = "no valid action"
             return False
         action = int(self.backend.select(ctx, self.actions, mask))
-        if not 0 <= action < len(mask) or not mask[action]:
+        if not 0 <= action < len(mask) or not (mask[action] or self.backend.chooses_invalid):
             raise HimosError(f"selector '{self.backend.name}' chose {describe(action)} (action {action}), which is not valid now")
+        if not mask[action]:  # the "without masking" ablation: nothing runs, a step passes
+            self._action, self._invocation, self._start = action, None, ctx.steps
+            self._generator = _invalid_choice(ctx, action)
+            return True
         invocation = self.actions.invocation(ctx, action)
         assert invocation is not None
         self._action, self._invocation, self._start = action, invocation, ctx.steps
