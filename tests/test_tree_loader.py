@@ -396,7 +396,7 @@ def test_a_copied_shipped_tree_still_resolves_its_includes(tmp_path: Path) -> No
     assert load_tree(tmp_path / "examples" / "guarded.yaml").name == "guarded"
 
 
-@pytest.mark.parametrize("ablation,action", [("no_frontier", "frontier_exploration")])
+@pytest.mark.parametrize("ablation,action", [("no_frontier", "frontier_exploration"), ("no_local", "local_exploration")])
 def test_a_himos_ablation_tree_is_the_himos_tree_less_one_action_with_its_own_selector(ablation: str, action: str) -> None:
     """trees/himos_no_X.yaml: the action left out, the other skills as in himos.yaml, and the
     policy the one trained for that ablation (its card says so)."""
