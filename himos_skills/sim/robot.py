@@ -107,10 +107,10 @@ class Robot:
         Wheels (continuous joints) are left alone. ``skip``: joints a physical opening holds
         itself; ``reset``: also put the joints there at once.
         """
-        joints = [j for j, _ in self._held_rest if j not in skip]
-        targets = [q for j, q in self._held_rest if j not in skip]
-        if not joints:
+        held = [(j, q) for j, q in self._held_rest if j not in skip]
+        if not held:
             return
+        joints, targets = [j for j, _ in held], [q for _, q in held]
         if reset:
             p.resetJointStatesMultiDof(self.body, joints, [[v] for v in targets], physicsClientId=self.client._client)
         self.client.setJointMotorControlArray(self.body, joints, p.POSITION_CONTROL, targetPositions=targets, forces=[ARM_HOLD_FORCE] * len(joints))
