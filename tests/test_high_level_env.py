@@ -45,6 +45,15 @@ def test_mask_reflects_preconditions_and_steps_report_duration(env) -> None:
         assert info["duration"] >= 1 and info["skill"] == "frontier_exploration()"
 
 
+def test_local_steps_sets_the_length_of_a_local_exploration_in_training() -> None:
+    """env.local_steps: train with local exploration at its evaluation length (20) instead of 4."""
+    e = HighLevelEnv(scenes="seen_01", map_size=64, local_steps=20)
+    e.reset(seed=3)
+    _, _, _, _, info = e.step(LOCAL_EXPLORATION)
+    assert info["duration"] == 20
+    e.close()
+
+
 def test_without_masking_an_invalid_choice_costs_two_and_a_half(env) -> None:
     e = HighLevelEnv(scenes="seen_01", map_size=64, masking=False)
     e.reset(seed=1)

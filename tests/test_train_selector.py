@@ -17,6 +17,7 @@ from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
 from himos_skills.learning.config import load_config
 from himos_skills.learning.encoders import SelectorExtractor
 from himos_skills.learning.train_selector import CARD, LATEST, checkpoint_name, train_selector
+from himos_skills.learning.training_run import ppo_arguments
 from himos_skills.paths import POLICIES_DIR
 
 TINY = """\
@@ -76,9 +77,24 @@ def test_a_tiny_run_checkpoints_writes_a_card_and_resumes(tmp_path: Path) -> Non
     assert again.exit_code == 0 and "32 timesteps" in again.output  # already there: nothing to do
     assert len(json.loads((out / CARD).read_text())["segments"]) == 2
 
+    card = json.loads((out / CARD).read_text())
+    del card["config"]["env"]["local_steps"]  # a run begun before that option existed resumes
+    (out / CARD).write_text(json.dumps(card))
+    older = CliRunner().invoke(app, ["train", "selector", "--config", str(config_file), "--resume", "--timesteps", "40", "--quiet"])
+    assert older.exit_code == 0, older.output
+    assert (out / LATEST).read_text().strip() == checkpoint_name(40)
+
     changed = _write(tmp_path, TINY.replace("n_epochs: 1", "n_epochs: 2"), "changed.yaml")
     with pytest.raises(HimosError, match=r"'ppo\.n_epochs' \(1 in the checkpoint's card, 2 now\)"):
         train_selector(load_config(changed), resume=True, progress=False)
+
+
+def test_target_kl_reaches_ppo_and_defaults_to_no_limit(tmp_path: Path) -> None:
+    """ppo.target_kl (ours, SB3's early stop of an update) is off unless the config sets it."""
+    plain = load_config(_write(tmp_path, TINY))
+    assert ppo_arguments(plain.ppo, plain.batch_size)["target_kl"] is None
+    limited = load_config(_write(tmp_path, TINY.replace("  n_epochs: 1", "  n_epochs: 1\n  target_kl: 0.02"), "kl.yaml"))
+    assert ppo_arguments(limited.ppo, limited.batch_size)["target_kl"] == 0.02
 
 
 def test_resume_without_a_checkpoint_is_refused(tmp_path: Path) -> None:

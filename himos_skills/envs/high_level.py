@@ -35,12 +35,20 @@ from himos_skills.task.config import TaskConfig
 
 
 def default_actions(
-    mode: str, no_frontier: bool = False, no_local: bool = False, frontier_strategy: str = "nearest", local_policy: str = DEFAULT_LOCAL_POLICY
+    mode: str,
+    no_frontier: bool = False,
+    no_local: bool = False,
+    frontier_strategy: str = "nearest",
+    local_policy: str = DEFAULT_LOCAL_POLICY,
+    local_steps: int | None = None,
 ) -> ActionSet:
     """The paper's subpolicies, or an ablation without one of them; ``local_policy`` is the
-    frozen policy the local exploration skill runs (``module:Name`` or a policy file)."""
+    frozen policy the local exploration skill runs (``module:Name`` or a policy file), and
+    ``local_steps`` its steps per call in either mode (None: the skill's 4 in training, 20 in
+    evaluation, as the paper)."""
+    steps = {} if local_steps is None else {"steps_train": local_steps, "steps_eval": local_steps}
     return ActionSet(
-        local_exploration=None if no_local else LocalExploration(policy=local_policy),
+        local_exploration=None if no_local else LocalExploration(policy=local_policy, **steps),
         frontier_exploration=None if no_frontier else FrontierExploration(strategy=frontier_strategy),
         navigate=NavigateToInstance(),
         open=OpenInstance(),
@@ -66,6 +74,7 @@ class HighLevelEnv(gym.Env):
         no_local: bool = False,
         frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest",
         local_policy: str = DEFAULT_LOCAL_POLICY,
+        local_steps: int | None = None,
         task_config: TaskConfig = TaskConfig(),
         render_mode: str | None = None,
     ) -> None:
@@ -73,7 +82,7 @@ class HighLevelEnv(gym.Env):
         self.robot = robot
         self.mode = mode
         self.num_objects = num_objects
-        self.actions = actions or default_actions(mode, no_frontier, no_local, frontier_strategy, local_policy)
+        self.actions = actions or default_actions(mode, no_frontier, no_local, frontier_strategy, local_policy, local_steps)
         self.masking = masking
         self.map_size = map_size
         self.task_config = task_config

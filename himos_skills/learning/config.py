@@ -52,6 +52,7 @@ class EnvOptions(_Strict):
     map_size: int = Field(MapConfig().coarse_size, ge=MIN_MAP_SIZE, description="coarse map side in pixels")
     frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest"
     local_policy: str = Field(DEFAULT_LOCAL_POLICY, description="the frozen local exploration policy: module:Name or a policy .zip")
+    local_steps: int | None = Field(None, ge=1, description="steps per local exploration call; default: 4 in training mode, 20 in eval (paper)")
 
 
 class Ablation(_Strict):
@@ -82,6 +83,7 @@ class PPOOptions(_Strict):
     vf_coef: float = Field(SB3_VF_COEF, ge=0)
     max_grad_norm: float = Field(SB3_MAX_GRAD_NORM, gt=0)
     discount_n: float | None = Field(None, gt=0, description="n of gamma ** (duration / n); default 7, 10 with no_local")
+    target_kl: float | None = Field(None, gt=0, description="ours: stop an update's epochs once its approximate KL passes 1.5 x this (SB3); default: no limit, as the paper")
 
 
 class PolicyOptions(_Strict):

@@ -30,6 +30,7 @@ from typing import IO, Any
 
 from typing import Protocol
 
+from pydantic import ValidationError
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
@@ -94,7 +95,7 @@ def vectorised(env_class: type, n_envs: int, seed: int, env_kwargs: dict[str, An
 
 def ppo_arguments(ppo: Any, batch_size: int) -> dict[str, Any]:
     """The PPO keywords both trainings take from their config's ``ppo`` section."""
-    names = ("learning_rate", "n_steps", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm")
+    names = ("learning_rate", "n_steps", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl")
     return {"batch_size": batch_size, **{name: getattr(ppo, name) for name in names}}
 
 
@@ -210,10 +211,21 @@ def _read_card(out: Path) -> dict[str, Any]:
     return json.loads(path.read_text())
 
 
+def _stored_config(card: dict[str, Any], config: RunConfig) -> dict[str, Any]:
+    """The card's config, with any key the schema gained since the run started at its default
+    (a run begun before a new option existed resumes as it was, which the default keeps);
+    as stored if it no longer validates (a removed key is then reported as a difference)."""
+    stored = card.get("config", {})
+    try:
+        return type(config).model_validate(stored).identity()  # type: ignore[attr-defined]
+    except ValidationError:
+        return stored
+
+
 def _check_same_config(card: dict[str, Any], config: RunConfig, out: Path) -> None:
-    differences = config_differences(card.get("config", {}), config.identity())
+    stored = _stored_config(card, config)
+    differences = config_differences(stored, config.identity())
     if differences:
-        stored = card.get("config", {})
         details = []
         for key in differences:
             old: Any = stored
