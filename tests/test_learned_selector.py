@@ -6,6 +6,7 @@ the shipped weights: what is tested is the plumbing, not what the policy learned
 
 from __future__ import annotations
 
+import dataclasses
 import zipfile
 from pathlib import Path
 
@@ -237,3 +238,29 @@ def test_without_masking_the_policy_is_offered_every_action(env: HighLevelEnv, c
     backend.select(env.ctx, env.actions, mask)
     np.testing.assert_array_equal(offered[0], mask if masking else np.ones(NUM_ACTIONS, dtype=bool))
     np.testing.assert_array_equal(obs["valid"], mask.astype(np.float32))  # the observation shows the true mask either way
+
+
+def test_an_unmasked_argmax_policy_repeating_an_invalid_choice_ends_the_episode_stalled(checkpoint: Path, scene: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same invalid choice on an identical observation would repeat until the step limit
+    (only idle steps pass): the episode stops there, stalled, with the same success, targets
+    found and path as when it idles on to the limit."""
+    overrides = {"root.selector_node.config.policy": str(checkpoint), "root.selector_node.config.masking": False}
+    limit = 120
+    spec = EpisodeSpec(tree="himos_no_masking", split="seen", scene=scene, num_objects=1, episode=0)
+
+    def run() -> tuple[LearnedSelector, object]:
+        tree = load_tree(TREES_DIR / "himos.yaml", overrides)
+        backend = tree.root.backend
+        monkeypatch.setattr(backend, "_predict", lambda obs, mask: NUM_ACTIONS - 1)  # the last slot: empty in two rooms
+        def short(ctx: SkillContext) -> None:  # a 120-step limit keeps the idling run short
+            ctx.task.config = dataclasses.replace(ctx.task.config, max_steps=limit)
+
+        return backend, run_episode(spec, tree=tree, on_context=short)
+
+    backend, stopped = run()
+    assert stopped.stalled and not stopped.success and stopped.steps < 50  # the history fills in 16 decisions
+    assert stopped.skills["invalid_choice"]["calls"] == stopped.steps
+    monkeypatch.setattr(LearnedSelector, "repeats_forever", property(lambda self: False))
+    _, idled = run()
+    assert not idled.stalled and idled.steps == limit and idled.skills["invalid_choice"]["calls"] >= limit - 1  # the last cut by the end
+    assert (idled.success, idled.found, idled.path_length, idled.spl) == (stopped.success, stopped.found, stopped.path_length, stopped.spl)

@@ -41,6 +41,18 @@ class SelectorBackend:
         """
         return False
 
+    @property
+    def repeats_forever(self) -> bool:
+        """Whether the invalid action just chosen is one this backend will choose at every later
+        decision of the episode.
+
+        An invalid choice changes nothing but one idle step; a deterministic policy that makes
+        the same one on the same observation twice in a row would make it until the step limit,
+        so the node may end the episode there (stalled): no success, path or SPL differs.
+        False for a backend that never chooses an invalid action.
+        """
+        return False
+
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         """A new episode starts; ``rng`` is the episode's generator for this backend."""
         self.rng = rng

@@ -161,15 +161,23 @@ class LearnedSelector(SelectorBackend):
         self.path = resolve_policy_path(self.config.policy)
         self.model = load_selector_policy(self.path, self.config.device)
         self.observation = HighLevelObservation(map_size_of(self.model.observation_space))
+        self._last_invalid: tuple[int, dict[str, np.ndarray]] | None = None
+        self._repeats = False
 
     @property
     def chooses_invalid(self) -> bool:
         return not self.config.masking
 
+    @property
+    def repeats_forever(self) -> bool:
+        return self._repeats
+
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
         self.observation.reset()
         self._ctx = ctx
+        self._last_invalid = None  # (action, observation) of the last invalid choice
+        self._repeats = False
         self._no_path = NoPathMemory(ctx)
 
     def _without_no_path(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
@@ -208,8 +216,25 @@ class LearnedSelector(SelectorBackend):
                 f"learned selector ({self.path}) chose {describe(action)} (action {action}), which the valid-action mask forbids; "
                 "a MaskablePPO policy given the mask never does, so the checkpoint or sb3-contrib is not what this backend expects"
             )
+        self._note_invalid(action, obs, mask)
         self.observation.record(action)  # as the env records a chosen action, before it runs
         return action
+
+    def _note_invalid(self, action: int, obs: dict[str, np.ndarray], mask: np.ndarray) -> None:
+        """Whether this invalid choice repeats the previous decision exactly: the same action on
+        an identical observation (map, robot state, history of choices). Argmax then gives it
+        at every later decision too, as nothing but an idle step happens in between."""
+        if mask[action]:
+            self._last_invalid, self._repeats = None, False
+            return
+        previous = self._last_invalid
+        self._repeats = (
+            self.config.deterministic
+            and previous is not None
+            and previous[0] == action
+            and all(np.array_equal(previous[1][key], value) for key, value in obs.items())
+        )
+        self._last_invalid = (action, {key: np.array(value, copy=True) for key, value in obs.items()})
 
     def _predict(self, obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
         if self.config.deterministic:
