@@ -7,6 +7,7 @@ the shipped weights: what is tested is the plumbing, not what the policy learned
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import zipfile
 from pathlib import Path
 
@@ -240,10 +241,13 @@ def test_without_masking_the_policy_is_offered_every_action(env: HighLevelEnv, c
     np.testing.assert_array_equal(obs["valid"], mask.astype(np.float32))  # the observation shows the true mask either way
 
 
-def test_an_unmasked_argmax_policy_repeating_an_invalid_choice_ends_the_episode_stalled(checkpoint: Path, scene: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The same invalid choice on an identical observation would repeat until the step limit
-    (only idle steps pass): the episode stops there, stalled, with the same success, targets
-    found and path as when it idles on to the limit."""
+@pytest.mark.parametrize("cycle", [[NUM_ACTIONS - 1], [NUM_ACTIONS - 1, NUM_ACTIONS - 2]])
+def test_an_unmasked_argmax_policy_in_a_cycle_of_invalid_choices_ends_the_episode_stalled(
+    checkpoint: Path, scene: str, monkeypatch: pytest.MonkeyPatch, cycle: list[int]
+) -> None:
+    """Invalid choices that come round to an observation already seen would cycle until the
+    step limit (only idle steps pass): the episode stops there, stalled, with the same
+    success, targets found and path as when it idles on to the limit."""
     overrides = {"root.selector_node.config.policy": str(checkpoint), "root.selector_node.config.masking": False}
     limit = 120
     spec = EpisodeSpec(tree="himos_no_masking", split="seen", scene=scene, num_objects=1, episode=0)
@@ -251,7 +255,8 @@ def test_an_unmasked_argmax_policy_repeating_an_invalid_choice_ends_the_episode_
     def run() -> tuple[LearnedSelector, object]:
         tree = load_tree(TREES_DIR / "himos.yaml", overrides)
         backend = tree.root.backend
-        monkeypatch.setattr(backend, "_predict", lambda obs, mask: NUM_ACTIONS - 1)  # the last slot: empty in two rooms
+        choices = itertools.cycle(cycle)  # the last slots: empty in two rooms
+        monkeypatch.setattr(backend, "_predict", lambda obs, mask: next(choices))
         def short(ctx: SkillContext) -> None:  # a 120-step limit keeps the idling run short
             ctx.task.config = dataclasses.replace(ctx.task.config, max_steps=limit)
 

@@ -47,8 +47,9 @@ class SelectorBackend:
         decision of the episode.
 
         An invalid choice changes nothing but one idle step; a deterministic policy that makes
-        the same one on the same observation twice in a row would make it until the step limit,
-        so the node may end the episode there (stalled): no success, path or SPL differs.
+        the same one on an observation it has already made it on, with only invalid choices in
+        between, goes round that cycle until the step limit, so the node may end the episode
+        there (stalled): no success, path or SPL differs.
         False for a backend that never chooses an invalid action.
         """
         return False

@@ -15,6 +15,7 @@ them.
 
 from __future__ import annotations
 
+import hashlib
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -161,7 +162,7 @@ class LearnedSelector(SelectorBackend):
         self.path = resolve_policy_path(self.config.policy)
         self.model = load_selector_policy(self.path, self.config.device)
         self.observation = HighLevelObservation(map_size_of(self.model.observation_space))
-        self._last_invalid: tuple[int, dict[str, np.ndarray]] | None = None
+        self._invalid_run: set[bytes] = set()  # (action, observation) digests of the invalid choices since the last valid one
         self._repeats = False
 
     @property
@@ -176,7 +177,7 @@ class LearnedSelector(SelectorBackend):
         super().reset(ctx, actions, rng)
         self.observation.reset()
         self._ctx = ctx
-        self._last_invalid = None  # (action, observation) of the last invalid choice
+        self._invalid_run = set()
         self._repeats = False
         self._no_path = NoPathMemory(ctx)
 
@@ -221,20 +222,21 @@ class LearnedSelector(SelectorBackend):
         return action
 
     def _note_invalid(self, action: int, obs: dict[str, np.ndarray], mask: np.ndarray) -> None:
-        """Whether this invalid choice repeats the previous decision exactly: the same action on
-        an identical observation (map, robot state, history of choices). Argmax then gives it
-        at every later decision too, as nothing but an idle step happens in between."""
+        """Whether this invalid choice closes a cycle: the same action on an observation (map,
+        robot state, history of choices) identical to one earlier in the current run of
+        invalid choices. Only idle steps pass between them, so argmax goes round that cycle
+        until the step limit (a cycle of one: the same choice again and again)."""
         if mask[action]:
-            self._last_invalid, self._repeats = None, False
+            self._invalid_run.clear()
+            self._repeats = False
             return
-        previous = self._last_invalid
-        self._repeats = (
-            self.config.deterministic
-            and previous is not None
-            and previous[0] == action
-            and all(np.array_equal(previous[1][key], value) for key, value in obs.items())
-        )
-        self._last_invalid = (action, {key: np.array(value, copy=True) for key, value in obs.items()})
+        digest = hashlib.sha256(repr(action).encode())
+        for key in sorted(obs):
+            digest.update(key.encode())
+            digest.update(np.ascontiguousarray(obs[key]).tobytes())
+        seen = digest.digest()
+        self._repeats = self.config.deterministic and seen in self._invalid_run
+        self._invalid_run.add(seen)
 
     def _predict(self, obs: dict[str, np.ndarray], mask: np.ndarray) -> int:
         if self.config.deterministic:

@@ -153,7 +153,7 @@ class SelectorNode(py_trees.behaviour.Behaviour):
     RUNNING until the task ends: SUCCESS when all targets are found, FAILURE when the
     episode runs out of steps, when no action is valid, or when decisions stop making
     progress (``STALL_DECISIONS`` in a row took no step, or a deterministic backend repeats
-    an invalid choice on an unchanged observation). A backend that picks an invalid action
+    invalid choices in a cycle). A backend that picks an invalid action
     is a bug and raises, unless it may (the "without masking" ablation).
     """
 
@@ -188,9 +188,9 @@ class SelectorNode(py_trees.behaviour.Behaviour):
         if not 0 <= action < len(mask) or not (mask[action] or self.backend.chooses_invalid):
             raise HimosError(f"selector '{self.backend.name}' chose {describe(action)} (action {action}), which is not valid now")
         if not mask[action] and self.backend.repeats_forever:
-            # nothing changed since the same invalid choice: it would repeat until the step limit
+            # the selector is going round a cycle of invalid choices, which would last to the step limit
             self.runtime.stalled = True
-            self.feedback_message = f"the selector chose the invalid {describe(action)} again on the same observation"
+            self.feedback_message = f"the selector chose the invalid {describe(action)} again on an observation it had chosen it on"
             return False
         if not mask[action]:  # the "without masking" ablation: nothing runs, a step passes
             self._action, self._invocation, self._start = action, None, ctx.steps
