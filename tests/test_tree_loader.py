@@ -412,13 +412,15 @@ def test_a_himos_ablation_tree_is_the_himos_tree_less_one_action_with_its_own_se
 
 
 def test_the_himos_no_masking_tree_is_the_himos_tree_offering_every_action() -> None:
-    """trees/himos_no_masking.yaml: the same skills, the backend unmasked, and the policy the one
-    trained without masking (its card says so)."""
+    """trees/himos_no_masking.yaml: the same skills, the backend unmasked and sampling, and the
+    policy the one trained without masking (its card says so)."""
     himos, ablated = load_tree(TREES_DIR / "himos.yaml").root, load_tree(TREES_DIR / "himos_no_masking.yaml").root
     for name in ("local_exploration", "frontier_exploration", "navigate", "open"):
         assert getattr(ablated.actions, name).config == getattr(himos.actions, name).config, name
     assert himos.backend.config.masking is True and ablated.backend.config.masking is False
     assert ablated.backend.chooses_invalid and not himos.backend.chooses_invalid
-    assert ablated.backend.config.model_copy(update={"policy": himos.backend.config.policy, "masking": True}) == himos.backend.config
+    assert not ablated.backend.config.deterministic  # argmax cycles through invalid choices (docs/results.md)
+    same = {"policy": himos.backend.config.policy, "masking": True, "deterministic": True}
+    assert ablated.backend.config.model_copy(update=same) == himos.backend.config
     card = json.loads((Path(ablated.backend.path).parent / "card.json").read_text())
     assert card["config"]["ablation"]["masking"] is False
