@@ -241,9 +241,9 @@ def test_without_masking_the_policy_is_offered_every_action(env: HighLevelEnv, c
     np.testing.assert_array_equal(obs["valid"], mask.astype(np.float32))  # the observation shows the true mask either way
 
 
-@pytest.mark.parametrize("cycle", [[NUM_ACTIONS - 1], [NUM_ACTIONS - 1, NUM_ACTIONS - 2]])
+@pytest.mark.parametrize("period", [1, 2])
 def test_an_unmasked_argmax_policy_in_a_cycle_of_invalid_choices_ends_the_episode_stalled(
-    checkpoint: Path, scene: str, monkeypatch: pytest.MonkeyPatch, cycle: list[int]
+    checkpoint: Path, scene: str, monkeypatch: pytest.MonkeyPatch, period: int
 ) -> None:
     """Invalid choices that come round to an observation already seen would cycle until the
     step limit (only idle steps pass): the episode stops there, stalled, with the same
@@ -255,8 +255,12 @@ def test_an_unmasked_argmax_policy_in_a_cycle_of_invalid_choices_ends_the_episod
     def run() -> tuple[LearnedSelector, object]:
         tree = load_tree(TREES_DIR / "himos.yaml", overrides)
         backend = tree.root.backend
-        choices = itertools.cycle(cycle)  # the last slots: empty in two rooms
-        monkeypatch.setattr(backend, "_predict", lambda obs, mask: next(choices))
+        turn = itertools.count()
+
+        def invalid(obs: dict[str, np.ndarray], offered: np.ndarray) -> int:  # the last empty slots, in turn
+            return int(np.flatnonzero(obs["valid"] < 0.5)[-1 - next(turn) % period])
+
+        monkeypatch.setattr(backend, "_predict", invalid)
         def short(ctx: SkillContext) -> None:  # a 120-step limit keeps the idling run short
             ctx.task.config = dataclasses.replace(ctx.task.config, max_steps=limit)
 
