@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from himos_skills.envs.high_level import HighLevelEnv
 from himos_skills.envs.high_level_observation import HISTORY
 from himos_skills.errors import HimosError, InputFileError
-from himos_skills.evaluation.episode import EpisodeSpec, run_episode
+from himos_skills.evaluation.episode import EpisodeResult, EpisodeSpec, run_episode
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
 from himos_skills.learning.encoders import SelectorExtractor
 from himos_skills.paths import TREES_DIR
@@ -252,24 +252,23 @@ def test_an_unmasked_argmax_policy_in_a_cycle_of_invalid_choices_ends_the_episod
     limit = 120
     spec = EpisodeSpec(tree="himos_no_masking", split="seen", scene=scene, num_objects=1, episode=0)
 
-    def run() -> tuple[LearnedSelector, object]:
+    def short(ctx: SkillContext) -> None:  # a 120-step limit keeps the idling run short
+        ctx.task.config = dataclasses.replace(ctx.task.config, max_steps=limit)
+
+    def run() -> EpisodeResult:
         tree = load_tree(TREES_DIR / "himos.yaml", overrides)
-        backend = tree.root.backend
         turn = itertools.count()
 
         def invalid(obs: dict[str, np.ndarray], offered: np.ndarray) -> int:  # the last empty slots, in turn
             return int(np.flatnonzero(obs["valid"] < 0.5)[-1 - next(turn) % period])
 
-        monkeypatch.setattr(backend, "_predict", invalid)
-        def short(ctx: SkillContext) -> None:  # a 120-step limit keeps the idling run short
-            ctx.task.config = dataclasses.replace(ctx.task.config, max_steps=limit)
+        monkeypatch.setattr(tree.root.backend, "_predict", invalid)
+        return run_episode(spec, tree=tree, on_context=short)
 
-        return backend, run_episode(spec, tree=tree, on_context=short)
-
-    backend, stopped = run()
+    stopped = run()
     assert stopped.stalled and not stopped.success and stopped.steps < 50  # the history fills in 16 decisions
     assert stopped.skills["invalid_choice"]["calls"] == stopped.steps
     monkeypatch.setattr(LearnedSelector, "repeats_forever", property(lambda self: False))
-    _, idled = run()
+    idled = run()
     assert not idled.stalled and idled.steps == limit and idled.skills["invalid_choice"]["calls"] >= limit - 1  # the last cut by the end
     assert (idled.success, idled.found, idled.path_length, idled.spl) == (stopped.success, stopped.found, stopped.path_length, stopped.spl)

@@ -187,12 +187,11 @@ class SelectorNode(py_trees.behaviour.Behaviour):
         action = int(self.backend.select(ctx, self.actions, mask))
         if not 0 <= action < len(mask) or not (mask[action] or self.backend.chooses_invalid):
             raise HimosError(f"selector '{self.backend.name}' chose {describe(action)} (action {action}), which is not valid now")
-        if not mask[action] and self.backend.repeats_forever:
-            # the selector is going round a cycle of invalid choices, which would last to the step limit
-            self.runtime.stalled = True
-            self.feedback_message = f"the selector chose the invalid {describe(action)} again on an observation it had chosen it on"
-            return False
         if not mask[action]:  # the "without masking" ablation: nothing runs, a step passes
+            if self.backend.repeats_forever:  # a cycle of invalid choices, which would last to the step limit
+                self.runtime.stalled = True
+                self.feedback_message = f"the selector chose the invalid {describe(action)} again on an observation it had chosen it on"
+                return False
             self._action, self._invocation, self._start = action, None, ctx.steps
             self._generator = _invalid_choice(ctx, action)
             return True
