@@ -75,6 +75,7 @@ class HighLevelEnv(gym.Env):
         frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest",
         local_policy: str = DEFAULT_LOCAL_POLICY,
         local_steps: int | None = None,
+        instance_features: bool = False,
         task_config: TaskConfig = TaskConfig(),
         render_mode: str | None = None,
     ) -> None:
@@ -89,7 +90,7 @@ class HighLevelEnv(gym.Env):
         self.render_mode = render_mode
         self.worlds = WorldCache()
         self.ctx: SkillContext | None = None
-        self._observer = HighLevelObservation(map_size)  # shared with the learned selector backend
+        self._observer = HighLevelObservation(map_size, instance_features)  # shared with the learned selector backend
         self._mask = np.zeros(NUM_ACTIONS, dtype=bool)
         self.last_outcome: SkillOutcome | None = None  # of the last step's skill (None: an invalid choice)
         self.action_space = spaces.Discrete(NUM_ACTIONS)

@@ -53,6 +53,9 @@ class EnvOptions(_Strict):
     frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest"
     local_policy: str = Field(DEFAULT_LOCAL_POLICY, description="the frozen local exploration policy: module:Name or a policy .zip")
     local_steps: int | None = Field(None, ge=1, description="steps per local exploration call; default: 4 in training mode, 20 in eval (paper)")
+    instance_features: bool = Field(
+        False, description="ours: add each instance slot's kind and distance to the observation (default: the paper's, read from the map only)"
+    )
 
 
 class Ablation(_Strict):

@@ -30,6 +30,7 @@ RESNET18_WIDTHS = (64, 128, 256, 512)
 DEFAULT_FEATURES = 256  # width of the fused features fed to the 64-64 actor and critic MLPs
 MAP_KEY = "coarse_map"
 VECTOR_KEYS = ("goal", "valid", "robot_state")  # Sec. IV-C: the non-image inputs of the selector
+OPTIONAL_VECTOR_KEYS = ("instances",)  # ours: per-slot kind and distance (envs/high_level_observation.py)
 
 EncoderName = Literal["small_cnn", "resnet18"]
 ENCODERS: tuple[str, ...] = ("small_cnn", "resnet18")
@@ -106,7 +107,8 @@ class ResNet18(nn.Module):
 
 
 class SelectorExtractor(BaseFeaturesExtractor):
-    """Coarse map through a CNN, concatenated with goal, valid and robot state, then a linear layer.
+    """Coarse map through a CNN, concatenated with goal, valid and robot state (and the
+    per-slot instance features if the space has them), then a linear layer.
 
     Accepts the map channel-last (as the env emits it) or channel-first (as SB3's
     ``VecTransposeImage`` delivers it). SB3 scales uint8 image spaces to [0, 1] itself
@@ -131,7 +133,8 @@ class SelectorExtractor(BaseFeaturesExtractor):
         self.scale = 1.0 if is_image_space(map_space, check_channels=False) else 1.0 / 255.0
         self.encoder_name = encoder
         self.map_encoder: nn.Module = small_cnn(channels, height, width) if encoder == "small_cnn" else ResNet18(channels)
-        vector_size = sum(int(observation_space.spaces[k].shape[0]) for k in VECTOR_KEYS)  # type: ignore[index]
+        self.vector_keys = VECTOR_KEYS + tuple(k for k in OPTIONAL_VECTOR_KEYS if k in observation_space.spaces)
+        vector_size = sum(int(observation_space.spaces[k].shape[0]) for k in self.vector_keys)  # type: ignore[index]
         self.fuse = nn.Sequential(nn.Linear(MAP_FEATURES + vector_size, features_dim), nn.ReLU())
 
     def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
@@ -139,5 +142,5 @@ class SelectorExtractor(BaseFeaturesExtractor):
         if self.channels_last:
             image = image.permute(0, 3, 1, 2)
         features = self.map_encoder(image * self.scale)
-        vectors = [observations[k].float().flatten(1) for k in VECTOR_KEYS]
+        vectors = [observations[k].float().flatten(1) for k in self.vector_keys]
         return self.fuse(th.cat([features, *vectors], dim=1))

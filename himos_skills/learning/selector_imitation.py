@@ -29,7 +29,7 @@ import torch as th
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO, step_discounts
 
 DEMONSTRATIONS = "demonstrations.npz"
-OBSERVATION_KEYS = ("coarse_map", "goal", "valid", "robot_state")
+OBSERVATION_KEYS = ("coarse_map", "goal", "valid", "robot_state")  # and "instances" where the env has them
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,8 @@ def _collect_worker(env_kwargs: dict[str, Any], teacher: str, teacher_config: di
 
     env = HighLevelEnv(**env_kwargs)
     backend = selector_class(teacher)(**teacher_config)
-    records: dict[str, list[Any]] = {key: [] for key in (*OBSERVATION_KEYS, "mask", "action", "reward", "duration", "end")}
+    observation_keys = tuple(env.observation_space.spaces)
+    records: dict[str, list[Any]] = {key: [] for key in (*observation_keys, "mask", "action", "reward", "duration", "end")}
     obs, _ = env.reset(seed=seed)
     episode = 0
     try:
@@ -68,7 +69,7 @@ def _collect_worker(env_kwargs: dict[str, Any], teacher: str, teacher_config: di
                 backend.reset(ctx, env.actions, np.random.default_rng([seed, episode]))
             mask = env.action_masks()
             action = int(backend.select(ctx, env.actions, env.valid_actions()))  # what is valid, even without masking
-            for key in OBSERVATION_KEYS:
+            for key in observation_keys:
                 records[key].append(obs[key])
             records["mask"].append(mask)
             records["action"].append(action)
@@ -142,7 +143,7 @@ def imitate_selector(
     """Fit the masked actor to the teacher's choices and the critic to the returns that followed."""
     policy = model.policy
     returns = discounted_returns(data["reward"], data["duration"], data["end"], gamma, discount_n)
-    observations = {key: data[key] for key in OBSERVATION_KEYS}
+    observations = {key: data[key] for key in model.observation_space.spaces}  # type: ignore[attr-defined]
     observations["coarse_map"] = _channel_first(model, observations["coarse_map"])
     masks, actions = data["mask"].astype(bool), data["action"].astype(np.int64)
     optimiser = th.optim.Adam(policy.parameters(), lr=learning_rate)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from himos_skills.envs.high_level_observation import HighLevelObservation, map_size_of
+from himos_skills.envs.high_level_observation import HighLevelObservation, has_instance_features, map_size_of
 from himos_skills.errors import HimosError
 from himos_skills.paths import data_path_candidates
 from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, NUM_ACTIONS, ActionSet, describe
@@ -161,7 +161,8 @@ class LearnedSelector(SelectorBackend):
         super().__init__(**config)
         self.path = resolve_policy_path(self.config.policy)
         self.model = load_selector_policy(self.path, self.config.device)
-        self.observation = HighLevelObservation(map_size_of(self.model.observation_space))
+        space = self.model.observation_space
+        self.observation = HighLevelObservation(map_size_of(space), has_instance_features(space))
         self._invalid_run: set[bytes] = set()  # (action, observation) digests of the invalid choices since the last valid one
         self._repeats = False
 
