@@ -82,3 +82,35 @@ def test_an_episode_ends(env) -> None:
             assert "spl" in info
             return
     pytest.fail("no end within 400 decisions")
+
+
+def test_instance_features_give_each_slots_kind_and_distance() -> None:
+    """env.instance_features (ours): per slot a kind one-hot (target, container, door) and the
+    straight-line distance from the robot over 15 m; empty slots are all zero."""
+    from himos_skills.envs.high_level_observation import DISTANCE_SCALE, INSTANCE_FEATURES, INSTANCE_KINDS
+
+    e = HighLevelEnv(scenes="seen_01", map_size=64, instance_features=True)
+    assert e.observation_space["instances"].shape == (10 * INSTANCE_FEATURES,)
+    obs, _ = e.reset(seed=3)
+    for _ in range(12):  # explore until instances are mapped
+        if any(e.ctx.instance(slot) is not None for slot in range(10)):
+            break
+        obs, *_ = e.step(FRONTIER_EXPLORATION if e.action_masks()[FRONTIER_EXPLORATION] else LOCAL_EXPLORATION)
+    assert e.observation_space.contains(obs)
+    features = obs["instances"].reshape(10, INSTANCE_FEATURES)
+    ctx = e.ctx
+    mapped = 0
+    for slot in range(10):
+        instance = ctx.instance(slot)
+        if instance is None:
+            assert not features[slot].any()
+            continue
+        mapped += 1
+        assert features[slot, : len(INSTANCE_KINDS)].tolist() == [float(instance.kind == kind) for kind in INSTANCE_KINDS]
+        x, y = ctx.registry.position(instance)[:2]
+        expected = min(np.hypot(x - ctx.pose.x, y - ctx.pose.y) / DISTANCE_SCALE, 1.0)
+        assert features[slot, -1] == pytest.approx(expected, abs=1e-6)
+    assert mapped, "exploring seen_01 maps a door, container or target"
+    e.close()
+    plain, _ = HighLevelEnv(scenes="seen_01", map_size=64).reset(seed=3)
+    assert "instances" not in plain  # the paper's observation by default

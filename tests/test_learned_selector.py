@@ -272,3 +272,37 @@ def test_an_unmasked_argmax_policy_in_a_cycle_of_invalid_choices_ends_the_episod
     idled = run()
     assert not idled.stalled and idled.steps == limit and idled.skills["invalid_choice"]["calls"] >= limit - 1  # the last cut by the end
     assert (idled.success, idled.found, idled.path_length, idled.spl) == (stopped.success, stopped.found, stopped.path_length, stopped.spl)
+
+
+def test_a_checkpoint_trained_with_instance_features_is_given_them(tmp_path: Path, scene: str) -> None:
+    """The backend reads from the checkpoint's space whether it was trained with per-slot
+    instance features (env.instance_features) and builds the env's observation either way."""
+    env_features = HighLevelEnv(scenes=scene, map_size=MAP_SIZE, instance_features=True)
+    vec = DummyVecEnv([lambda: env_features])
+    model = AdaptiveMaskablePPO("MultiInputPolicy", vec, n_steps=8, batch_size=8, policy_kwargs=TINY_POLICY, seed=0, device="cpu")
+    path = tmp_path / "selector_0_steps.zip"
+    model.save(path)
+    backend = LearnedSelector(policy=str(path))
+    assert backend.observation.instance_features
+    obs, _ = env_features.reset(seed=0)
+    backend.reset(env_features.ctx, env_features.actions, np.random.default_rng(0))
+    for _ in range(4):
+        mask = env_features.action_masks()
+        assert_same_observation(backend.observe_now(env_features.ctx, mask), obs)
+        action = backend.select(env_features.ctx, env_features.actions, mask)
+        assert mask[action]
+        obs, _, terminated, truncated, _ = env_features.step(action)
+        if terminated or truncated:
+            break
+    vec.close()
+
+
+def test_a_checkpoint_with_misshapen_instance_features_is_refused(tmp_path: Path, scene: str) -> None:
+    from gymnasium import spaces
+
+    from himos_skills.envs.high_level_observation import map_size_of, observation_space
+
+    space = observation_space(MAP_SIZE, instance_features=True)
+    space.spaces["instances"] = spaces.Box(0.0, 1.0, shape=(7,), dtype=np.float32)
+    with pytest.raises(ValueError, match=r"observation 'instances' has shape \(7,\); a selector's has \(40,\)"):
+        map_size_of(space)

@@ -160,3 +160,20 @@ def test_each_shipped_ablation_config_changes_one_key_of_the_shipped_config(abla
     variant = load_config(configs / f"himos_selector_{ablation}.yaml").identity()
     assert config_differences(main, variant) == sorted([key, "out"])
     assert variant["ablation"][key.split(".")[1]] is value
+
+
+def test_instance_features_train_into_the_checkpoints_observation_space(tmp_path: Path) -> None:
+    """env.instance_features (ours): the env, the extractor and the saved checkpoint all carry
+    the per-slot 'instances' vector, and it reaches the features (changing it changes them)."""
+    config = load_config(_write(tmp_path, TINY.replace("  map_size: 64", "  map_size: 64\n  instance_features: true")))
+    assert config.env_kwargs()["instance_features"] is True
+    result = train_selector(config, resume=False, progress=False)
+    model = AdaptiveMaskablePPO.load(result.checkpoint, device="cpu")
+    assert model.observation_space["instances"].shape == (40,)
+    extractor = model.policy.features_extractor
+    assert extractor.vector_keys[-1] == "instances"
+    batch = {k: th.zeros((1, *s.shape)) for k, s in model.observation_space.spaces.items()}
+    shifted = {**batch, "instances": th.ones((1, 40))}
+    with th.no_grad():
+        assert not th.equal(extractor(batch), extractor(shifted))
+    assert load_config(_write(tmp_path, TINY, "plain.yaml")).env_kwargs()["instance_features"] is False  # the paper's by default
