@@ -95,6 +95,11 @@ class PolicyOptions(_Strict):
     encoder: EncoderName = "small_cnn"
     features_dim: int = Field(DEFAULT_FEATURES, ge=1)
     net_arch: list[int] = Field(list(ACTOR_CRITIC_LAYERS), min_length=1)
+    share_features_extractor: bool = Field(
+        True,
+        description="actor and critic on one feature extractor (SB3's default; false: one each, so the critic's large early "
+        "errors cannot blow up the actor's features)",
+    )
 
 
 class _RunConfig(_Strict):
@@ -138,6 +143,9 @@ class SelectorImitationOptions(_Strict):
     decisions: int = Field(0, ge=0, description="teacher decisions to collect over all envs (0: PPO from random weights)")
     epochs: int = Field(5, ge=1)
     learning_rate: float = Field(3e-4, gt=0)
+    value_bias_from_returns: bool = Field(
+        False, description="start the critic's output bias at the demonstrations' mean return, so its tanh layers do not saturate (false: as the runs before this key)"
+    )
 
 
 class TrainConfig(_RunConfig):

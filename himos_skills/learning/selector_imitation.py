@@ -138,14 +138,31 @@ def _channel_first(model: AdaptiveMaskablePPO, coarse: np.ndarray) -> np.ndarray
 
 
 def imitate_selector(
-    model: AdaptiveMaskablePPO, data: dict[str, np.ndarray], epochs: int, batch_size: int, learning_rate: float, gamma: float, discount_n: float
+    model: AdaptiveMaskablePPO,
+    data: dict[str, np.ndarray],
+    epochs: int,
+    batch_size: int,
+    learning_rate: float,
+    gamma: float,
+    discount_n: float,
+    value_bias_from_returns: bool = False,
 ) -> SelectorImitationResult:
-    """Fit the masked actor to the teacher's choices and the critic to the returns that followed."""
+    """Fit the masked actor to the teacher's choices and the critic to the returns that followed.
+
+    ``value_bias_from_returns`` starts the critic's output bias at the returns' mean. The
+    returns average about 20 and the critic's last layer moves by about the learning rate a
+    step, so from 0 its fastest way up is to drive its tanh layers into saturation, where its
+    output no longer depends on the input and stays there (seen: a fit whose critic output
+    had a spread of 0 within 100 steps, value error stuck at the returns' variance).
+    """
     policy = model.policy
     returns = discounted_returns(data["reward"], data["duration"], data["end"], gamma, discount_n)
     observations = {key: data[key] for key in model.observation_space.spaces}  # type: ignore[attr-defined]
     observations["coarse_map"] = _channel_first(model, observations["coarse_map"])
     masks, actions = data["mask"].astype(bool), data["action"].astype(np.int64)
+    if value_bias_from_returns:
+        with th.no_grad():
+            policy.value_net.bias.fill_(float(returns.mean()))
     optimiser = th.optim.Adam(policy.parameters(), lr=learning_rate)
     generator = np.random.default_rng(model.seed or 0)
     n = len(actions)

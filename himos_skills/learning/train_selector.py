@@ -63,7 +63,9 @@ def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
         data = collect_selector_demonstrations(config.env_kwargs(), options.teacher, options.teacher_config, options.decisions, config.n_envs, config.seed)
         save_demonstrations(out / DEMONSTRATIONS, data, meta)
     collected = time.perf_counter() - started
-    result = imitate_selector(model, data, options.epochs, config.batch_size, options.learning_rate, config.ppo.gamma, config.discount_n)
+    result = imitate_selector(
+        model, data, options.epochs, config.batch_size, options.learning_rate, config.ppo.gamma, config.discount_n, value_bias_from_returns=options.value_bias_from_returns
+    )
     record = {**result.as_dict(), "teacher": options.teacher, "teacher_config": options.teacher_config, "collect_seconds": round(collected, 1), "seconds": round(time.perf_counter() - started, 1)}
     log.info("imitation: %s", record)
     _atomic_write(out / WARM_START_FILE, lambda handle: model.save(handle))  # type: ignore[arg-type]  # to evaluate the warm start alone
@@ -80,6 +82,7 @@ def _fresh_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
             "features_extractor_class": SelectorExtractor,
             "features_extractor_kwargs": {"encoder": config.policy.encoder, "features_dim": config.policy.features_dim},
             "net_arch": {"pi": list(config.policy.net_arch), "vf": list(config.policy.net_arch)},
+            "share_features_extractor": config.policy.share_features_extractor,
         },
         seed=config.seed,
         device=config.device,

@@ -4,7 +4,10 @@
 # observation has each instance slot's kind and distance (`env.instance_features`, ours). The
 # paper's policy reads both from the slot colours on its map; ours, a small CNN trained for
 # tens of thousands of decisions, did not learn to, and so could not prefer the nearest
-# target as SGoLAM+ does (the SPL gap, docs/results.md).
+# target as SGoLAM+ does (the SPL gap, docs/results.md). Two more keys (ours) keep the fit
+# from stalling, which it did with the features (cross-entropy 1.02 -> 1.00, 54 % agreement:
+# the critic's tanh layers saturated within 100 steps and its error swamped the shared
+# layers): the critic starts at the mean return, and actor and critic have one extractor each.
 # As policies/configs/himos_selector.yaml (the paper's setup, CPU departures marked there),
 # plus a warm start (ours): the policy first imitates Greedy's decisions, the critic fits the
 # returns that followed, then PPO fine-tunes on the task's reward. PPO from random weights did
@@ -27,6 +30,7 @@ imitation:
   decisions: 6000        # ~130 training episodes, two workers
   epochs: 12
   learning_rate: 0.0003
+  value_bias_from_returns: true  # ours: the critic starts at the mean return, not 0 (docs/learning.md)
 ppo:
   learning_rate: 0.0001  # ours: 5e-4 in the paper; fine-tuning a warm start takes smaller steps
   n_steps: 256           # ours: SB3's 2048 per env makes rollouts of many minutes here
@@ -38,6 +42,7 @@ ppo:
 policy:
   encoder: small_cnn     # ours: the paper's ResNet-18 ("resnet18") trains at ~6 samples/s on CPU
   features_dim: 256
+  share_features_extractor: false  # ours: actor and critic each on its own extractor (docs/learning.md)
   net_arch: [64, 64]     # paper: two-layer 64-unit actor and critic
 total_timesteps: 200000  # a ceiling: the shipped run stopped at the checkpoint its card names
 n_envs: 2                # one per core
