@@ -81,3 +81,25 @@ def test_a_warm_started_run_repeats_its_teacher_and_reuses_saved_demonstrations(
     meta = {"env": config.env_kwargs(), "teacher": "sgolam", "teacher_config": {}, "decisions": 24, "seed": 3, "workers": 1}
     assert load_demonstrations(out / DEMONSTRATIONS, meta) is not None
     assert load_demonstrations(out / DEMONSTRATIONS, {**meta, "teacher": "greedy"}) is None
+
+
+@pytest.mark.parametrize("from_returns", [True, False])
+def test_the_critic_can_start_at_the_demonstrations_mean_return(demonstrations: dict[str, np.ndarray], from_returns: bool) -> None:
+    """imitation.value_bias_from_returns: the critic's output starts at the mean return (a
+    fit at a vanishing learning rate leaves it there), else at SB3's 0."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from himos_skills.envs.high_level import HighLevelEnv
+    from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+    from himos_skills.learning.encoders import SelectorExtractor
+    from himos_skills.learning.selector_imitation import imitate_selector
+
+    env = DummyVecEnv([lambda: HighLevelEnv(scenes=["seen_01"], map_size=64)])
+    kwargs = {"features_extractor_class": SelectorExtractor, "features_extractor_kwargs": {"features_dim": 32}, "net_arch": {"pi": [16], "vf": [16]}}
+    model = AdaptiveMaskablePPO("MultiInputPolicy", env, n_steps=8, batch_size=8, policy_kwargs=kwargs, seed=0, device="cpu")
+    imitate_selector(model, demonstrations, epochs=1, batch_size=8, learning_rate=1e-12, gamma=0.99, discount_n=7.0, value_bias_from_returns=from_returns)
+    returns = discounted_returns(demonstrations["reward"], demonstrations["duration"], demonstrations["end"], 0.99, 7.0)
+    expected = float(returns.mean()) if from_returns else 0.0
+    assert float(model.policy.value_net.bias.detach()) == pytest.approx(expected, abs=1e-6)
+    assert abs(float(returns.mean())) > 1.0  # the two cases differ
+    env.close()

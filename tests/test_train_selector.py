@@ -177,3 +177,12 @@ def test_instance_features_train_into_the_checkpoints_observation_space(tmp_path
     with th.no_grad():
         assert not th.equal(extractor(batch), extractor(shifted))
     assert load_config(_write(tmp_path, TINY, "plain.yaml")).env_kwargs()["instance_features"] is False  # the paper's by default
+
+
+@pytest.mark.parametrize("share", [True, False])
+def test_actor_and_critic_share_one_extractor_unless_told_not_to(tmp_path: Path, share: bool) -> None:
+    text = TINY if share else TINY.replace("  features_dim: 32", "  features_dim: 32\n  share_features_extractor: false")
+    result = train_selector(load_config(_write(tmp_path, text)), resume=False, progress=False)
+    policy = AdaptiveMaskablePPO.load(result.checkpoint, device="cpu").policy
+    assert policy.share_features_extractor is share
+    assert (policy.vf_features_extractor is policy.pi_features_extractor) is share
