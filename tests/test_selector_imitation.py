@@ -78,7 +78,7 @@ def test_a_warm_started_run_repeats_its_teacher_and_reuses_saved_demonstrations(
     assert record["agreement_last"] >= 0.8  # SGoLAM+ is deterministic: its choices can be learned
     assert (out / WARM_START_FILE).is_file()  # the warm start alone, to evaluate before PPO
     # the demonstrations are kept with what they were collected with, and found again
-    meta = {"env": config.env_kwargs(), "teacher": "sgolam", "teacher_config": {}, "decisions": 24, "seed": 3, "workers": 1}
+    meta = {"env": config.env_kwargs(), "teacher": "sgolam", "teacher_config": {}, "decisions": 24, "seed": 3, "workers": 1, "teacher_mask": False}
     assert load_demonstrations(out / DEMONSTRATIONS, meta) is not None
     assert load_demonstrations(out / DEMONSTRATIONS, {**meta, "teacher": "greedy"}) is None
 

@@ -143,6 +143,9 @@ class SelectorImitationOptions(_Strict):
     decisions: int = Field(0, ge=0, description="teacher decisions to collect over all envs (0: PPO from random weights)")
     epochs: int = Field(5, ge=1)
     learning_rate: float = Field(3e-4, gt=0)
+    teacher_mask: bool = Field(
+        False, description="show the learner the teacher's own mask: valid actions less what the teacher's memory rules out (false: the env's)"
+    )
     value_bias_from_returns: bool = Field(
         False, description="start the critic's output bias at the demonstrations' mean return, so its tanh layers do not saturate (false: as the runs before this key)"
     )

@@ -49,9 +49,13 @@ class SelectorImitationResult:
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
 
 
-def _collect_worker(env_kwargs: dict[str, Any], teacher: str, teacher_config: dict[str, Any], decisions: int, seed: int) -> dict[str, np.ndarray]:
+def _collect_worker(
+    env_kwargs: dict[str, Any], teacher: str, teacher_config: dict[str, Any], decisions: int, seed: int, teacher_mask: bool = False
+) -> dict[str, np.ndarray]:
     """One process: run the teacher on fresh episodes until ``decisions`` are recorded and the
-    episode in progress has ended (so every decision's return is complete)."""
+    episode in progress has ended (so every decision's return is complete). With
+    ``teacher_mask`` the recorded valid vector and mask are those the teacher chose among
+    (:meth:`~himos_skills.selectors.backend.SelectorBackend.considered`)."""
     from himos_skills.envs.high_level import HighLevelEnv
     from himos_skills.tree.registry import selector_class
 
@@ -69,6 +73,11 @@ def _collect_worker(env_kwargs: dict[str, Any], teacher: str, teacher_config: di
                 backend.reset(ctx, env.actions, np.random.default_rng([seed, episode]))
             mask = env.action_masks()
             action = int(backend.select(ctx, env.actions, env.valid_actions()))  # what is valid, even without masking
+            if teacher_mask:
+                shown = backend.considered(ctx, env.valid_actions())
+                shown[action] = True  # what it chose it considered
+                obs = {**obs, "valid": shown.astype(np.float32)}
+                mask = shown if env.masking else mask
             for key in observation_keys:
                 records[key].append(obs[key])
             records["mask"].append(mask)
@@ -89,10 +98,12 @@ def _collect_worker(env_kwargs: dict[str, Any], teacher: str, teacher_config: di
     return {key: np.asarray(values) for key, values in records.items()}
 
 
-def collect_selector_demonstrations(env_kwargs: dict[str, Any], teacher: str, teacher_config: dict[str, Any], decisions: int, workers: int, seed: int) -> dict[str, np.ndarray]:
+def collect_selector_demonstrations(
+    env_kwargs: dict[str, Any], teacher: str, teacher_config: dict[str, Any], decisions: int, workers: int, seed: int, teacher_mask: bool = False
+) -> dict[str, np.ndarray]:
     """About ``decisions`` teacher decisions over ``workers`` processes, whole episodes only."""
     per_worker = -(-decisions // workers)
-    arguments = [(env_kwargs, teacher, teacher_config, per_worker, seed + 1000 * i) for i in range(workers)]
+    arguments = [(env_kwargs, teacher, teacher_config, per_worker, seed + 1000 * i, teacher_mask) for i in range(workers)]
     if workers == 1:
         parts = [_collect_worker(*arguments[0])]
     else:

@@ -56,11 +56,21 @@ def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    meta = {"env": config.env_kwargs(), "teacher": options.teacher, "teacher_config": options.teacher_config, "decisions": options.decisions, "seed": config.seed, "workers": config.n_envs}
+    meta = {
+        "env": config.env_kwargs(),
+        "teacher": options.teacher,
+        "teacher_config": options.teacher_config,
+        "decisions": options.decisions,
+        "seed": config.seed,
+        "workers": config.n_envs,
+        "teacher_mask": options.teacher_mask,
+    }
     data = load_demonstrations(out / DEMONSTRATIONS, meta)
     if data is None:
         log.info("collecting %d decisions of %s", options.decisions, options.teacher)
-        data = collect_selector_demonstrations(config.env_kwargs(), options.teacher, options.teacher_config, options.decisions, config.n_envs, config.seed)
+        data = collect_selector_demonstrations(
+            config.env_kwargs(), options.teacher, options.teacher_config, options.decisions, config.n_envs, config.seed, teacher_mask=options.teacher_mask
+        )
         save_demonstrations(out / DEMONSTRATIONS, data, meta)
     collected = time.perf_counter() - started
     result = imitate_selector(

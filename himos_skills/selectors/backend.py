@@ -63,3 +63,13 @@ class SelectorBackend:
 
     def observe(self, action: int, outcome: SkillOutcome) -> None:
         """What happened with the chosen action (optional)."""
+
+    def considered(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
+        """The valid actions this backend would still choose among, after its last ``select``:
+        ``mask`` less what its own memory rules out (no path until a door opens, given up).
+
+        A policy imitating a rule-based backend is shown this mask (``imitation.teacher_mask``):
+        shown the plain one, it sees the teacher pass over valid doors for no visible reason
+        (SGoLAM+ explored locally in 605 of 804 such decisions with a door it knew to be
+        unreachable still valid) and learns to pass over reachable ones too. Default: ``mask``."""
+        return np.asarray(mask, dtype=bool)

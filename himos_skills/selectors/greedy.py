@@ -65,6 +65,15 @@ class Greedy(SelectorBackend):
             return int(self.rng.choice(explore))
         return int(np.flatnonzero(mask)[0])
 
+    def considered(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
+        """Valid exploration actions and the valid objects still in the queue (not done, given
+        up or waiting for a door)."""
+        shown = np.asarray(mask, dtype=bool).copy()
+        queued = {self._action_of(ctx, label) for label in self._queue}
+        for action in range(FIRST_INSTANCE_ACTION, len(shown)):
+            shown[action] &= action in queued
+        return shown
+
     def observe(self, action: int, outcome: SkillOutcome) -> None:
         if action < FIRST_INSTANCE_ACTION or not self._queue or self._action_of(self._ctx, self._queue[0]) != action:
             return

@@ -77,6 +77,14 @@ class SGoLAM(SelectorBackend):
             return LOCAL_EXPLORATION
         return int(np.flatnonzero(mask)[0])
 
+    def considered(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
+        """Valid actions less the objects with no path now and those given up."""
+        shown = np.asarray(mask, dtype=bool).copy()
+        for mapped in ctx.registry.mapped():
+            if mapped.label in self._unreachable or self._failures.get(mapped.label, 0) > self.config.retries:
+                shown[FIRST_INSTANCE_ACTION + mapped.slot] = False
+        return shown
+
     def observe(self, action: int, outcome: SkillOutcome) -> None:
         if action >= FIRST_INSTANCE_ACTION and not outcome.succeeded and outcome.reason != FailureReason.PRECONDITION:
             mapped = self._ctx.instance(action - FIRST_INSTANCE_ACTION)  # slots change only between decisions

@@ -8,6 +8,9 @@
 # from stalling, which it did with the features (cross-entropy 1.02 -> 1.00, 54 % agreement:
 # the critic's tanh layers saturated within 100 steps and its error swamped the shared
 # layers): the critic starts at the mean return, and actor and critic have one extractor each.
+# And the learner is shown the mask SGoLAM+ chose among: shown the env's, it saw SGoLAM+
+# explore locally beside valid doors it knew had no path (605 of its 804 local explorations)
+# and learned to explore locally beside reachable ones (seen: 89.6 % / 36.8).
 # As policies/configs/himos_selector.yaml (the paper's setup, CPU departures marked there),
 # plus a warm start (ours): the policy first imitates Greedy's decisions, the critic fits the
 # returns that followed, then PPO fine-tunes on the task's reward. PPO from random weights did
@@ -31,6 +34,7 @@ imitation:
   epochs: 12
   learning_rate: 0.0003
   value_bias_from_returns: true  # ours: the critic starts at the mean return, not 0 (docs/learning.md)
+  teacher_mask: true     # ours: the learner sees the mask SGoLAM+ chose among (its no-path and give-up memory applied)
 ppo:
   learning_rate: 0.0001  # ours: 5e-4 in the paper; fine-tuning a warm start takes smaller steps
   n_steps: 256           # ours: SB3's 2048 per env makes rollouts of many minutes here
