@@ -11,7 +11,8 @@ import pytest
 from himos_skills.learning.config import load_config
 from himos_skills.learning.selector_imitation import DEMONSTRATIONS, OBSERVATION_KEYS, collect_selector_demonstrations, discounted_returns, load_demonstrations
 from himos_skills.learning.train_selector import IMITATION_FILE, WARM_START_FILE, train_selector
-from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION
+from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, LOCAL_EXPLORATION
+from himos_skills.selectors.sgolam import SGoLAM
 
 WARM = """\
 env:
@@ -103,3 +104,30 @@ def test_the_critic_can_start_at_the_demonstrations_mean_return(demonstrations: 
     assert float(model.policy.value_net.bias.detach()) == pytest.approx(expected, abs=1e-6)
     assert abs(float(returns.mean())) > 1.0  # the two cases differ
     env.close()
+
+
+class SGoLAMHidingLocal(SGoLAM):
+    """SGoLAM+ whose considered mask leaves out local exploration: makes the recorded mask
+    tell the two collection modes apart whatever the episodes hold."""
+
+    name = "sgolam_hiding_local"
+
+    def considered(self, ctx, mask):  # type: ignore[no-untyped-def]
+        shown = super().considered(ctx, mask)
+        shown[LOCAL_EXPLORATION] = False
+        return shown
+
+
+def test_with_teacher_mask_the_learner_is_shown_what_the_teacher_chose_among() -> None:
+    """imitation.teacher_mask: the recorded valid vector and mask are the teacher's considered
+    actions (plus its choice); without it, the env's."""
+    teacher = f"{__name__}:SGoLAMHidingLocal"
+    env = {"scenes": ["seen_01"], "map_size": 64}
+    shown = collect_selector_demonstrations(env, teacher, {}, decisions=20, workers=1, seed=0, teacher_mask=True)
+    masks = shown["mask"].astype(bool)
+    assert np.array_equal(shown["valid"].astype(bool), masks)
+    assert masks[np.arange(len(masks)), shown["action"]].all()  # its choice is among them
+    assert np.array_equal(masks[:, LOCAL_EXPLORATION], shown["action"] == LOCAL_EXPLORATION)
+    plain = collect_selector_demonstrations(env, teacher, {}, decisions=20, workers=1, seed=0)
+    assert np.array_equal(plain["action"], shown["action"])  # the teacher acts the same; only the record differs
+    assert plain["mask"][:, LOCAL_EXPLORATION].all()  # the env's: local exploration is always valid

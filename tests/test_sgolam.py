@@ -60,3 +60,37 @@ def test_no_path_skips_a_door_until_another_opens_but_failed_openings_count(worl
         assert sgolam.select(ctx, actions, mask) == FRONTIER_EXPLORATION
     finally:
         other.set_joint_position(0.0)
+
+
+def test_the_mask_it_considers_leaves_out_what_its_memory_rules_out(world: World) -> None:
+    """considered(): what a learner imitating SGoLAM+ is shown (imitation.teacher_mask): the
+    valid actions less a door with no path (until another opens) and a door given up."""
+    layout = sample_episode(world.apartment, world.catalog, 3, world.robot.spec.base_radius)
+    ctx = SkillContext.start(world, layout, "train", 1)
+    doors = [i for i in world.semantics.instances.values() if i.kind == SemanticClass.DOOR]
+    counts = np.zeros(256, dtype=np.int64)
+    counts[doors[0].label] = 100
+    ctx.registry.update(ctx.semantic_map, ctx.steps, counts)
+    door = ctx.registry.by_label[doors[0].label]
+    action = FIRST_INSTANCE_ACTION + door.slot
+    mask = np.zeros(NUM_ACTIONS, dtype=bool)
+    mask[[LOCAL_EXPLORATION, FRONTIER_EXPLORATION, action]] = True
+    sgolam = SGoLAM(door_radius=100.0, retries=0)
+    actions = default_actions("train")
+    sgolam.reset(ctx, actions, np.random.default_rng(0))
+    sgolam.select(ctx, actions, mask)
+    assert np.array_equal(sgolam.considered(ctx, mask), mask)  # nothing known against it yet
+    sgolam.observe(action, failure(FailureReason.PLANNING))
+    sgolam.select(ctx, actions, mask)
+    shown = sgolam.considered(ctx, mask)
+    assert not shown[action] and shown[LOCAL_EXPLORATION] and shown[FRONTIER_EXPLORATION]
+    other = next(d for i, d in enumerate(world.doors) if i != door.index and not d.locked)
+    other.set_joint_position(other.magic_open_position)
+    try:
+        sgolam.select(ctx, actions, mask)
+        assert sgolam.considered(ctx, mask)[action]  # a way opened: considered again
+        sgolam.observe(action, failure(FailureReason.EXECUTION))  # retries = 0: given up
+        sgolam.select(ctx, actions, mask)
+        assert not sgolam.considered(ctx, mask)[action]
+    finally:
+        other.set_joint_position(0.0)
