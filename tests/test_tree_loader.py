@@ -424,3 +424,15 @@ def test_the_himos_no_masking_tree_is_the_himos_tree_offering_every_action() -> 
     assert ablated.backend.config.model_copy(update=same) == himos.backend.config
     card = json.loads((Path(ablated.backend.path).parent / "card.json").read_text())
     assert card["config"]["ablation"]["masking"] is False
+
+
+def test_the_himos_features_tree_is_the_himos_tree_with_the_instance_feature_selector() -> None:
+    """trees/himos_features.yaml: the same skills and backend settings as trees/himos.yaml; its
+    policy was trained with instance features (its card says so) and is given them."""
+    himos, features = load_tree(TREES_DIR / "himos.yaml").root, load_tree(TREES_DIR / "himos_features.yaml").root
+    for name in ("local_exploration", "frontier_exploration", "navigate", "open"):
+        assert getattr(features.actions, name).config == getattr(himos.actions, name).config, name
+    assert features.backend.config.model_copy(update={"policy": himos.backend.config.policy}) == himos.backend.config
+    assert features.backend.observation.instance_features and not himos.backend.observation.instance_features
+    card = json.loads((Path(features.backend.path).parent / "card.json").read_text())
+    assert card["config"]["env"]["instance_features"] is True and card["config"]["imitation"]["teacher_mask"] is True
