@@ -46,3 +46,27 @@ def make_context(world, containers=(), targets=None, start=(1.5, 2.0, 0.0), mode
         targets = [TargetPlacement("vase", 7.3, 3.3)]
     layout = EpisodeLayout("two_rooms", seed, list(containers), list(targets), start, shortest_path=math.inf)
     return SkillContext.start(world, layout, mode=mode, seed=seed)
+
+
+def one_mapped_door(world):
+    """A training-mode context in ``world`` with its first door mapped, that door's action and
+    a mask where only it and the two explorations are valid: the state the rule-based
+    selectors' memory tests start from."""
+    import numpy as np
+
+    from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, NUM_ACTIONS
+    from himos_skills.sim.episode import sample_episode
+    from himos_skills.sim.semantics import SemanticClass
+    from himos_skills.skills.context import SkillContext
+
+    layout = sample_episode(world.apartment, world.catalog, 3, world.robot.spec.base_radius)
+    ctx = SkillContext.start(world, layout, "train", 1)
+    door_label = next(i.label for i in world.semantics.instances.values() if i.kind == SemanticClass.DOOR)
+    counts = np.zeros(256, dtype=np.int64)
+    counts[door_label] = 100
+    ctx.registry.update(ctx.semantic_map, ctx.steps, counts)
+    door = ctx.registry.by_label[door_label]
+    action = FIRST_INSTANCE_ACTION + door.slot
+    mask = np.zeros(NUM_ACTIONS, dtype=bool)
+    mask[[LOCAL_EXPLORATION, FRONTIER_EXPLORATION, action]] = True
+    return ctx, door, action, mask

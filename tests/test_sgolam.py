@@ -11,14 +11,12 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from conftest import one_mapped_door
 from himos_skills.envs.high_level import default_actions
-from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, NUM_ACTIONS
+from himos_skills.selectors.actions import FRONTIER_EXPLORATION, LOCAL_EXPLORATION
 from himos_skills.selectors.sgolam import SGoLAM
-from himos_skills.sim.episode import sample_episode
-from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.world import World
 from himos_skills.sim.world_cache import WorldCache
-from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, SkillOutcome, Status
 
 
@@ -34,16 +32,7 @@ def failure(reason: FailureReason) -> SkillOutcome:
 
 
 def test_no_path_skips_a_door_until_another_opens_but_failed_openings_count(world: World) -> None:
-    layout = sample_episode(world.apartment, world.catalog, 3, world.robot.spec.base_radius)
-    ctx = SkillContext.start(world, layout, "train", 1)
-    doors = [i for i in world.semantics.instances.values() if i.kind == SemanticClass.DOOR]
-    counts = np.zeros(256, dtype=np.int64)
-    counts[doors[0].label] = 100
-    ctx.registry.update(ctx.semantic_map, ctx.steps, counts)
-    door = ctx.registry.by_label[doors[0].label]
-    action = FIRST_INSTANCE_ACTION + door.slot
-    mask = np.zeros(NUM_ACTIONS, dtype=bool)
-    mask[[LOCAL_EXPLORATION, FRONTIER_EXPLORATION, action]] = True
+    ctx, door, action, mask = one_mapped_door(world)
     sgolam = SGoLAM(door_radius=100.0, retries=1)
     actions = default_actions("train")
     sgolam.reset(ctx, actions, np.random.default_rng(0))
@@ -65,16 +54,7 @@ def test_no_path_skips_a_door_until_another_opens_but_failed_openings_count(worl
 def test_the_mask_it_considers_leaves_out_what_its_memory_rules_out(world: World) -> None:
     """considered(): what a learner imitating SGoLAM+ is shown (imitation.teacher_mask): the
     valid actions less a door with no path (until another opens) and a door given up."""
-    layout = sample_episode(world.apartment, world.catalog, 3, world.robot.spec.base_radius)
-    ctx = SkillContext.start(world, layout, "train", 1)
-    doors = [i for i in world.semantics.instances.values() if i.kind == SemanticClass.DOOR]
-    counts = np.zeros(256, dtype=np.int64)
-    counts[doors[0].label] = 100
-    ctx.registry.update(ctx.semantic_map, ctx.steps, counts)
-    door = ctx.registry.by_label[doors[0].label]
-    action = FIRST_INSTANCE_ACTION + door.slot
-    mask = np.zeros(NUM_ACTIONS, dtype=bool)
-    mask[[LOCAL_EXPLORATION, FRONTIER_EXPLORATION, action]] = True
+    ctx, door, action, mask = one_mapped_door(world)
     sgolam = SGoLAM(door_radius=100.0, retries=0)
     actions = default_actions("train")
     sgolam.reset(ctx, actions, np.random.default_rng(0))

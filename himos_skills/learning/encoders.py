@@ -21,6 +21,8 @@ from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from himos_skills.envs.high_level_observation import INSTANCES_KEY
+
 MAP_FEATURES = 256  # Supp. "Network architectures": the coarse map becomes a 256-d vector
 SMALL_CNN_CHANNELS = (32, 64, 64)  # Supp. "Network architectures": fine-map CNN channels
 SMALL_CNN_KERNELS = (8, 4, 3)  # Nature-CNN kernels that go with strides 4, 2, 1
@@ -30,7 +32,7 @@ RESNET18_WIDTHS = (64, 128, 256, 512)
 DEFAULT_FEATURES = 256  # width of the fused features fed to the 64-64 actor and critic MLPs
 MAP_KEY = "coarse_map"
 VECTOR_KEYS = ("goal", "valid", "robot_state")  # Sec. IV-C: the non-image inputs of the selector
-OPTIONAL_VECTOR_KEYS = ("instances",)  # ours: per-slot kind and distance (envs/high_level_observation.py)
+OPTIONAL_VECTOR_KEYS = (INSTANCES_KEY,)  # ours: per-slot kind and distance, where the space has them
 
 EncoderName = Literal["small_cnn", "resnet18"]
 ENCODERS: tuple[str, ...] = ("small_cnn", "resnet18")

@@ -26,10 +26,11 @@ from typing import Any
 import numpy as np
 import torch as th
 
+from himos_skills.envs.high_level_observation import OBSERVATION_SHAPES
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO, step_discounts
 
 DEMONSTRATIONS = "demonstrations.npz"
-OBSERVATION_KEYS = ("coarse_map", "goal", "valid", "robot_state")  # and "instances" where the env has them
+OBSERVATION_KEYS = ("coarse_map", *OBSERVATION_SHAPES)  # the paper's entries; "instances" too where the env has them
 
 
 @dataclass(frozen=True)
@@ -72,9 +73,10 @@ def _collect_worker(
             if not records["end"] or records["end"][-1]:
                 backend.reset(ctx, env.actions, np.random.default_rng([seed, episode]))
             mask = env.action_masks()
-            action = int(backend.select(ctx, env.actions, env.valid_actions()))  # what is valid, even without masking
+            valid = env.valid_actions()  # what is valid, even without masking
+            action = int(backend.select(ctx, env.actions, valid))
             if teacher_mask:
-                shown = backend.considered(ctx, env.valid_actions())
+                shown = backend.considered(ctx, valid)
                 shown[action] = True  # what it chose it considered
                 obs = {**obs, "valid": shown.astype(np.float32)}
                 mask = shown if env.masking else mask

@@ -51,11 +51,15 @@ class SGoLAM(SelectorBackend):
         self._unreachable = NoPathMemory(ctx)  # labels with no path now, retried once a door opens
         self._ctx = ctx
 
+    def _ruled_out(self, label: int) -> bool:
+        """No path to it now, or given up after too many failed attempts."""
+        return label in self._unreachable or self._failures.get(label, 0) > self.config.retries
+
     def _candidates(self, ctx: SkillContext, mask: np.ndarray, kind: SemanticClass) -> list[tuple[float, int]]:
         found = []
         for mapped in ctx.registry.mapped(kind):
             action = FIRST_INSTANCE_ACTION + mapped.slot
-            if mask[action] and mapped.label not in self._unreachable and self._failures.get(mapped.label, 0) <= self.config.retries:
+            if mask[action] and not self._ruled_out(mapped.label):
                 x, y = ctx.registry.position(mapped)
                 found.append((math.hypot(x - ctx.pose.x, y - ctx.pose.y), action))
         return sorted(found)
@@ -81,7 +85,7 @@ class SGoLAM(SelectorBackend):
         """Valid actions less the objects with no path now and those given up."""
         shown = np.asarray(mask, dtype=bool).copy()
         for mapped in ctx.registry.mapped():
-            if mapped.label in self._unreachable or self._failures.get(mapped.label, 0) > self.config.retries:
+            if self._ruled_out(mapped.label):
                 shown[FIRST_INSTANCE_ACTION + mapped.slot] = False
         return shown
 
