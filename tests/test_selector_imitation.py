@@ -131,3 +131,44 @@ def test_with_teacher_mask_the_learner_is_shown_what_the_teacher_chose_among() -
     plain = collect_selector_demonstrations(env, teacher, {}, decisions=20, workers=1, seed=0)
     assert np.array_equal(plain["action"], shown["action"])  # the teacher acts the same; only the record differs
     assert plain["mask"][:, LOCAL_EXPLORATION].all()  # the env's: local exploration is always valid
+
+
+def test_dagger_lets_the_learner_drive_while_the_teacher_labels(tmp_path: Path, demonstrations: dict[str, np.ndarray]) -> None:
+    """imitation.dagger_rounds: with a learner checkpoint its argmax runs, the teacher's choice
+    on each state it reaches is the label."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from himos_skills.envs.high_level import HighLevelEnv
+    from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+    from himos_skills.learning.encoders import SelectorExtractor
+
+    env_kwargs = {"scenes": ["seen_01"], "map_size": 64}
+    env = DummyVecEnv([lambda: HighLevelEnv(**env_kwargs)])
+    kwargs = {"features_extractor_class": SelectorExtractor, "features_extractor_kwargs": {"features_dim": 32}, "net_arch": {"pi": [16], "vf": [16]}}
+    learner = AdaptiveMaskablePPO("MultiInputPolicy", env, n_steps=8, batch_size=8, policy_kwargs=kwargs, seed=0, device="cpu")  # untrained: not SGoLAM+
+    learner.save(tmp_path / "learner.zip")
+    env.close()
+    data = collect_selector_demonstrations(env_kwargs, "sgolam", {}, decisions=10, workers=1, seed=0, learner=str(tmp_path / "learner.zip"))
+    n = len(data["action"])
+    assert n >= 10 and data["end"][-1]
+    masks = data["mask"].astype(bool)
+    assert masks[np.arange(n), data["action"]].all() and masks[np.arange(n), data["driven"]].all()
+    for i in range(n):  # what ran is the learner's argmax on what it was shown
+        obs = {key: data[key][i] for key in OBSERVATION_KEYS}
+        assert data["driven"][i] == int(learner.predict(obs, action_masks=masks[i], deterministic=True)[0])
+    assert (data["driven"] != data["action"]).any()  # the labels are the teacher's, not the learner's
+    assert (demonstrations["driven"] == demonstrations["action"]).all()  # without a learner the teacher drives
+
+
+def test_a_dagger_round_refits_on_the_learners_episodes_and_keeps_them(tmp_path: Path) -> None:
+    config_file = tmp_path / "dagger.yaml"
+    config_file.write_text(WARM.format(out=tmp_path / "run").replace("  epochs: 12\n", "  epochs: 12\n  dagger_rounds: 1\n"))
+    config = load_config(config_file)
+    train_selector(config, progress=False)
+    out = tmp_path / "run"
+    record = json.loads((out / IMITATION_FILE).read_text())
+    (round_,) = record["dagger"]
+    assert round_["round"] == 1 and round_["decisions"] >= 24 and 0.0 <= round_["learner_agreement"] <= 1.0
+    assert record["decisions"] >= 48  # the fit ran on both collections
+    assert record["agreement_last"] >= 0.8
+    assert (out / "dagger_1.npz").is_file() and not list(out.glob(".dagger_learner_*"))  # the round's data kept, its learner not

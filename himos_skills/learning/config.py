@@ -149,6 +149,13 @@ class SelectorImitationOptions(_Strict):
     value_bias_from_returns: bool = Field(
         False, description="start the critic's output bias at the demonstrations' mean return, so its tanh layers do not saturate (false: as the runs before this key)"
     )
+    dagger_rounds: int = Field(
+        0,
+        ge=0,
+        le=10,
+        description="ours: after the fit, this many rounds in which the fitted policy drives (argmax) while the teacher labels "
+        "each decision, 'decisions' more per round, refitting on all of them (DAgger; 0: the teacher drives only)",
+    )
 
 
 class TrainConfig(_RunConfig):

@@ -30,6 +30,7 @@ from himos_skills.envs.high_level_observation import OBSERVATION_SHAPES
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO, step_discounts
 
 DEMONSTRATIONS = "demonstrations.npz"
+DAGGER_DEMONSTRATIONS = "dagger_{round}.npz"  # a DAgger round's labelled decisions on the learner's episodes
 OBSERVATION_KEYS = ("coarse_map", *OBSERVATION_SHAPES)  # the paper's entries; "instances" too where the env has them
 
 
@@ -51,19 +52,32 @@ class SelectorImitationResult:
 
 
 def _collect_worker(
-    env_kwargs: dict[str, Any], teacher: str, teacher_config: dict[str, Any], decisions: int, seed: int, teacher_mask: bool = False
+    env_kwargs: dict[str, Any],
+    teacher: str,
+    teacher_config: dict[str, Any],
+    decisions: int,
+    seed: int,
+    teacher_mask: bool = False,
+    learner: str | None = None,
 ) -> dict[str, np.ndarray]:
-    """One process: run the teacher on fresh episodes until ``decisions`` are recorded and the
-    episode in progress has ended (so every decision's return is complete). With
+    """One process: run fresh episodes until ``decisions`` are recorded and the episode in
+    progress has ended (so every decision's return is complete), the teacher labelling each.
+
+    Without ``learner`` the teacher's choice is also what runs. With ``learner`` (a checkpoint
+    file, DAgger) that policy's argmax runs instead, as the learned backend would choose, and
+    the teacher, which observes every outcome, labels the states the learner reaches: the
+    ones an imitator's own mistakes lead to, which the teacher's episodes never show. With
     ``teacher_mask`` the recorded valid vector and mask are those the teacher chose among
-    (:meth:`~himos_skills.selectors.backend.SelectorBackend.considered`)."""
+    (:meth:`~himos_skills.selectors.backend.SelectorBackend.considered`); the learner is given
+    the same. ``driven`` records what ran."""
     from himos_skills.envs.high_level import HighLevelEnv
     from himos_skills.tree.registry import selector_class
 
     env = HighLevelEnv(**env_kwargs)
     backend = selector_class(teacher)(**teacher_config)
+    policy = None if learner is None else AdaptiveMaskablePPO.load(learner, device="cpu")
     observation_keys = tuple(env.observation_space.spaces)
-    records: dict[str, list[Any]] = {key: [] for key in (*observation_keys, "mask", "action", "reward", "duration", "end")}
+    records: dict[str, list[Any]] = {key: [] for key in (*observation_keys, "mask", "action", "driven", "reward", "duration", "end")}
     obs, _ = env.reset(seed=seed)
     episode = 0
     try:
@@ -84,9 +98,11 @@ def _collect_worker(
                 records[key].append(obs[key])
             records["mask"].append(mask)
             records["action"].append(action)
-            obs, reward, terminated, truncated, info = env.step(action)
+            driven = action if policy is None else int(policy.predict(obs, action_masks=mask, deterministic=True)[0])
+            records["driven"].append(driven)
+            obs, reward, terminated, truncated, info = env.step(driven)
             if env.last_outcome is not None:
-                backend.observe(action, env.last_outcome)
+                backend.observe(driven, env.last_outcome)
             records["reward"].append(reward)
             records["duration"].append(info["duration"])
             records["end"].append(terminated or truncated)
@@ -101,17 +117,33 @@ def _collect_worker(
 
 
 def collect_selector_demonstrations(
-    env_kwargs: dict[str, Any], teacher: str, teacher_config: dict[str, Any], decisions: int, workers: int, seed: int, teacher_mask: bool = False
+    env_kwargs: dict[str, Any],
+    teacher: str,
+    teacher_config: dict[str, Any],
+    decisions: int,
+    workers: int,
+    seed: int,
+    teacher_mask: bool = False,
+    learner: str | None = None,
 ) -> dict[str, np.ndarray]:
-    """About ``decisions`` teacher decisions over ``workers`` processes, whole episodes only."""
+    """About ``decisions`` labelled decisions over ``workers`` processes, whole episodes only;
+    the teacher drives, or ``learner`` (a checkpoint file) does and the teacher labels."""
     per_worker = -(-decisions // workers)
-    arguments = [(env_kwargs, teacher, teacher_config, per_worker, seed + 1000 * i, teacher_mask) for i in range(workers)]
+    arguments = [(env_kwargs, teacher, teacher_config, per_worker, seed + 1000 * i, teacher_mask, learner) for i in range(workers)]
     if workers == 1:
         parts = [_collect_worker(*arguments[0])]
     else:
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
             parts = pool.starmap(_collect_worker, arguments)
     return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+
+
+def concatenate_demonstrations(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Several collections as one (DAgger's aggregate); episodes stay whole, as each part's are.
+
+    A part collected before ``driven`` was recorded was driven by its teacher."""
+    filled = [{**part, "driven": part.get("driven", part["action"])} for part in parts]
+    return {key: np.concatenate([part[key] for part in filled]) for key in filled[0]}
 
 
 def discounted_returns(rewards: np.ndarray, durations: np.ndarray, ends: np.ndarray, gamma: float, n: float) -> np.ndarray:
@@ -126,6 +158,10 @@ def discounted_returns(rewards: np.ndarray, durations: np.ndarray, ends: np.ndar
         following = float(rewards[t]) + float(discounts[t]) * following
         returns[t] = following
     return returns
+
+
+def dagger_file(out: Path, round_: int) -> Path:
+    return out / DAGGER_DEMONSTRATIONS.format(round=round_)
 
 
 def save_demonstrations(path: Path, data: dict[str, np.ndarray], meta: dict[str, Any]) -> None:

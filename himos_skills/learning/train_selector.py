@@ -10,6 +10,9 @@ from __future__ import annotations
 import logging
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -19,8 +22,12 @@ from himos_skills.learning.config import TrainConfig
 from himos_skills.learning.encoders import SelectorExtractor
 from himos_skills.learning.training_run import CARD, IMITATION_FILE, LATEST, Recipe, TrainResult, _atomic_write, latest_checkpoint
 
+if TYPE_CHECKING:
+    from himos_skills.learning.selector_imitation import SelectorImitationResult
+
 CHECKPOINT_PREFIX = "selector_"
 WARM_START_FILE = "warm_start.zip"  # the model right after the warm start, before any PPO update
+DAGGER_SEED_STRIDE = 7919  # a DAgger round's episodes: seeds apart from the first collection's (seed + 1000 per worker)
 log = logging.getLogger(__name__)
 
 __all__ = ["CARD", "IMITATION_FILE", "LATEST", "TrainResult", "WARM_START_FILE", "checkpoint_name", "latest_checkpoint", "make_env", "train_selector"]
@@ -50,7 +57,20 @@ def _new_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
 
 
 def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
-    from himos_skills.learning.selector_imitation import DEMONSTRATIONS, collect_selector_demonstrations, imitate_selector, load_demonstrations, save_demonstrations
+    """Fit the fresh model to the teacher's decisions, then run ``imitation.dagger_rounds``
+    DAgger rounds: the fitted policy drives, the teacher labels, the fit goes on over all.
+
+    Every collection is saved in the run folder with what made it, so a run killed during the
+    warm start collects nothing twice (the fits are deterministic on the same data)."""
+    from himos_skills.learning.selector_imitation import (
+        DEMONSTRATIONS,
+        collect_selector_demonstrations,
+        concatenate_demonstrations,
+        dagger_file,
+        imitate_selector,
+        load_demonstrations,
+        save_demonstrations,
+    )
 
     options = config.imitation
     out = Path(config.out)
@@ -65,21 +85,59 @@ def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
         "workers": config.n_envs,
         "teacher_mask": options.teacher_mask,
     }
-    data = load_demonstrations(out / DEMONSTRATIONS, meta)
-    if data is None:
-        log.info("collecting %d decisions of %s", options.decisions, options.teacher)
-        data = collect_selector_demonstrations(
-            config.env_kwargs(), options.teacher, options.teacher_config, options.decisions, config.n_envs, config.seed, teacher_mask=options.teacher_mask
+
+    def collected(path: Path, what: dict[str, Any], learner: str | None, seed: int) -> dict[str, np.ndarray]:
+        data = load_demonstrations(path, what)
+        if data is None:
+            log.info("collecting %d decisions of %s%s", options.decisions, options.teacher, f" on {learner}'s states" if learner else "")
+            data = collect_selector_demonstrations(
+                config.env_kwargs(), options.teacher, options.teacher_config, options.decisions, config.n_envs, seed, teacher_mask=options.teacher_mask, learner=learner
+            )
+            save_demonstrations(path, data, what)
+        return data
+
+    def fit(data: dict[str, np.ndarray], first: bool) -> SelectorImitationResult:
+        return imitate_selector(
+            model, data, options.epochs, config.batch_size, options.learning_rate, config.ppo.gamma, config.discount_n,
+            value_bias_from_returns=options.value_bias_from_returns and first,
         )
-        save_demonstrations(out / DEMONSTRATIONS, data, meta)
-    collected = time.perf_counter() - started
-    result = imitate_selector(
-        model, data, options.epochs, config.batch_size, options.learning_rate, config.ppo.gamma, config.discount_n, value_bias_from_returns=options.value_bias_from_returns
-    )
-    record = {**result.as_dict(), "teacher": options.teacher, "teacher_config": options.teacher_config, "collect_seconds": round(collected, 1), "seconds": round(time.perf_counter() - started, 1)}
+
+    parts = [collected(out / DEMONSTRATIONS, meta, None, config.seed)]
+    collect_seconds = time.perf_counter() - started
+    result = fit(parts[0], first=True)
+    rounds = []
+    for round_ in range(1, options.dagger_rounds + 1):
+        learner = out / f".dagger_learner_{round_}.zip"
+        _atomic_write(learner, lambda handle: model.save(handle))  # type: ignore[arg-type]
+        began = time.perf_counter()
+        # what the learner of this round is follows from the fits' options and the network
+        what = {**meta, "dagger_round": round_, "imitation": options.model_dump(mode="json", exclude={"dagger_rounds"}), "policy": config.policy.model_dump(mode="json")}
+        part = collected(dagger_file(out, round_), what, str(learner), config.seed + DAGGER_SEED_STRIDE * round_)
+        collect_seconds += time.perf_counter() - began
+        learner.unlink(missing_ok=True)
+        parts.append(part)
+        result = fit(concatenate_demonstrations(parts), first=False)
+        rounds.append(_dagger_round_record(round_, part, result))
+    record = {**result.as_dict(), "teacher": options.teacher, "teacher_config": options.teacher_config, "collect_seconds": round(collect_seconds, 1), "seconds": round(time.perf_counter() - started, 1)}
+    if rounds:
+        record["dagger"] = rounds
     log.info("imitation: %s", record)
     _atomic_write(out / WARM_START_FILE, lambda handle: model.save(handle))  # type: ignore[arg-type]  # to evaluate the warm start alone
     training_run.write_imitation_record(out, record)
+
+
+def _dagger_round_record(round_: int, part: dict[str, np.ndarray], result: SelectorImitationResult) -> dict[str, float | int]:
+    """How the learner did on its own episodes (its agreement with the teacher's labels, its
+    return) and how the fit on the aggregate ended."""
+    ends = part["end"].astype(bool)
+    return {
+        "round": round_,
+        "decisions": int(len(part["action"])),
+        "episodes": int(ends.sum()),
+        "learner_agreement": round(float((part["driven"] == part["action"]).mean()), 4),
+        "learner_return": round(float(part["reward"].sum() / max(1, ends.sum())), 4),
+        "agreement_after_fit": round(result.agreement_last, 4),
+    }
 
 
 def _fresh_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
