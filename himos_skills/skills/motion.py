@@ -22,7 +22,7 @@ import numpy as np
 
 from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset, tuck_arm
 from himos_skills.mapping.instances import MappedInstance
-from himos_skills.planning.grid_planner import plan_path, waypoints
+from himos_skills.planning.grid_planner import CostField, plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.semantics import SemanticClass
@@ -71,10 +71,15 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
     if mapped.kind == SemanticClass.DOOR:
         door = world.doors[mapped.index].spec
         c, n = np.array(door.center), np.array(door.normal)
-        side = 1.0 if float(np.dot(ctx.pose.xy - c, n)) > 0 else -1.0
-        distance = DOOR_APPROACH_FAR if side > 0 else DOOR_APPROACH_NEAR
-        point = c + side * distance * n
-        return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(c[0]), float(c[1])), DOOR_APPROACH_SNAP)
+        facing = 1.0 if float(np.dot(ctx.pose.xy - c, n)) > 0 else -1.0
+        # the side of the doorway's line the robot is on, unless it cannot get there from where
+        # it is: a half-plane is not a room (a robot in the bathroom beside the bedroom is on the
+        # bedroom's side of the bedroom door's line, and reaches that door from the corridor)
+        for side in (facing, -facing):
+            goal = _door_goal(c, n, side)
+            if _reachable(ctx, goal):
+                return goal
+        return _door_goal(c, n, facing)
     if mapped.kind == SemanticClass.CONTAINER:
         container = world.containers[mapped.index]
         x, y = container.approach_point()
@@ -83,6 +88,20 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
     target = world.targets[mapped.index].position[:2]
     tolerance = ctx.task.config.found_distance - TARGET_STANDOFF
     return Goal((float(target[0]), float(target[1])), tolerance, (float(target[0]), float(target[1])))
+
+
+def _door_goal(centre: np.ndarray, normal: np.ndarray, side: float) -> Goal:
+    """In front of a doorway, on the swing side (``side`` +1, further off) or the other (-1)."""
+    point = centre + side * (DOOR_APPROACH_FAR if side > 0 else DOOR_APPROACH_NEAR) * normal
+    return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(centre[0]), float(centre[1])), DOOR_APPROACH_SNAP)
+
+
+def _reachable(ctx: SkillContext, goal: Goal) -> bool:
+    """Whether :func:`go_to` would find a path to the goal now (the same planner and snapping)."""
+    assert ctx.traversability is not None
+    traversable, grid = ctx.traversability.get()
+    field = CostField(traversable, grid, (ctx.pose.x, ctx.pose.y), stop_at=goal.point)
+    return field.goal_cell(goal.point, goal.tolerance, goal.snap_radius) is not None
 
 
 def _face(ctx: SkillContext, look_at: tuple[float, float] | None) -> StepGenerator:
