@@ -172,3 +172,5 @@ def test_a_dagger_round_refits_on_the_learners_episodes_and_keeps_them(tmp_path:
     assert record["decisions"] >= 48  # the fit ran on both collections
     assert record["agreement_last"] >= 0.8
     assert (out / "dagger_1.npz").is_file() and not list(out.glob(".dagger_learner_*"))  # the round's data kept, its learner not
+    with np.load(out / DEMONSTRATIONS) as teacher:  # the teacher's return is of its own episodes, not the learner's
+        assert record["teacher_return"] == pytest.approx(teacher["reward"].sum() / teacher["end"].sum(), abs=1e-3)

@@ -105,6 +105,7 @@ def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
     parts = [collected(out / DEMONSTRATIONS, meta, None, config.seed)]
     collect_seconds = time.perf_counter() - started
     result = fit(parts[0], first=True)
+    teacher_return = result.teacher_return  # of the teacher's own episodes; later parts are the learner's
     rounds = []
     for round_ in range(1, options.dagger_rounds + 1):
         learner = out / f".dagger_learner_{round_}.zip"
@@ -118,7 +119,7 @@ def _warm_start(config: TrainConfig, model: AdaptiveMaskablePPO) -> None:
         parts.append(part)
         result = fit(concatenate_demonstrations(parts), first=False)
         rounds.append(_dagger_round_record(round_, part, result))
-    record = {**result.as_dict(), "teacher": options.teacher, "teacher_config": options.teacher_config, "collect_seconds": round(collect_seconds, 1), "seconds": round(time.perf_counter() - started, 1)}
+    record = {**result.as_dict(), "teacher_return": round(teacher_return, 4), "teacher": options.teacher, "teacher_config": options.teacher_config, "collect_seconds": round(collect_seconds, 1), "seconds": round(time.perf_counter() - started, 1)}
     if rounds:
         record["dagger"] = rounds
     log.info("imitation: %s", record)
