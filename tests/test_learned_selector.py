@@ -138,7 +138,7 @@ def test_the_himos_tree_runs_an_episode_choosing_only_valid_actions(checkpoint: 
 def test_a_missing_policy_is_a_load_error_naming_the_file(tmp_path: Path) -> None:
     missing = tmp_path / "nowhere" / "policy.zip"
     tree = tmp_path / "mine.yaml"
-    tree.write_text((TREES_DIR / "himos.yaml").read_text().replace("policies/himos_selector/policy.zip", str(missing)))
+    tree.write_text((TREES_DIR / "himos.yaml").read_text().replace("policies/himos_selector_features/policy.zip", str(missing)))
     with pytest.raises(InputFileError) as error:
         load_tree(tree)
     message = str(error.value)

@@ -426,13 +426,26 @@ def test_the_himos_no_masking_tree_is_the_himos_tree_offering_every_action() -> 
     assert card["config"]["ablation"]["masking"] is False
 
 
-def test_the_himos_features_tree_is_the_himos_tree_with_the_instance_feature_selector() -> None:
-    """trees/himos_features.yaml: the same skills and backend settings as trees/himos.yaml; its
-    policy was trained with instance features (its card says so) and is given them."""
-    himos, features = load_tree(TREES_DIR / "himos.yaml").root, load_tree(TREES_DIR / "himos_features.yaml").root
-    for name in ("local_exploration", "frontier_exploration", "navigate", "open"):
-        assert getattr(features.actions, name).config == getattr(himos.actions, name).config, name
-    assert features.backend.config.model_copy(update={"policy": himos.backend.config.policy}) == himos.backend.config
-    assert features.backend.observation.instance_features and not himos.backend.observation.instance_features
-    card = json.loads((Path(features.backend.path).parent / "card.json").read_text())
+def test_the_himos_tree_runs_the_instance_feature_selector() -> None:
+    """trees/himos.yaml (the main job's): the selector trained with instance features and
+    SGoLAM+'s mask (its card says so), given the features; chosen on the seen split."""
+    himos = load_tree(TREES_DIR / "himos.yaml").root
+    assert himos.backend.observation.instance_features
+    card = json.loads((Path(himos.backend.path).parent / "card.json").read_text())
     assert card["config"]["env"]["instance_features"] is True and card["config"]["imitation"]["teacher_mask"] is True
+
+
+@pytest.mark.parametrize(
+    "variant,features,teacher,dagger_rounds", [("himos_greedy_warm", False, "greedy", 0), ("himos_dagger", True, "sgolam", 2)]
+)
+def test_a_himos_variant_tree_is_the_himos_tree_with_another_selector(variant: str, features: bool, teacher: str, dagger_rounds: int) -> None:
+    """trees/himos_greedy_warm.yaml and trees/himos_dagger.yaml: the same skills and backend
+    settings as trees/himos.yaml, another trained selector (its card says which)."""
+    himos, other = load_tree(TREES_DIR / "himos.yaml").root, load_tree(TREES_DIR / f"{variant}.yaml").root
+    for name in ("local_exploration", "frontier_exploration", "navigate", "open"):
+        assert getattr(other.actions, name).config == getattr(himos.actions, name).config, name
+    assert other.backend.config.model_copy(update={"policy": himos.backend.config.policy}) == himos.backend.config
+    assert other.backend.path != himos.backend.path
+    assert other.backend.observation.instance_features is features
+    imitation = json.loads((Path(other.backend.path).parent / "card.json").read_text())["config"]["imitation"]
+    assert imitation["teacher"] == teacher and imitation.get("dagger_rounds", 0) == dagger_rounds

@@ -1,0 +1,21 @@
+# HIMOS (paper Sec. IV): the learned selector, a MaskablePPO policy trained on himos/HighLevel-v0
+# with adaptive discounting, chooses among the same skills as the baselines.
+# The only differences from greedy.yaml are the name, the backend and its config.
+# This one runs the selector warm-started from SGoLAM+ with two DAgger rounds and instance
+# features (policies/himos_selector_dagger/, policies/configs/himos_selector_dagger.yaml); the
+# learned backend gives it the features because its checkpoint was trained with them.
+# Format reference: docs/trees.md; the backend: docs/learning.md ("Using a trained selector").
+tree: himos_dagger
+mode: eval
+root:
+  selector_node:
+    name: decide
+    backend: learned
+    # policy: a checkpoint .zip, or a training run's folder (its 'latest' checkpoint);
+    # relative paths are looked up under the working directory first, then the repository
+    config: {policy: policies/himos_selector_dagger/policy.zip}
+    actions:
+      local_exploration: {skill: local_exploration, steps_eval: 20}
+      frontier_exploration: {skill: frontier_exploration, strategy: nearest}
+      navigate: {skill: navigate_to_instance, mode: teleport}
+      open: {skill: open_instance, opening: magic}
