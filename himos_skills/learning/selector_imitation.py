@@ -71,11 +71,12 @@ def _collect_worker(
     (:meth:`~himos_skills.selectors.backend.SelectorBackend.considered`); the learner is given
     the same. ``driven`` records what ran."""
     from himos_skills.envs.high_level import HighLevelEnv
+    from himos_skills.selectors.learned import load_selector_policy
     from himos_skills.tree.registry import selector_class
 
     env = HighLevelEnv(**env_kwargs)
     backend = selector_class(teacher)(**teacher_config)
-    policy = None if learner is None else AdaptiveMaskablePPO.load(learner, device="cpu")
+    policy = None if learner is None else load_selector_policy(Path(learner))  # checked as the learned backend checks it
     observation_keys = tuple(env.observation_space.spaces)
     records: dict[str, list[Any]] = {key: [] for key in (*observation_keys, "mask", "action", "driven", "reward", "duration", "end")}
     obs, _ = env.reset(seed=seed)
@@ -135,7 +136,7 @@ def collect_selector_demonstrations(
     else:
         with multiprocessing.get_context("spawn").Pool(workers) as pool:
             parts = pool.starmap(_collect_worker, arguments)
-    return {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+    return concatenate_demonstrations(parts)
 
 
 def concatenate_demonstrations(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
