@@ -46,13 +46,14 @@ def line_of(text: str, fragment: str) -> int:
 def test_the_shipped_set_is_complete() -> None:
     assert list_apartments(split="seen") == [f"seen_{i:02d}" for i in range(1, 9)]
     assert list_apartments(split="unseen") == [f"unseen_{i:02d}" for i in range(1, 8)]
+    assert list_apartments(split="validation") == [f"validation_{i:02d}" for i in range(1, 8)]
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_every_shipped_apartment_loads(path: Path) -> None:
     apartment = load_apartment(path)
     assert apartment.name == path.stem
-    assert apartment.split == ("unseen" if path.stem.startswith("unseen") else "seen")
+    assert apartment.split == path.stem.rsplit("_", 1)[0]
     assert 1 <= sum(d.locked for d in apartment.doors) <= 2
 
 

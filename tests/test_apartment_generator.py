@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from himos_skills.paths import APARTMENTS_DIR
-from himos_skills.sim.apartment import Apartment, load_apartment
+from himos_skills.sim.apartment import Apartment, load_apartment, split_of_name
 from himos_skills.sim.apartment_generator import (
     CONTAINER_CLEARANCE,
     FURNITURE_DOOR_CLEARANCE,
@@ -86,16 +86,15 @@ def test_the_set_is_varied() -> None:
     areas = [a.floor_area for a in shipped]
     assert min(areas) < 50.0 and max(areas) > 140.0
     assert any(r.kind == "corridor" for a in shipped for r in a.rooms)
-    seen = {tuple(r.max for r in a.rooms) for a in shipped if a.split == "seen"}
-    assert all(tuple(r.max for r in a.rooms) not in seen for a in shipped if a.split == "unseen")
+    layouts = [tuple(r.max for r in a.rooms) for a in shipped]
+    assert len(set(layouts)) == len(layouts)  # no home of one split reappears in another
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_shipped_file_is_what_the_generator_makes(path: Path) -> None:
     seed = read_generation_seed(path)
     assert seed == SHIPPED_SEEDS[path.stem]
-    split = "unseen" if path.stem.startswith("unseen") else "seen"
-    apartment = generate_apartment(path.stem, split, seed)
+    apartment = generate_apartment(path.stem, split_of_name(path.stem), seed)
     assert load_apartment(path) == apartment
     assert path.read_text() == dump_apartment(apartment, seed)
 

@@ -17,7 +17,7 @@ def test_scenes_list_shows_every_shipped_apartment() -> None:
     assert result.exit_code == 0
     for name in list_apartments():
         assert name in result.output
-    assert len(list_apartments(split="seen")) == 8 and len(list_apartments(split="unseen")) == 7
+    assert [len(list_apartments(split=s)) for s in ("seen", "unseen", "validation")] == [8, 7, 7]
 
 
 def test_scenes_show_draws_every_shipped_apartment(tmp_path: Path) -> None:

@@ -59,6 +59,13 @@ def test_plan_names_every_episode_once() -> None:
     assert EvaluationPlan(str(GREEDY)).episodes == 25 and EvaluationPlan(str(GREEDY)).seeds == (0, 1, 2)
 
 
+def test_the_validation_split_is_planned_only_when_asked_for() -> None:
+    assert EvaluationPlan(str(GREEDY)).splits == ("seen", "unseen")  # the paper's protocol by default
+    plan = EvaluationPlan(str(GREEDY), splits=("validation",), ks=(1,), episodes=1, seeds=(0,))
+    assert [s.scene for s in plan.specs()] == [f"validation_{i:02d}" for i in range(1, 8)]
+    assert {scene_split(s.scene) for s in plan.specs()} == {"validation"}
+
+
 @pytest.mark.parametrize(
     "changes, words",
     [({"ks": (7,)}, "k must be in 1..6"), ({"splits": ("train",)}, "splits must be"), ({"scenes": ("unseen_01",)}, "unseen_01"), ({"episodes": 0}, "at least 1")],

@@ -114,3 +114,11 @@ def test_folders_of_one_tree_on_different_splits_share_a_row_and_overlapping_one
     assert combined["greedy"].cell("unseen", 1).spl == pytest.approx(0.4)
     apart = combine_summaries([unseen, again])  # the same split twice: two protocols, two rows
     assert list(apart) == ["greedy", "greedy (g_again)"] and apart["greedy (g_again)"].cell("unseen", 1).success == 0.0
+
+
+def test_a_validation_table_shows_only_validation_and_beside_the_paper_splits_comes_last() -> None:
+    validation = summarize([record("validation", k, e, True, 0.5) for k in range(1, 7) for e in range(2)], "v")
+    header = markdown_table({"v": validation}).splitlines()[0]
+    assert "Validation Avg 1-6" in header and "Seen" not in header and "Unseen" not in header
+    header = markdown_table({"v": validation, "greedy": full("greedy", 0.5)}).splitlines()[0]
+    assert header.index("Seen 1-obj") < header.index("Unseen 1-obj") < header.index("Validation 1-obj")

@@ -15,6 +15,7 @@ from himos_skills.cli import run as run_cli
 from himos_skills.errors import HimosError
 from himos_skills.evaluation.protocol import EPISODES_PER_APARTMENT, TRAINING_SEEDS, EvaluationPlan, evaluate
 from himos_skills.evaluation.summary import PAPER_KS, SPLIT_ORDER, combine_summaries, markdown_table, plot_summaries
+from himos_skills.sim.apartment import SPLITS
 
 DEFAULT_OUT = Path("out/eval")
 BOTH = "both"
@@ -36,8 +37,8 @@ def _int_list(text: str, what: str) -> tuple[int, ...]:
 def _splits(text: str) -> tuple[str, ...]:
     if text == BOTH:
         return SPLIT_ORDER
-    if text not in SPLIT_ORDER:
-        raise HimosError(f"--split: one of {', '.join(SPLIT_ORDER)}, {BOTH} (got '{text}')")
+    if text not in SPLITS:
+        raise HimosError(f"--split: one of {', '.join(SPLITS)}, {BOTH} (got '{text}')")
     return (text,)
 
 
@@ -45,7 +46,7 @@ def _splits(text: str) -> tuple[str, ...]:
 def eval_command(
     tree_file: Annotated[Path, typer.Argument(help="the tree YAML file", metavar="TREE.yaml")],
     out: Annotated[Path | None, typer.Option(help="evaluation folder (default out/eval/<tree name>); an existing one is resumed")] = None,
-    split: Annotated[str, typer.Option(help="seen, unseen or both")] = BOTH,
+    split: Annotated[str, typer.Option(help="seen, unseen, both (seen and unseen) or validation")] = BOTH,
     objects: Annotated[str, typer.Option(help="numbers of targets k, comma-separated")] = ",".join(map(str, PAPER_KS)),
     episodes: Annotated[int, typer.Option(help="episodes per apartment per k")] = EPISODES_PER_APARTMENT,
     seeds: Annotated[str, typer.Option(help="training seeds, comma-separated")] = ",".join(map(str, TRAINING_SEEDS)),
@@ -93,7 +94,7 @@ def eval_table_command(
 @app.command(name="eval-local")
 def eval_local_command(
     policies: Annotated[list[str], typer.Argument(help="local exploration policies: module:Name or checkpoint .zip", metavar="POLICY...")],
-    split: Annotated[str, typer.Option(help="seen or unseen")] = "unseen",
+    split: Annotated[str, typer.Option(help="seen, unseen or validation")] = "unseen",
     episodes: Annotated[int, typer.Option(help="seeded episodes, cycling through the split's apartments", min=1)] = 14,
     steps: Annotated[int, typer.Option(help="steps per episode", min=1)] = 300,
     seed: Annotated[int, typer.Option(help="episode seed")] = 0,
@@ -104,8 +105,8 @@ def eval_local_command(
 
     from himos_skills.evaluation.local_search import score_local_policy
 
-    if split not in SPLIT_ORDER:
-        raise HimosError(f"--split: one of {', '.join(SPLIT_ORDER)} (got '{split}')")
+    if split not in SPLITS:
+        raise HimosError(f"--split: one of {', '.join(SPLITS)} (got '{split}')")
     scores = [score_local_policy(p, split=split, episodes=episodes, max_steps=steps, seed=seed) for p in policies]
     typer.echo("| policy | episodes | targets found | all found | collisions / 100 steps | m² mapped / 100 steps |\n| --- | --- | --- | --- | --- | --- |")
     for s in scores:

@@ -59,15 +59,16 @@ def generate(
     out: Annotated[Path, typer.Option(help="folder to write the apartment files to")] = APARTMENTS_DIR,
     name: Annotated[Optional[str], typer.Option(help="generate one apartment of this name (with --seed and --split)")] = None,
     seed: Annotated[int, typer.Option(help="seed of the one apartment")] = 0,
-    split: Annotated[str, typer.Option(help="split of the one apartment: seen or unseen")] = "seen",
+    split: Annotated[str, typer.Option(help="split of the one apartment: seen, unseen or validation")] = "seen",
 ) -> None:
-    """Regenerate the shipped set (8 seen, 7 unseen) or write one new apartment."""
+    """Regenerate the shipped set (8 seen, 7 unseen, 7 validation) or write one new apartment."""
+    from himos_skills.sim.apartment import SPLITS, split_of_name
     from himos_skills.sim.apartment_generator import SHIPPED_SEEDS, generate_apartment, save_apartment
 
-    if split not in ("seen", "unseen"):
-        raise typer.BadParameter(f"--split must be 'seen' or 'unseen'; got '{split}'")
+    if split not in SPLITS:
+        raise typer.BadParameter(f"--split must be one of {', '.join(SPLITS)}; got '{split}'")
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [(name, split, seed)] if name is not None else [(n, n.split("_")[0], s) for n, s in SHIPPED_SEEDS.items()]
+    jobs = [(name, split, seed)] if name is not None else [(n, split_of_name(n), s) for n, s in SHIPPED_SEEDS.items()]
     for apt_name, apt_split, apt_seed in jobs:
         apt = generate_apartment(apt_name, apt_split, apt_seed)  # type: ignore[arg-type]
         path = save_apartment(apt, out / f"{apt_name}.yaml", apt_seed)

@@ -24,7 +24,7 @@ from gymnasium import spaces
 from himos_skills.envs.high_level_observation import HISTORY, NUM_CATEGORIES, ROBOT_STATE_SIZE, HighLevelObservation  # noqa: F401 - the constants stay importable from here
 from himos_skills.mapping.config import MapConfig
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
-from himos_skills.sim.apartment import resolve_scenes
+from himos_skills.sim.apartment import Split, resolve_scenes
 from himos_skills.sim.episode import sample_episode
 from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.builtin import FrontierExploration, LocalExploration, NavigateToInstance, OpenInstance
@@ -63,7 +63,7 @@ class HighLevelEnv(gym.Env):
     def __init__(
         self,
         scenes: str | list[str] | None = None,
-        split: Literal["seen", "unseen"] = "seen",
+        split: Split = "seen",
         robot: str = "tiago",
         mode: Literal["train", "eval"] = "train",
         num_objects: int | None = None,

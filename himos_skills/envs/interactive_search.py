@@ -14,7 +14,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from himos_skills.sim.apartment import resolve_scenes
+from himos_skills.sim.apartment import Split, resolve_scenes
 from himos_skills.sim.camera import CameraConfig
 from himos_skills.sim.episode import EpisodeLayout, sample_episode
 from himos_skills.sim.robots import robot_spec
@@ -35,7 +35,7 @@ class InteractiveSearchEnv(gym.Env):
     def __init__(
         self,
         scenes: str | list[str] | None = None,
-        split: Literal["seen", "unseen"] = "seen",
+        split: Split = "seen",
         robot: str = "tiago",
         mode: Literal["train", "eval"] = "train",
         num_objects: int | None = None,

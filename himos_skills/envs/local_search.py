@@ -18,14 +18,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Literal
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from himos_skills.mapping.config import MapConfig
-from himos_skills.sim.apartment import resolve_scenes
+from himos_skills.sim.apartment import Split, resolve_scenes
 from himos_skills.sim.episode import EpisodeLayout, sample_episode
 from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.builtin.local_exploration import LOCAL_STATE_SIZE, local_observation, to_base_command
@@ -66,7 +66,7 @@ class LocalSearchEnv(gym.Env):
     def __init__(
         self,
         scenes: str | list[str] | None = None,
-        split: Literal["seen", "unseen"] = "seen",
+        split: Split = "seen",
         robot: str = "tiago",
         num_objects: int | None = None,
         max_steps: int | None = None,

@@ -25,7 +25,7 @@ from typing import IO, Any, Literal
 from himos_skills.errors import HimosError
 from himos_skills.evaluation.episode import EpisodeSpec, WorldCache, run_episode
 from himos_skills.evaluation.summary import EPISODES_FILE, PAPER_KS, SPLIT_ORDER, Summary, read_episodes, summarize
-from himos_skills.sim.apartment import list_apartments
+from himos_skills.sim.apartment import SPLITS, list_apartments
 from himos_skills.tree.skill_tree import SkillTree
 
 EPISODES_PER_APARTMENT = 25  # per apartment per k (paper Sec. V)
@@ -41,7 +41,7 @@ TreeFactory = Callable[[], SkillTree]
 def scene_split(scene: str) -> str:
     """The split a shipped apartment belongs to, from its name (``seen_03`` -> ``seen``)."""
     stem = Path(scene).stem
-    for split in SPLIT_ORDER:
+    for split in SPLITS:
         if stem.startswith(f"{split}_"):
             return split
     return "custom"
@@ -73,9 +73,9 @@ class EvaluationPlan:
 
     def __post_init__(self) -> None:
         problems = []
-        unknown = [s for s in self.splits if s not in SPLIT_ORDER]
+        unknown = [s for s in self.splits if s not in SPLITS]
         if unknown or not self.splits:
-            problems.append(f"splits must be among {', '.join(SPLIT_ORDER)} (got {', '.join(self.splits) or 'none'})")
+            problems.append(f"splits must be among {', '.join(SPLITS)} (got {', '.join(self.splits) or 'none'})")
         bad_k = [k for k in self.ks if k not in PAPER_KS]
         if bad_k or not self.ks:
             problems.append(f"k must be in 1..{PAPER_KS[-1]} (got {', '.join(map(str, self.ks)) or 'none'})")
@@ -86,7 +86,7 @@ class EvaluationPlan:
         if self.scenes is not None:
             stray = [s for s in self.scenes if scene_split(s) not in self.splits]
             if stray:
-                problems.append(f"scenes {', '.join(stray)} belong to no evaluated split ({', '.join(self.splits)}); shipped names start with seen_ or unseen_")
+                problems.append(f"scenes {', '.join(stray)} belong to no evaluated split ({', '.join(self.splits)}); shipped names start with seen_, unseen_ or validation_")
         if problems:
             raise HimosError("evaluation plan: " + "; ".join(problems))
 

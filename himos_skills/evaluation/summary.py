@@ -257,8 +257,15 @@ def _split_rank(split: str) -> tuple[int, str]:
 
 # --------------------------------------------------------------------------- table
 def _splits_of(summaries: dict[str, Summary]) -> list[str]:
+    """The table's splits: the paper's two always (empty cells show what was not run), then any other present.
+
+    A table of validation runs alone shows only the validation columns: empty seen and
+    unseen columns would only say that the test was not looked at.
+    """
     present = {split for s in summaries.values() for split in s.splits}
-    return sorted(set(SPLIT_ORDER) | present, key=_split_rank) if present - set(SPLIT_ORDER) else list(SPLIT_ORDER)
+    if present and not present & set(SPLIT_ORDER):
+        return sorted(present, key=_split_rank)
+    return sorted(set(SPLIT_ORDER) | present, key=_split_rank)
 
 
 def _percent(value: float | None) -> str:

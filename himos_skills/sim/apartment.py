@@ -26,6 +26,22 @@ FORMAT = "himos-apartment/1"
 
 Point = tuple[float, float]
 
+# The splits an apartment can belong to. Seen apartments are trained on and unseen ones are
+# the test set, as in the paper. Validation apartments are ours: trained on by nothing and
+# reported in no headline table, they are where we choose between trained selectors. If that
+# choice were made on the seen split, it would favour whatever fits the training homes best.
+# If it were made on the unseen split, the test would no longer be a test.
+Split = Literal["seen", "unseen", "validation"]
+SPLITS: tuple[str, ...] = ("seen", "unseen", "validation")
+
+
+def split_of_name(name: str) -> Split:
+    """The split of an apartment from its name's prefix (``validation_02`` -> ``validation``)."""
+    for split in ("unseen", "validation"):
+        if name.startswith(f"{split}_"):
+            return split  # type: ignore[return-value]
+    return "seen"
+
 # A doorway narrower than this cannot be crossed by the shipped robots (TIAGo's base is
 # 0.54 m across); the generator uses 0.9 m, as real interior doors.
 MIN_DOOR_WIDTH = 0.7
@@ -158,7 +174,7 @@ class Apartment(_Strict):
 
     format: Literal["himos-apartment/1"] = FORMAT
     name: str
-    split: Literal["seen", "unseen"]
+    split: Split
     wall_height: float = Field(2.4, gt=0.5, le=5.0)
     wall_thickness: float = Field(0.12, gt=0.01, le=0.5)
     rooms: list[Room] = Field(min_length=1)
@@ -210,7 +226,7 @@ def apartment_path(name: str, directory: Path = APARTMENTS_DIR) -> Path:
 
 
 def list_apartments(directory: Path = APARTMENTS_DIR, split: str | None = None) -> list[str]:
-    """Names of the shipped apartments, optionally of one split (``seen`` or ``unseen``)."""
+    """Names of the shipped apartments, optionally of one split (``seen``, ``unseen`` or ``validation``)."""
     names = sorted(p.stem for p in directory.glob("*.yaml"))
     if split is None:
         return names

@@ -42,7 +42,7 @@ import yaml
 from scipy import ndimage
 
 from himos_skills.errors import HimosError
-from himos_skills.sim.apartment import FORMAT, Apartment, ContainerArea, Door, Furniture, Room, Wall
+from himos_skills.sim.apartment import FORMAT, Apartment, ContainerArea, Door, Furniture, Room, Split, Wall, split_of_name
 from himos_skills.sim.occupancy import Grid, clearance_map, mark_polygon, rasterize, rect_slices, traversable
 
 # --- the home's size -------------------------------------------------------------------
@@ -124,6 +124,15 @@ SHIPPED_SEEDS: dict[str, int] = {
     "unseen_05": 381,
     "unseen_06": 311,
     "unseen_07": 354,
+    # The validation split (docs/results.md, "Choosing the shipped selector"): the next seven
+    # seeds after the scanned range, 400..406, taken as they came, none skipped or picked.
+    "validation_01": 400,
+    "validation_02": 401,
+    "validation_03": 402,
+    "validation_04": 403,
+    "validation_05": 404,
+    "validation_06": 405,
+    "validation_07": 406,
 }
 
 Axis = Literal["x", "y"]
@@ -944,7 +953,7 @@ def rooms_connected(apartment: Apartment, robot_radius: float = ROBOT_RADIUS) ->
     return len(found) == 1
 
 
-def generate_apartment(name: str, split: Literal["seen", "unseen"], seed: int) -> Apartment:
+def generate_apartment(name: str, split: Split, seed: int) -> Apartment:
     """The apartment of ``seed``: the first sub-seed (seed, 0), (seed, 1), ... that passes every check."""
     for attempt in range(MAX_ATTEMPTS):
         rng = np.random.default_rng([seed, attempt])
@@ -1011,10 +1020,6 @@ def read_generation_seed(path: Path | str) -> int | None:
     return int(match.group(1)) if match else None
 
 
-def _split_of(name: str) -> Literal["seen", "unseen"]:
-    return "unseen" if name.startswith("unseen") else "seen"
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Write the shipped set (and optionally a plan PNG of each) into ``--out``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -1022,7 +1027,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--plans", type=Path, default=None, help="also draw each plan as a PNG into this folder")
     args = parser.parse_args(argv)
     for name, seed in SHIPPED_SEEDS.items():
-        apartment = generate_apartment(name, _split_of(name), seed)
+        apartment = generate_apartment(name, split_of_name(name), seed)
         path = save_apartment(apartment, args.out / f"{name}.yaml", seed)
         print(f"{path}: {len(apartment.rooms)} rooms, {apartment.floor_area:.1f} m2, {len(apartment.doors)} doors")
         if args.plans is not None:
