@@ -205,16 +205,42 @@ def test_an_instance_without_a_path_is_masked_until_a_door_opens(env: HighLevelE
             break
         env.step(1 if mask[1] else 0)
     assert len(instance_actions), "exploring the two rooms maps the door or a target"
-    backend = LearnedSelector(policy=str(checkpoint), remember_no_path=remember)
+    backend = LearnedSelector(policy=str(checkpoint), remember_no_path=remember, skip_idle_repeats=False)  # the no-path memory alone
     backend.reset(env.ctx, env.actions, np.random.default_rng(0))
     action = int(instance_actions[0])
     backend.observe(action, SkillOutcome("navigate_to_instance", {"slot": action - FIRST_INSTANCE_ACTION}, Status.FAILURE, FailureReason.PLANNING, "no path"))
     chosen = {backend.select(env.ctx, env.actions, mask) for _ in range(20)}
-    seen_valid = backend.observation.build(env.ctx, backend._without_no_path(env.ctx, mask))["valid"]
+    seen_valid = backend.observation.build(env.ctx, backend._considered(env.ctx, mask))["valid"]
     assert (action not in chosen and seen_valid[action] == 0.0) if remember else seen_valid[action] == 1.0
     door = env.ctx.world.doors[0]
     env.ctx.world.set_open(door)  # another door opens: paths may exist now
-    assert backend._without_no_path(env.ctx, mask)[action]
+    assert backend._considered(env.ctx, mask)[action]
+
+
+@pytest.mark.parametrize("skip", [True, False])
+def test_an_action_that_took_no_step_is_not_chosen_again_until_one_takes_a_step(env: HighLevelEnv, checkpoint: Path, skip: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A skill run that took no step changed nothing, so an argmax policy would choose it on the
+    same observation again and again (on a validation episode 50 navigations to where the robot
+    stood, then the node ended the episode stalled). The backend passes over it until a skill
+    takes a step; with skip_idle_repeats off it is offered again."""
+    from himos_skills.skills.outcome import SkillOutcome, Status
+
+    env.reset(seed=0)
+    backend = LearnedSelector(policy=str(checkpoint), skip_idle_repeats=skip)
+    backend.reset(env.ctx, env.actions, np.random.default_rng(0))
+    mask = env.valid_actions()
+    offered: list[np.ndarray] = []
+    monkeypatch.setattr(backend, "_predict", lambda obs, allowed: offered.append(allowed.copy()) or int(np.flatnonzero(allowed)[0]))
+    idle = backend.select(env.ctx, env.actions, mask)
+    backend.observe(idle, SkillOutcome("frontier_exploration", {}, Status.SUCCESS, None, "already there", duration=0))
+    again = backend.select(env.ctx, env.actions, mask)
+    assert (again != idle and not offered[-1][idle]) if skip else (again == idle and offered[-1][idle])
+    backend.observe(again, SkillOutcome("local_exploration", {}, Status.SUCCESS, None, "", duration=4))
+    assert backend.select(env.ctx, env.actions, mask) == idle  # a step was taken: the world may have changed
+    only = np.zeros_like(mask)
+    only[idle] = True
+    backend.observe(idle, SkillOutcome("frontier_exploration", {}, Status.SUCCESS, None, "already there", duration=0))
+    assert backend.select(env.ctx, env.actions, only) == idle  # never an empty mask: the idle action stays if it is the only one
 
 
 @pytest.mark.parametrize("masking", [True, False])

@@ -151,6 +151,11 @@ class LearnedSelector(SelectorBackend):
         remember_no_path: bool = Field(
             True, description="mask an instance whose path planning failed until another door opens, as Greedy and SGoLAM+ do"
         )
+        skip_idle_repeats: bool = Field(
+            True,
+            description="mask an action whose last run took no step until some action takes one (it changed nothing, so running "
+            "it again cannot either; an argmax policy would choose it until the episode stalls)",
+        )
         masking: bool = Field(
             True,
             description="give the policy the valid-action mask (false: the 'without masking' ablation; the policy chooses among all "
@@ -165,6 +170,7 @@ class LearnedSelector(SelectorBackend):
         self.observation = HighLevelObservation(map_size_of(space), has_instance_features(space))
         self._invalid_run: set[bytes] = set()  # (action, observation) digests of the invalid choices since the last valid one
         self._repeats = False
+        self._idle: set[int] = set()  # valid actions that took no step since the last step
 
     @property
     def chooses_invalid(self) -> bool:
@@ -181,23 +187,34 @@ class LearnedSelector(SelectorBackend):
         self._invalid_run = set()
         self._repeats = False
         self._no_path = NoPathMemory(ctx)
+        self._idle = set()
 
-    def _without_no_path(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
-        """The node's mask less the instances known to have no path (cleared when a door opens).
+    def _considered(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
+        """The node's mask less the instances known to have no path (cleared when a door opens)
+        and less the actions that just took no step (cleared when one takes a step).
 
         A failed plan costs no step and changes nothing, so a policy that chose such an object
         once would choose it again: with argmax, for ever (the episode stalls). The rule-based
-        selectors keep the same memory. Nothing is removed if that would leave no valid action."""
+        selectors keep the same memory. Any skill run that took no step changed nothing
+        either, as a navigation to where the robot already stands as close as it can (an argmax
+        policy chose one 50 times in a row on a validation episode, which then stalled). In
+        training each such choice costs an idle step, so there it only wastes time.
+        Nothing is removed if that would leave no valid action."""
         self._no_path.refresh(ctx)
-        if not self.config.remember_no_path or not self._no_path:
-            return mask
         reduced = np.array(mask, dtype=bool)
-        for slot, mapped in enumerate(ctx.registry.slots):
-            if mapped is not None and mapped.label in self._no_path:
-                reduced[FIRST_INSTANCE_ACTION + slot] = False
+        if self.config.remember_no_path and self._no_path:
+            for slot, mapped in enumerate(ctx.registry.slots):
+                if mapped is not None and mapped.label in self._no_path:
+                    reduced[FIRST_INSTANCE_ACTION + slot] = False
+        if self.config.skip_idle_repeats:
+            reduced[sorted(self._idle)] = False
         return reduced if reduced.any() else np.asarray(mask, dtype=bool)
 
     def observe(self, action: int, outcome: SkillOutcome) -> None:
+        if outcome.duration == 0:
+            self._idle.add(action)
+        else:
+            self._idle.clear()
         if action >= FIRST_INSTANCE_ACTION and outcome.reason == FailureReason.PLANNING:
             mapped = self._ctx.instance(action - FIRST_INSTANCE_ACTION)
             if mapped is not None:
@@ -208,7 +225,7 @@ class LearnedSelector(SelectorBackend):
         return self.observation.build(ctx, mask)
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:
-        mask = self._without_no_path(ctx, mask)
+        mask = self._considered(ctx, mask)
         obs = self.observe_now(ctx, mask)
         # without masking (an ablation) the policy sees the valid actions but may pick any, as in its training env
         offered = np.asarray(mask, dtype=bool) if self.config.masking else np.ones(len(mask), dtype=bool)
