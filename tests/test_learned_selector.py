@@ -138,11 +138,12 @@ def test_the_himos_tree_runs_an_episode_choosing_only_valid_actions(checkpoint: 
 def test_a_missing_policy_is_a_load_error_naming_the_file(tmp_path: Path) -> None:
     missing = tmp_path / "nowhere" / "policy.zip"
     tree = tmp_path / "mine.yaml"
-    tree.write_text((TREES_DIR / "himos.yaml").read_text().replace("policies/himos_selector_features/policy.zip", str(missing)))
+    tree.write_text((TREES_DIR / "himos.yaml").read_text().replace("policies/himos_selector_dagger/policy.zip", str(missing)))
     with pytest.raises(InputFileError) as error:
         load_tree(tree)
     message = str(error.value)
-    assert f"{tree}:13: key 'root.selector_node.config'" in message
+    line = next(i for i, text in enumerate(tree.read_text().splitlines(), start=1) if str(missing) in text)
+    assert f"{tree}:{line}: key 'root.selector_node.config'" in message
     assert str(missing) in message and "not found" in message and "checkpoint .zip" in message
 
 

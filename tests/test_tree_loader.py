@@ -426,20 +426,22 @@ def test_the_himos_no_masking_tree_is_the_himos_tree_offering_every_action() -> 
     assert card["config"]["ablation"]["masking"] is False
 
 
-def test_the_himos_tree_runs_the_instance_feature_selector() -> None:
-    """trees/himos.yaml (the main job's): the selector trained with instance features and
-    SGoLAM+'s mask (its card says so), given the features; chosen on the seen split."""
+def test_the_himos_tree_runs_the_dagger_selector() -> None:
+    """trees/himos.yaml (the main job's): the selector trained with instance features,
+    SGoLAM+'s mask and two DAgger rounds (its card says so), given the features; chosen on
+    the validation split."""
     himos = load_tree(TREES_DIR / "himos.yaml").root
     assert himos.backend.observation.instance_features
-    card = json.loads((Path(himos.backend.path).parent / "card.json").read_text())
-    assert card["config"]["env"]["instance_features"] is True and card["config"]["imitation"]["teacher_mask"] is True
+    config = json.loads((Path(himos.backend.path).parent / "card.json").read_text())["config"]
+    assert config["env"]["instance_features"] is True and config["imitation"]["teacher_mask"] is True
+    assert config["imitation"]["teacher"] == "sgolam" and config["imitation"]["dagger_rounds"] == 2
 
 
 @pytest.mark.parametrize(
-    "variant,features,teacher,dagger_rounds", [("himos_greedy_warm", False, "greedy", 0), ("himos_dagger", True, "sgolam", 2)]
+    "variant,features,teacher,dagger_rounds", [("himos_greedy_warm", False, "greedy", 0), ("himos_features", True, "sgolam", 0)]
 )
 def test_a_himos_variant_tree_is_the_himos_tree_with_another_selector(variant: str, features: bool, teacher: str, dagger_rounds: int) -> None:
-    """trees/himos_greedy_warm.yaml and trees/himos_dagger.yaml: the same skills and backend
+    """trees/himos_greedy_warm.yaml and trees/himos_features.yaml: the same skills and backend
     settings as trees/himos.yaml, another trained selector (its card says which)."""
     himos, other = load_tree(TREES_DIR / "himos.yaml").root, load_tree(TREES_DIR / f"{variant}.yaml").root
     for name in ("local_exploration", "frontier_exploration", "navigate", "open"):

@@ -2,7 +2,7 @@
 # with adaptive discounting, chooses among the same skills as the baselines.
 # The only differences from greedy.yaml are the name, the backend and its config.
 # This one runs the selector warm-started from Greedy (policies/himos_selector/), the main tree's
-# until 2026-12-16; trees/himos.yaml runs the one that did better on the seen split since.
+# until 2026-12-16; trees/himos.yaml runs the one chosen on the validation split since (docs/results.md).
 # Format reference: docs/trees.md; the backend: docs/learning.md ("Using a trained selector").
 tree: himos_greedy_warm
 mode: eval

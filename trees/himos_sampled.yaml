@@ -10,7 +10,7 @@ root:
     backend: learned
     # policy: a checkpoint .zip, or a training run's folder (its 'latest' checkpoint);
     # relative paths are looked up under the working directory first, then the repository
-    config: {policy: policies/himos_selector_features/policy.zip, deterministic: false}  # sample from the masked policy
+    config: {policy: policies/himos_selector_dagger/policy.zip, deterministic: false}  # sample from the masked policy
     actions:
       local_exploration: {skill: local_exploration, steps_eval: 20}
       frontier_exploration: {skill: frontier_exploration, strategy: nearest}

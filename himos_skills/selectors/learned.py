@@ -32,7 +32,7 @@ from himos_skills.selectors.no_path_memory import NoPathMemory
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, SkillOutcome
 
-SHIPPED_POLICY = "policies/himos_selector_features/policy.zip"  # the main tree's selector (trees/himos.yaml)
+SHIPPED_POLICY = "policies/himos_selector_dagger/policy.zip"  # the main tree's selector (trees/himos.yaml)
 POLICY_FILE = "policy.zip"  # the checkpoint a policy folder holds, when it has no 'latest' pointer
 LATEST = "latest"  # himos train selector's pointer to its newest checkpoint (learning/train_selector.py)
 CHECKPOINT_ENTRIES = ("data", "policy.pth")  # what every SB3 checkpoint zip holds
@@ -135,7 +135,7 @@ class LearnedSelector(SelectorBackend):
         selector_node:
           name: decide
           backend: learned
-          config: {policy: policies/himos_selector_features/policy.zip, deterministic: true, device: cpu}
+          config: {policy: policies/himos_selector_dagger/policy.zip, deterministic: true, device: cpu}
           actions: ...
     """
 
