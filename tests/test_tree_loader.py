@@ -451,3 +451,15 @@ def test_a_himos_variant_tree_is_the_himos_tree_with_another_selector(variant: s
     assert other.backend.observation.instance_features is features
     imitation = json.loads((Path(other.backend.path).parent / "card.json").read_text())["config"]["imitation"]
     assert imitation["teacher"] == teacher and imitation.get("dagger_rounds", 0) == dagger_rounds
+
+
+def test_the_himos_learned_local_tree_is_the_himos_tree_with_the_shipped_local_policy() -> None:
+    """trees/himos_learned_local.yaml: the main tree's selector and skills, but the local
+    exploration skill runs the learned policy of policies/local_exploration/ (which loads)."""
+    himos, other = load_tree(TREES_DIR / "himos.yaml").root, load_tree(TREES_DIR / "himos_learned_local.yaml").root
+    assert other.backend.config == himos.backend.config
+    for name in ("frontier_exploration", "navigate", "open"):
+        assert getattr(other.actions, name).config == getattr(himos.actions, name).config, name
+    local = other.actions.local_exploration.config
+    assert local.policy == "policies/local_exploration/policy.zip" and local.policy != himos.actions.local_exploration.config.policy
+    assert local.model_copy(update={"policy": himos.actions.local_exploration.config.policy}) == himos.actions.local_exploration.config
