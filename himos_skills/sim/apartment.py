@@ -37,7 +37,7 @@ SPLITS: tuple[str, ...] = ("seen", "unseen", "validation")
 
 def split_of_name(name: str) -> Split:
     """The split of an apartment from its name's prefix (``validation_02`` -> ``validation``)."""
-    for split in ("unseen", "validation"):
+    for split in SPLITS:
         if name.startswith(f"{split}_"):
             return split  # type: ignore[return-value]
     return "seen"
