@@ -63,8 +63,13 @@ class TreeFileError(InputFileError):
 
 # ----------------------------------------------------------------- catalogues
 def known_conditions() -> dict[str, Condition]:
-    """The conditions a ``condition`` node may name: the contract library's, by name."""
-    return {c.name: c for c in vars(condition_library).values() if isinstance(c, Condition)}
+    """The conditions a ``condition`` node may name: the contract library's by name, then
+    those plug-ins register (entry-point group ``himos_skills.conditions``) by entry-point
+    name; a plug-in cannot replace a built-in one."""
+    found = {c.name: c for c in vars(condition_library).values() if isinstance(c, Condition)}
+    for name, condition in registry.plugin_conditions().items():
+        found.setdefault(name, condition)
+    return found
 
 
 def condition_parameters(condition: Condition) -> tuple[Parameter, ...]:
@@ -267,7 +272,11 @@ def _resolve_skill_leaf(node: _Node, load: _Load) -> None:
 
 
 def _resolve_condition(node: _Node, load: _Load) -> None:
-    conditions = known_conditions()
+    try:
+        conditions = known_conditions()
+    except HimosError as exc:  # a broken plug-in
+        load.add(node.doc, f"{node.key}.condition", str(exc))
+        return
     name = node.values["condition"]
     if name not in conditions:
         load.add(node.doc, f"{node.key}.condition", f"unknown condition '{name}'; known: {', '.join(sorted(conditions))}")
