@@ -5,11 +5,18 @@ descriptions, declared failure reasons, a documented configuration) and then run
 in seeded episodes: outcomes are well-formed, failures use declared reasons, a claimed
 success satisfies the effects, an unmet precondition takes no step, the generator yields
 once per low-level step, and the same seed gives the same outcome.
+
+Over all the runs it also counts the outcomes (successes, failures by reason) and checks
+that the contract's promise is ever kept: a skill that fails on some seeds with a declared
+reason is fine (a locked door is a declared EXECUTION failure), but one that never succeeds
+on any seed, or declares an effect that never holds after a success, is a broken skill
+whose every run happens to fail "correctly", so it fails the check.
 """
 
 from __future__ import annotations
 
 import re
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,14 +36,55 @@ class SkillCheckError(HimosError):
 
 
 @dataclass
+class EffectTally:
+    """How often one declared effect held, over the runs of a check.
+
+    ``after_success``: of the successful runs, in how many it held at the end (all of them,
+    for a skill built on :meth:`Skill.steps`, which turns a success whose effects do not hold
+    into an EXECUTION failure); ``at_end``: of all runs, in how many it held at the end (the
+    hint when the skill never succeeds: an effect that never held is the one it cannot keep).
+    """
+
+    description: str
+    after_success: int = 0
+    at_end: int = 0
+
+
+@dataclass
 class SkillCheckReport:
+    """What :func:`check_skill` found: the problems, one outcome per (arguments, seed) run, and
+    per declared effect how often it held."""
+
     skill: str
     problems: list[str] = field(default_factory=list)
     outcomes: list[SkillOutcome] = field(default_factory=list)
+    effects: dict[str, EffectTally] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
         return not self.problems
+
+    @property
+    def successes(self) -> int:
+        return sum(o.succeeded for o in self.outcomes)
+
+    @property
+    def failures(self) -> Counter[FailureReason]:
+        """Failed runs by reason (most frequent first when iterated with ``most_common``)."""
+        return Counter(o.reason for o in self.outcomes if not o.succeeded and o.reason is not None)
+
+    def counts(self) -> str:
+        """One line: ``4 runs: 2 successes; failures: execution 1, precondition 1``."""
+        failures = ", ".join(f"{reason.value} {n}" for reason, n in sorted(self.failures.items(), key=lambda item: (-item[1], item[0].value)))
+        return f"{len(self.outcomes)} runs: {self.successes} successes" + (f"; failures: {failures}" if failures else "; no failures")
+
+    def summary(self) -> str:
+        """The outcome counts, then each declared effect's tally, then the problems (if any)."""
+        lines = [f"skill '{self.skill}': {self.counts()}"]
+        for name, tally in self.effects.items():
+            lines.append(f"  effect {name} ({tally.description}): held after {tally.after_success} of {self.successes} successes, at the end of {tally.at_end} of {len(self.outcomes)} runs")
+        lines += [f"  problem: {p}" for p in self.problems]
+        return "\n".join(lines)
 
 
 def default_context_factory(scene: str = "seen_01", mode: str = "eval", num_objects: int = 3, robot: str = "tiago") -> ContextFactory:
@@ -119,6 +167,44 @@ def _run(skill: Skill, ctx: SkillContext, args: dict[str, Any]) -> tuple[SkillOu
             return stop.value, yielded, ctx.steps - before
 
 
+def _tally_effects(report: SkillCheckReport, skill: Skill, ctx: SkillContext, args: dict[str, Any], outcome: SkillOutcome) -> None:
+    """Evaluate every declared effect at the end of a run, in the run's own context."""
+    contract = type(skill).contract
+    bound = contract.bind(skill.name, args)
+    for effect in contract.effects:
+        tally = report.effects.setdefault(effect.name, EffectTally(effect.description))
+        if effect.holds(ctx, bound):
+            tally.at_end += 1
+            tally.after_success += outcome.succeeded
+
+
+def _promise_problems(report: SkillCheckReport, seeds: Sequence[int], arguments: Sequence[dict[str, Any]]) -> list[str]:
+    """Over all runs: the skill succeeds at least once, and every declared effect held after a success.
+
+    A failure with a declared reason is fine run by run; that *every* run fails, or that an
+    effect is never true, says the behaviour cannot deliver what the contract promises
+    (the selector would keep choosing a skill that never works).
+    """
+    if not report.outcomes:
+        return []  # every run raised: already reported
+    runs = f"{len(report.outcomes)} runs (seeds {', '.join(map(str, seeds))}; arguments {', '.join(map(str, arguments))})"
+    problems = []
+    if report.successes == 0:
+        reasons = ", ".join(f"{reason.value} {n}" for reason, n in report.failures.most_common())
+        messages = Counter(o.message for o in report.outcomes if not o.succeeded)
+        message, times = messages.most_common(1)[0]
+        problems.append(
+            f"never succeeded in {runs}: failures {reasons}; most often: {message!r} ({times}x). "
+            "Check it on seeds and arguments where it can succeed, or fix the behaviour"
+        )
+    for name, tally in report.effects.items():
+        if report.successes and tally.after_success == 0:
+            problems.append(f"effect {name} ({tally.description}) held after none of the {report.successes} successes in {runs}: the skill does not do what it declares")
+        elif report.successes == 0 and tally.at_end == 0:
+            problems.append(f"effect {name} ({tally.description}) never held, at the end of any of {runs}")
+    return problems
+
+
 def check_skill(
     skill: Skill,
     arguments: Sequence[dict[str, Any]] = ({},),
@@ -126,7 +212,13 @@ def check_skill(
     seeds: Sequence[int] = (0, 1),
     raise_on_problem: bool = True,
 ) -> SkillCheckReport:
-    """Check a skill instance; raises :class:`SkillCheckError` listing every problem found."""
+    """Check a skill instance; raises :class:`SkillCheckError` listing every problem found.
+
+    Each (arguments, seed) pair is one run (run twice, for determinism); the report counts
+    their outcomes (:meth:`SkillCheckReport.counts`) and tallies each declared effect. Pick
+    seeds and arguments where the skill can succeed: a skill that succeeds on none of them
+    fails the check, whatever reasons it declares.
+    """
     report = SkillCheckReport(skill=type(skill).name)
     report.problems += _static_problems(skill)
     make_context = make_context or default_context_factory()
@@ -141,12 +233,16 @@ def check_skill(
                     report.problems.append(f"seed {seed}, arguments {args}: raised {type(exc).__name__}: {exc}")
                     break
                 report.problems += [f"seed {seed}, arguments {args}: {p}" for p in _outcome_problems(skill, outcome, yielded, taken, ctx, args)]
+                if not results:  # the first run of a seed is the one counted (the second repeats it)
+                    _tally_effects(report, skill, ctx, args, outcome)
                 results.append(outcome)
             if len(results) == 2:
                 a, b = results
                 if (a.status, a.reason, a.duration, round(a.path_length, 6), dict(a.rewards)) != (b.status, b.reason, b.duration, round(b.path_length, 6), dict(b.rewards)):
                     report.problems.append(f"seed {seed}, arguments {args}: not deterministic ({a.summary()} vs {b.summary()})")
-                report.outcomes.append(a)
+            if results:
+                report.outcomes.append(results[0])
+    report.problems += _promise_problems(report, seeds, arguments)
     if raise_on_problem and report.problems:
-        raise SkillCheckError(f"skill '{report.skill}' failed check_skill:\n- " + "\n- ".join(report.problems))
+        raise SkillCheckError(f"skill '{report.skill}' failed check_skill ({report.counts()}):\n- " + "\n- ".join(report.problems))
     return report
