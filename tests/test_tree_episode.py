@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -11,9 +13,21 @@ from himos_skills.paths import TREES_DIR
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
 from himos_skills.selectors.greedy import Greedy
 from himos_skills.skills.context import SkillContext
-from himos_skills.tree.behaviours import INVALID_CHOICE
+from himos_skills.skills.outcome import FailureReason
+from himos_skills.tree.behaviours import CUT_BY_STEP_LIMIT, CUT_BY_SUCCESS, CUT_BY_TIMEOUT, INVALID_CHOICE
 from himos_skills.tree.loader import load_tree
 from himos_skills.tree.skill_tree import SkillTree
+from himos_skills.tree.statistics import Decision
+
+
+def assert_every_step_is_in_a_call(decisions: list[Decision], steps: int) -> None:
+    """The calls tile the episode: each starts where the last ended, the last ends at its end."""
+    assert decisions, "no call recorded"
+    end = 0
+    for decision in decisions:
+        assert decision.step == end, f"{decision.node} starts at step {decision.step}, the call before ended at {end}"
+        end += decision.outcome.duration
+    assert end == steps
 
 
 def test_greedy_tree_runs_an_episode() -> None:
@@ -25,6 +39,33 @@ def test_greedy_tree_runs_an_episode() -> None:
     assert result.skills, "per-skill statistics are empty"
     for stats in result.skills.values():
         assert stats["calls"] >= 1 and 0 <= stats["successes"] <= stats["calls"]
+        assert sum(stats["failures"].values()) == stats["calls"] - stats["successes"]
+
+
+def test_every_step_of_a_successful_episode_belongs_to_a_recorded_call() -> None:
+    """The episode ends under a running skill (its step found the last target); that call counts too."""
+    tree = load_tree(TREES_DIR / "greedy.yaml")
+    result = run_episode(EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0), tree=tree)
+    assert result.success
+    assert sum(stats["steps"] for stats in result.skills.values()) == result.steps
+    assert sum(stats["calls"] for stats in result.skills.values()) == len(tree.runtime.statistics.decisions)
+    assert_every_step_is_in_a_call(tree.runtime.statistics.decisions, result.steps)
+    last = tree.runtime.statistics.decisions[-1].outcome
+    assert last.succeeded and last.message == CUT_BY_SUCCESS and last.found
+
+
+def test_every_step_of_an_episode_out_of_steps_belongs_to_a_recorded_call() -> None:
+    tree = load_tree(TREES_DIR / "greedy.yaml")
+
+    def short(ctx: SkillContext) -> None:  # a 40-step episode: it ends in the middle of a skill
+        ctx.task.config = dataclasses.replace(ctx.task.config, max_steps=40)
+
+    result = run_episode(EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=3, episode=0), tree=tree, on_context=short)
+    assert not result.success and result.steps == 40
+    assert sum(stats["steps"] for stats in result.skills.values()) == 40
+    assert_every_step_is_in_a_call(tree.runtime.statistics.decisions, 40)
+    last = tree.runtime.statistics.decisions[-1].outcome
+    assert not last.succeeded and last.reason == FailureReason.TIMEOUT and last.message == CUT_BY_STEP_LIMIT
 
 
 def test_guarded_example_falls_back_after_its_step_budget() -> None:
@@ -37,8 +78,13 @@ def test_guarded_example_falls_back_after_its_step_budget() -> None:
     finally:
         worlds.close()
     assert result.steps > 5
-    nodes = {d.node for d in tree.runtime.statistics.decisions}
+    decisions = tree.runtime.statistics.decisions
+    nodes = {d.node for d in decisions}
     assert "greedy_phase" in nodes and nodes & {"far_frontier", "sgolam_phase"}
+    greedy = [d for d in decisions if d.node == "greedy_phase"]
+    assert sum(d.outcome.duration for d in greedy) == 5  # its budget, the interrupted call included
+    assert greedy[-1].outcome.reason == FailureReason.TIMEOUT and greedy[-1].outcome.message == CUT_BY_TIMEOUT.format(steps=5)
+    assert_every_step_is_in_a_call(decisions, result.steps)
 
 
 class _PicksAnInvalidActionFirst(Greedy):
@@ -75,6 +121,7 @@ def test_an_invalid_choice_costs_one_idle_step_where_the_backend_may_make_one() 
     assert [d.outcome.skill for d in first[:2]] == [INVALID_CHOICE, INVALID_CHOICE] and first[2].outcome.skill != INVALID_CHOICE
     assert [d.step for d in first] == [0, 1, 2] and all(d.outcome.duration == 1 and d.outcome.reward == -2.5 for d in first[:2])
     assert result.skills[INVALID_CHOICE]["calls"] == 2 and result.skills[INVALID_CHOICE]["steps"] == 2
+    assert_every_step_is_in_a_call(tree.runtime.statistics.decisions, result.steps)
     baseline = run_episode(EpisodeSpec(tree=str(TREES_DIR / "greedy.yaml"), split="seen", scene="seen_01", num_objects=1, episode=0))
     assert result.steps == baseline.steps + 2 and result.success == baseline.success  # the rest of the episode as without them
 

@@ -10,6 +10,7 @@ share state.
 
 from __future__ import annotations
 
+import inspect
 import itertools
 from collections.abc import Callable, Generator
 from typing import Any
@@ -25,6 +26,7 @@ from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Condition
 from himos_skills.skills.outcome import INVALID_ACTION_PENALTY, FailureReason, RewardComponent, SkillOutcome, Status
 from himos_skills.skills.skill import Skill
+from himos_skills.tree.decorators import StepTimeout
 from himos_skills.tree.statistics import RunStatistics
 
 STALL_DECISIONS = 50  # consecutive decisions without a low-level step end the episode
@@ -77,18 +79,60 @@ INVALID_CHOICE = "invalid_choice"  # the statistics' name for a decision whose a
 
 def _invalid_choice(ctx: SkillContext, action: int) -> Generator[None, None, SkillOutcome]:
     """What an invalid choice costs, as in ``himos/HighLevel-v0`` without masking: one idle
-    step and the -2.5 penalty (paper Sec. V-B, "w/o IAM"), so the episode always moves on."""
+    step and the -2.5 penalty (paper Sec. V-B, "w/o IAM"), so the episode always moves on.
+
+    It opens a ledger on the context like a skill does, so its step is accounted to it even
+    when the episode ends on that step (see :func:`_cut_short`)."""
+    ctx.begin(INVALID_CHOICE, {"action": describe(action)})
+    ctx.reward(RewardComponent.INVALID_ACTION, INVALID_ACTION_PENALTY)
     ctx.wait()
     yield
-    return SkillOutcome(
-        skill=INVALID_CHOICE,
-        arguments={"action": describe(action)},
-        status=Status.FAILURE,
-        reason=FailureReason.PRECONDITION,
-        message=f"{describe(action)} is not valid now",
-        duration=1,
-        rewards={RewardComponent.INVALID_ACTION: INVALID_ACTION_PENALTY},
-    )
+    outcome = ctx.end()
+    outcome.status, outcome.reason, outcome.message = Status.FAILURE, FailureReason.PRECONDITION, f"{describe(action)} is not valid now"
+    return outcome
+
+
+CUT_BY_SUCCESS = "cut short: every target was found while it ran"
+CUT_BY_STEP_LIMIT = "cut short: the episode ran out of steps"
+CUT_BY_TIMEOUT = "cut short by its timeout decorator ({steps} steps)"
+CUT_BY_TREE = "interrupted by the tree (a parallel sibling or a higher-priority branch)"
+
+
+def _stopping_timeout(node: py_trees.behaviour.Behaviour) -> StepTimeout | None:
+    """The ``timeout`` decorator above ``node`` whose budget is spent, if that is what stops it."""
+    parent = node.parent
+    while parent is not None:
+        if isinstance(parent, StepTimeout) and parent.ticks >= parent.steps:
+            return parent
+        parent = parent.parent
+    return None
+
+
+def _cut_short(node: py_trees.behaviour.Behaviour, generator: Generator[None, None, SkillOutcome], ctx: SkillContext) -> SkillOutcome | None:
+    """Stop a running call and return its outcome, so the statistics and the log keep it.
+
+    The tree stops a running call when the episode ends under it (the last target found, the
+    step limit reached: the last call of nearly every episode), when a ``timeout`` runs out,
+    or when a parallel sibling or a higher-priority branch takes over. Its steps happened
+    and count in the episode, so the call is recorded with them: a success if the episode
+    ended with every target found, else a failure saying what cut it (``timeout`` for the
+    step limit and the timeout decorator). None if the call had not begun (no step taken).
+    """
+    started = inspect.getgeneratorstate(generator) == inspect.GEN_SUSPENDED  # paused at a yield: its ledger is open
+    generator.close()
+    if not started:
+        return None
+    outcome = ctx.end()
+    timeout = _stopping_timeout(node)
+    if ctx.task.success:
+        outcome.status, outcome.reason, outcome.message = Status.SUCCESS, None, CUT_BY_SUCCESS
+    elif ctx.steps_left == 0:
+        outcome.status, outcome.reason, outcome.message = Status.FAILURE, FailureReason.TIMEOUT, CUT_BY_STEP_LIMIT
+    elif timeout is not None:
+        outcome.status, outcome.reason, outcome.message = Status.FAILURE, FailureReason.TIMEOUT, CUT_BY_TIMEOUT.format(steps=timeout.steps)
+    else:
+        outcome.status, outcome.reason, outcome.message = Status.FAILURE, None, CUT_BY_TREE
+    return outcome
 
 
 class SkillLeaf(py_trees.behaviour.Behaviour):
@@ -117,8 +161,11 @@ class SkillLeaf(py_trees.behaviour.Behaviour):
 
     def terminate(self, new_status: TreeStatus) -> None:
         if new_status == TreeStatus.INVALID and self._generator is not None:
-            self._generator.close()  # interrupted (a timeout, a parallel sibling): stop cleanly
-            self._generator = None
+            # interrupted (the episode's end, a timeout, a parallel sibling): stop cleanly, keep the call
+            generator, self._generator = self._generator, None
+            outcome = _cut_short(self, generator, self.runtime.context())
+            if outcome is not None:
+                self.runtime.record(self.name, self._start, None, Invocation(self.skill, self.arguments), outcome)
 
 
 class ConditionLeaf(py_trees.behaviour.Behaviour):
@@ -225,6 +272,13 @@ class SelectorNode(py_trees.behaviour.Behaviour):
             # the skill's last step happened in an earlier tick: decide again in this one
 
     def terminate(self, new_status: TreeStatus) -> None:
+        """Stopped while a skill runs: the call is recorded as cut short (see :func:`_cut_short`).
+
+        The backend does not observe it: the skill did not finish, so its outcome says what
+        stopped it, not what the chosen action achieves.
+        """
         if new_status == TreeStatus.INVALID and self._generator is not None:
-            self._generator.close()
-            self._generator = None
+            generator, self._generator = self._generator, None
+            outcome = _cut_short(self, generator, self.runtime.context())
+            if outcome is not None:
+                self.runtime.record(self.name, self._start, self._action, self._invocation, outcome)

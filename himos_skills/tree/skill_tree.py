@@ -35,7 +35,12 @@ class SkillTree:
         return self.root.status
 
     def run_episode(self, ctx: SkillContext, max_ticks: int | None = None) -> TreeStatus:
-        """Tick until the root returns or the episode ends; one tick is one low-level step."""
+        """Tick until the root returns or the episode ends; one tick is one low-level step.
+
+        The episode usually ends while a skill runs (its step found the last target, or was
+        the last one allowed). Stopping the root then records that call as cut short (see
+        ``behaviours._cut_short``), so the statistics account for every step of the episode.
+        """
         self.begin_episode(ctx)
         limit = max_ticks if max_ticks is not None else ctx.task.max_steps + 1
         status = TreeStatus.RUNNING
@@ -43,9 +48,9 @@ class SkillTree:
             status = self.tick()
             if status != TreeStatus.RUNNING or ctx.done:
                 break
-        if status == TreeStatus.RUNNING:  # the episode ended between two decisions
+        if status == TreeStatus.RUNNING:  # the episode ended while a skill ran
             status = TreeStatus.SUCCESS if ctx.task.success else TreeStatus.FAILURE
-        self.root.stop(TreeStatus.INVALID)
+        self.root.stop(TreeStatus.INVALID)  # records the running call, cut short
         return status
 
     def ascii(self) -> str:

@@ -1,5 +1,10 @@
 """Per-skill statistics of a run (cf. BehaviorTree.CPP's TreeObserver): calls, successes,
-duration and failure reasons, plus the decision log that ``himos run`` prints."""
+duration and failure reasons, plus the decision log that ``himos run`` prints.
+
+Every call is recorded, the last one of an episode too (the episode usually ends while a
+skill runs; the tree records that call as cut short), so the calls' steps add up to the
+episode's steps: no step of an episode belongs to no call.
+"""
 
 from __future__ import annotations
 
@@ -10,8 +15,13 @@ from typing import Any
 from himos_skills.skills.outcome import SkillOutcome
 
 
+INTERRUPTED = "interrupted"  # the failure reason counted for a call the tree stopped without naming one
+
+
 @dataclass
 class SkillStats:
+    """One skill's totals over the calls recorded: what per-skill tables and summary.json show."""
+
     calls: int = 0
     successes: int = 0
     steps: int = 0
@@ -25,8 +35,8 @@ class SkillStats:
         self.steps += outcome.duration
         self.path_length += outcome.path_length
         self.reward += outcome.reward
-        if not outcome.succeeded and outcome.reason is not None:
-            self.failures[outcome.reason.value] += 1
+        if not outcome.succeeded:  # every failure is counted under a reason, so the reasons add up to the failures
+            self.failures[outcome.reason.value if outcome.reason is not None else INTERRUPTED] += 1
 
     def merge(self, other: "SkillStats") -> None:
         self.calls += other.calls
@@ -73,6 +83,11 @@ class RunStatistics:
     def record(self, node: str, step: int, action: int | None, outcome: SkillOutcome) -> None:
         self.skills.setdefault(outcome.skill, SkillStats()).add(outcome)
         self.decisions.append(Decision(step, node, action, outcome))
+
+    @property
+    def steps(self) -> int:
+        """Low-level steps over all recorded calls: the episode's steps once it has ended."""
+        return sum(decision.outcome.duration for decision in self.decisions)
 
     def to_dict(self) -> dict[str, Any]:
         return {name: stats.to_dict() for name, stats in sorted(self.skills.items())}
