@@ -155,3 +155,36 @@ def test_an_effect_never_true_after_a_success_fails_the_check(contexts) -> None:
     assert report.effects["instance_open"].after_success == 0
     assert any("effect instance_open" in p and "held after none of the 2 successes" in p for p in report.problems)
     assert "held after 0 of 2 successes" in report.summary()
+
+
+# ----------------------------------------------------------------- himos skills check
+def test_cli_check_prints_the_counts_of_a_skill_that_passes() -> None:
+    from typer.testing import CliRunner
+
+    from himos_skills.cli.main import app
+
+    result = CliRunner().invoke(app, ["skills", "check", "local_exploration", "--seeds", "0", "--config", '{"steps_eval": 4}'])
+    assert result.exit_code == 0, result.output
+    assert "skill 'local_exploration': 1 runs: 1 successes; no failures" in result.output
+    assert result.output.strip().endswith("ok")
+
+
+def test_cli_check_fails_a_skill_that_never_succeeds() -> None:
+    from typer.testing import CliRunner
+
+    from himos_skills.cli.main import app
+
+    result = CliRunner().invoke(app, ["skills", "check", "navigate_to_instance", "--args", '{"slot": 9}', "--seeds", "0"])
+    assert isinstance(result.exception, SkillCheckError)  # main() prints it and exits with status 2
+    assert "1 runs: 0 successes; failures: precondition 1" in result.output
+    assert "problem: never succeeded in 1 runs" in result.output
+
+
+def test_cli_check_names_a_bad_json_option() -> None:
+    from typer.testing import CliRunner
+
+    from himos_skills.cli.main import app
+    from himos_skills.errors import HimosError
+
+    result = CliRunner().invoke(app, ["skills", "check", "local_exploration", "--args", "{slot: 0}"])
+    assert isinstance(result.exception, HimosError) and "--args: not JSON" in str(result.exception)

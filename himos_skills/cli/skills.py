@@ -1,18 +1,22 @@
-"""``himos skills list`` and ``himos selectors list``: what a tree can name, from the code.
+"""``himos skills list|check`` and ``himos selectors list``: what a tree can name, from the code.
 
 Everything printed is read from the classes themselves (contract, ``Config`` fields with
 their defaults and descriptions), so this listing, like the tree schema, cannot drift.
+``himos skills check`` runs :func:`~himos_skills.skills.check.check_skill` on a registered
+or ``module:Class`` skill, so a plug-in author checks a skill without writing code.
 """
 
 from __future__ import annotations
 
+import json
 import sys
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
+from himos_skills.errors import HimosError
 from himos_skills.skills.contract import Condition, Parameter
 from himos_skills.tree import registry
 from himos_skills.tree.loader import condition_parameters, known_conditions
@@ -97,3 +101,56 @@ def list_selectors() -> None:
         typer.echo(f"{name}  ({_where(cls)})")
         typer.echo(f"  {_summary(cls)}")
         typer.echo("\n".join(["  configuration:", *config_lines(cls.Config)]) + "\n")
+
+
+def _json_object(text: str, option: str) -> dict[str, Any]:
+    """A JSON object from the command line; anything else is an error naming the option."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise HimosError(f"{option}: not JSON ({exc.msg} at character {exc.pos}): {text!r}; write an object such as '{{\"slot\": 0}}'") from None
+    if not isinstance(value, dict):
+        raise HimosError(f"{option}: expected a JSON object such as '{{\"slot\": 0}}'; got {text!r}")
+    return value
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    try:
+        seeds = tuple(int(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        raise HimosError(f"--seeds: expected comma-separated integers such as 0,1,2; got {text!r}") from None
+    if not seeds:
+        raise HimosError("--seeds: give at least one seed")
+    return seeds
+
+
+@app.command("check")
+def check(
+    skill: Annotated[str, typer.Argument(help="a registered skill name (himos skills list) or module:Class")],
+    args: Annotated[list[str] | None, typer.Option("--args", help='call arguments as a JSON object, e.g. \'{"slot": 0}\'; repeat for more sets')] = None,
+    config: Annotated[str, typer.Option(help="the skill's configuration keys as a JSON object (what its YAML node takes)")] = "{}",
+    seeds: Annotated[str, typer.Option(help="episode seeds, comma-separated: each (arguments, seed) is one run")] = "0,1",
+    scene: Annotated[str, typer.Option(help="the shipped apartment the episodes are drawn in")] = "seen_01",
+    objects: Annotated[int, typer.Option(help="number of targets k per episode", min=1, max=6)] = 3,
+    mode: Annotated[str, typer.Option(help="eval or train (the context's mode)")] = "eval",
+    robot: Annotated[str, typer.Option(help="robot name")] = "tiago",
+) -> None:
+    """Run check_skill: the contract as data, then seeded runs; prints the outcome counts per
+    reason and each effect's tally, then every problem (a skill that never succeeds on the
+    seeds given is one), and exits with status 2 if there is any."""
+    from himos_skills.skills.check import SkillCheckError, check_skill, default_context_factory
+
+    if mode not in ("eval", "train"):
+        raise HimosError(f"--mode: expected eval or train; got {mode!r}")
+    instance = registry.skill_class(skill)(**_json_object(config, "--config"))
+    arguments = [_json_object(a, "--args") for a in args] if args else [{}]
+    episode_seeds = _seeds(seeds)
+    make = default_context_factory(scene=scene, mode=mode, num_objects=objects, robot=robot)
+    try:
+        report = check_skill(instance, arguments, make_context=make, seeds=episode_seeds, raise_on_problem=False)
+    finally:
+        make.world.close()  # type: ignore[attr-defined]
+    typer.echo(report.summary())
+    if not report.ok:  # an error a user can fix: status 2, as `himos tree check`
+        raise SkillCheckError(f"skill '{report.skill}' failed check_skill: {len(report.problems)} problem(s), listed above")
+    typer.echo("ok")
