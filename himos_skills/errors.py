@@ -19,7 +19,8 @@ class Problem:
     line: int | None = None
 
     def render(self, source: str | Path | None) -> str:
-        where = str(source) if source is not None else "<input>"
+        # a file name may hold undecodable bytes (lone surrogates): print them as escapes
+        where = str(source).encode("utf-8", "backslashreplace").decode("utf-8") if source is not None else "<input>"
         if self.line is not None:
             where += f":{self.line}"
         key = f" key '{self.key}'" if self.key else ""

@@ -45,8 +45,10 @@ def test_the_policy_sees_doors_and_containers_as_obstacles(two_rooms_world) -> N
 def test_policy_by_module_path_and_clear_errors() -> None:
     skill = LocalExploration(policy="himos_skills.skills.policies.reactive_explorer:ReactiveExplorer")
     assert hasattr(skill.policy, "predict")
-    with pytest.raises(HimosError, match="cannot import module 'no_such_module'"):
-        LocalExploration(policy="no_such_module:Policy")
+    with pytest.raises(HimosError, match="cannot import module 'himos_skills.no_such_module'"):
+        LocalExploration(policy="himos_skills.no_such_module:Policy")
+    with pytest.raises(HimosError, match="module 'tempfile' is not allowed"):  # would make a directory
+        LocalExploration(policy="tempfile:TemporaryDirectory")
     with pytest.raises(HimosError, match="has no 'Nope'"):
         LocalExploration(policy="himos_skills.skills.policies.reactive_explorer:Nope")
     with pytest.raises(HimosError, match="no predict"):

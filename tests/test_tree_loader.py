@@ -234,9 +234,9 @@ def test_unknown_skill_and_selector_list_the_known_ones(tmp_path: Path) -> None:
     assert_reported(error, path, 9, "root.selector_node.actions.navigate.skill", "unknown skill 'navigate_to'", "navigate_to_instance")
     leaf = write(tmp_path, "leaf.yaml", "tree: t\nroot:\n  skill:\n    skill: nope\n")
     assert_reported(load_error(leaf), leaf, 4, "root.skill.skill", "unknown skill 'nope'", "open_instance")
-    mod = write(tmp_path, "mod.yaml", "tree: t\nroot:\n  skill:\n    skill: no_such_module:Skill\n")
-    assert_reported(load_error(mod), mod, 4, "root.skill.skill", "cannot import module 'no_such_module'")
-    not_a_skill = write(tmp_path, "class.yaml", "tree: t\nroot:\n  skill:\n    skill: pathlib:Path\n")
+    mod = write(tmp_path, "mod.yaml", "tree: t\nroot:\n  skill:\n    skill: himos_skills.no_such_module:Skill\n")
+    assert_reported(load_error(mod), mod, 4, "root.skill.skill", "cannot import module 'himos_skills.no_such_module'")
+    not_a_skill = write(tmp_path, "class.yaml", "tree: t\nroot:\n  skill:\n    skill: himos_skills.sim.apartment:Apartment\n")
     assert_reported(load_error(not_a_skill), not_a_skill, 4, "root.skill.skill", "not a Skill subclass")
 
 
@@ -271,6 +271,7 @@ def test_missing_required_config_key_of_a_plugin_skill(tmp_path: Path, monkeypat
         """,
     )
     monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("HIMOS_ALLOWED_MODULES", "strict_plugin")  # a module of the user's own, allowed explicitly
     path = write(tmp_path, "bad.yaml", "tree: t\nroot:\n  skill:\n    skill: strict_plugin:Strict\n    config: {}\n")
     assert_reported(load_error(path), path, 5, "root.skill.config.speed", "is required by skill 'strict'", "float")
     good = write(tmp_path, "good.yaml", "tree: t\nroot:\n  skill:\n    skill: strict_plugin:Strict\n    config: {speed: 2}\n")
