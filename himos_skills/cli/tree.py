@@ -15,27 +15,12 @@ import typer
 
 from himos_skills.selectors.actions import ActionSet
 from himos_skills.skills.skill import Skill
-from himos_skills.tree.behaviours import SelectorNode, SkillLeaf
-from himos_skills.tree.loader import load_tree, resolve_tree_path
-from himos_skills.tree.skill_tree import SkillTree
+from himos_skills.tree.behaviours import SelectorNode
+from himos_skills.tree.loader import check_tree, load_tree, resolve_tree_path
 
 app = typer.Typer(help="Check, draw and describe behaviour-tree files.", no_args_is_help=True)
 
 TreeArg = Annotated[str, typer.Argument(help="a tree file, or the name of a shipped tree (greedy, sgolam, ...)")]
-
-
-def _skill_names(tree: SkillTree) -> list[str]:
-    found: set[str] = set()
-    for node in tree.root.iterate():
-        if isinstance(node, SkillLeaf):
-            found.add(node.skill.name or type(node.skill).__name__)
-        elif isinstance(node, SelectorNode):
-            found.update(s.name or type(s).__name__ for s in node.actions.skills())
-    return sorted(found)
-
-
-def _backend_names(tree: SkillTree) -> list[str]:
-    return [n.backend.name or type(n.backend).__name__ for n in tree.root.iterate() if isinstance(n, SelectorNode)]
 
 
 def _action_lines(actions: ActionSet) -> list[str]:
@@ -49,11 +34,12 @@ def _action_lines(actions: ActionSet) -> list[str]:
 
 @app.command("check")
 def check(tree_file: TreeArg) -> None:
-    """Load and validate a tree: every problem with its file, line and key, or a summary."""
-    tree = load_tree(resolve_tree_path(tree_file))
-    nodes = sum(1 for _ in tree.root.iterate())
-    backends = ", ".join(_backend_names(tree)) or "(none)"
-    typer.echo(f"ok: {nodes} nodes, backend {backends}, skills {', '.join(_skill_names(tree)) or '(none)'} (tree '{tree.name}', mode {tree.mode})")
+    """Validate a tree without building it: every problem with its file, line and key, or a
+    summary. Nothing the tree names is instantiated (each skill's and backend's ``check``
+    looks at what its configuration names), so checking a file from someone else is safe."""
+    summary = check_tree(resolve_tree_path(tree_file))
+    backends = ", ".join(summary.backends) or "(none)"
+    typer.echo(f"ok: {summary.nodes} nodes, backend {backends}, skills {', '.join(summary.skills) or '(none)'} (tree '{summary.name}', mode {summary.mode})")
 
 
 @app.command("show")

@@ -31,6 +31,13 @@ class SelectorBackend:
         self.config = validated_config(self.Config, f"selector '{self.name}'", config)
         self.rng = np.random.default_rng(0)
 
+    @classmethod
+    def check(cls, config: SelectorConfig) -> None:
+        """What ``himos tree check`` runs instead of building the backend: check what a valid
+        configuration refers to (a checkpoint, say) without side effects or running code
+        from it, raising :class:`~himos_skills.errors.HimosError`. Default: nothing beyond
+        ``Config``."""
+
     @property
     def chooses_invalid(self) -> bool:
         """Whether this backend may choose an action whose preconditions do not hold.

@@ -43,9 +43,16 @@ from himos_skills.skills.outcome import FailureReason, SkillOutcome, Status
 
 
 class SkillConfig(BaseModel):
-    """Base of every skill's configuration model: unknown keys are errors."""
+    """Base of every skill's (and selector's) configuration model.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    Strict, because the values come from YAML someone else may have written: unknown keys
+    are errors, and no value is coerced into another type (``retries: '2'``, ``retries:
+    true``, ``steps_eval: 20.0`` and ``deterministic: 'yes'`` are refused, where lax pydantic
+    would take them), nor is a float infinite or NaN (``door_radius: .inf``). An integer is
+    still a valid float.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 def validated_config(model: type[SkillConfig], owner: str, config: dict[str, Any]) -> Any:
@@ -86,6 +93,13 @@ class Skill:
 
     def __init__(self, **config: Any) -> None:
         self.config = validated_config(self.Config, f"skill '{self.name}'", config)
+
+    @classmethod
+    def check(cls, config: SkillConfig) -> None:
+        """What ``himos tree check`` runs instead of building the skill: check what a valid
+        configuration refers to (a file, a module) without side effects, raising
+        :class:`~himos_skills.errors.HimosError` with what is wrong. A check never
+        instantiates anything the configuration names. Default: nothing beyond ``Config``."""
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:  # pragma: no cover - abstract
         raise NotImplementedError(f"skill '{self.name}' must implement execute()")

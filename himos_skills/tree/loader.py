@@ -45,6 +45,9 @@ from himos_skills.tree.spec import ACTION_ARGUMENTS, ACTION_KINDS, NODE_KINDS, T
 
 # the arguments a condition may take, by the placeholder its description uses ("{slot}")
 CONDITION_PARAMETERS: dict[str, Parameter] = {SLOT.name: SLOT}
+# a tree file may come from anyone: bounds on what one load reads and builds (docs/trees.md)
+MAX_INCLUDES = 64  # include nodes read in one load, all files together (a fan-out of includes grows exponentially)
+MAX_TREE_DEPTH = 48  # nodes from the root to the deepest leaf, across included files
 
 
 class TreeFileError(InputFileError):
@@ -122,8 +125,11 @@ class _Load:
     """State of one load: problems of every file, and what the caller overrides."""
 
     backend: str | None = None
+    instantiate: bool = True  # False for `himos tree check`: classes are checked, never built
     problems: list[tuple[str, Problem]] = field(default_factory=list)
     blackboards: list[dict[str, Any]] = field(default_factory=list)  # of included files
+    includes: int = 0
+    depth: int = 0
 
     def add(self, doc: YamlDocument, key: str, message: str) -> None:
         self.problems.append((str(doc.source), Problem(key, message, doc.line_of(key))))
@@ -218,13 +224,18 @@ def _resolve_class(doc: YamlDocument, key: str, name: str, lookup: Callable[[str
 
 
 def _construct(doc: YamlDocument, key: str, cls: type, config: dict[str, Any], load: _Load) -> Any:
-    """Build a skill or backend; a plug-in's own error becomes a problem, not a traceback."""
+    """Build a skill or backend (in a check: run its ``check`` on the validated configuration
+    and give the class back, building nothing); a plug-in's own error becomes a problem."""
     try:
+        if not load.instantiate:
+            cls.check(cls.Config.model_validate(config))
+            return cls
         return cls(**config)
     except HimosError as exc:
         load.add(doc, key, str(exc))
     except Exception as exc:  # noqa: BLE001 - a plug-in's constructor may raise anything
-        load.add(doc, key, f"{cls.__name__}(**config) failed: {type(exc).__name__}: {exc}")
+        what = f"{cls.__name__}.check" if not load.instantiate else f"{cls.__name__}(**config)"
+        load.add(doc, key, f"{what} failed: {type(exc).__name__}: {exc}")
     return None
 
 
@@ -349,6 +360,17 @@ _RESOLVERS: dict[str, Callable[[_Node, _Load], None]] = {
 
 
 def _parse_node(doc: YamlDocument, key: str, data: Any, chain: list[Path], load: _Load) -> _Node | None:
+    if load.depth >= MAX_TREE_DEPTH:
+        load.add(doc, key, f"the tree nests more than {MAX_TREE_DEPTH} nodes deep (included files counted); flatten it")
+        return None
+    load.depth += 1
+    try:
+        return _parse_node_body(doc, key, data, chain, load)
+    finally:
+        load.depth -= 1
+
+
+def _parse_node_body(doc: YamlDocument, key: str, data: Any, chain: list[Path], load: _Load) -> _Node | None:
     if not isinstance(data, dict) or len(data) != 1:
         if isinstance(data, dict) and data:
             message = f"a node has exactly one key, its kind; got {len(data)}: {', '.join(data)}"
@@ -380,7 +402,7 @@ def _parse_node(doc: YamlDocument, key: str, data: Any, chain: list[Path], load:
             if child is not None:
                 node.children.append(child)
     resolver = _RESOLVERS.get(kind)
-    if resolver is not None and all(k.name in values for k in NODE_KINDS[kind].keys if k.required):
+    if resolver is not None and all(k.name in values for k in NODE_KINDS[kind].keys):  # a mistyped key is reported, not resolved
         resolver(node, load)
     return node
 
@@ -394,6 +416,11 @@ def _parse_include(doc: YamlDocument, key: str, body: Any, chain: list[Path], lo
     if "path" not in values:
         return None
     path_key = key if short else f"{key}.path"
+    load.includes += 1
+    if load.includes > MAX_INCLUDES:
+        if load.includes == MAX_INCLUDES + 1:  # once, not once per include left
+            load.add(doc, path_key, f"more than {MAX_INCLUDES} includes in one tree (all files together); is an include fanning out?")
+        return None
     base = Path(doc.source).parent
     target = Path(os.path.normpath(base / values["path"]))
     resolved = target.resolve()
@@ -510,6 +537,49 @@ def _build(node: _Node, runtime: TreeRuntime, seeds: Iterator[int]) -> py_trees.
     return _BUILDERS[node.kind](node, children, runtime, seeds)
 
 
+@dataclass(frozen=True)
+class TreeSummary:
+    """What ``himos tree check`` reports of a valid tree, found without building it."""
+
+    name: str
+    mode: str
+    nodes: int
+    backends: tuple[str, ...]
+    skills: tuple[str, ...]
+
+
+def _parse_top(path: Path, overrides: dict[str, Any] | None, load: _Load) -> _File:
+    """Both passes' shared start: read, override, parse, name; raise every problem at once."""
+    doc = load_yaml(path)
+    if overrides:
+        _apply_overrides(doc, overrides, load)
+    top = _parse_file(doc, [path.resolve()], load)
+    if top.root is not None:
+        _assign_names(top.root, load)
+    if load.problems or top.root is None or top.name is None:
+        raise TreeFileError(path, load.problems)
+    return top
+
+
+def check_tree(path: str | Path, overrides: dict[str, Any] | None = None, *, backend: str | None = None) -> TreeSummary:
+    """Validate a tree file as :func:`load_tree` does, without building anything: no skill,
+    backend or policy is instantiated; each class's ``check`` hook looks at what its
+    configuration names. Raises :class:`TreeFileError` with every problem."""
+    path = Path(path)
+    load = _Load(backend=backend, instantiate=False)
+    top = _parse_top(path, overrides, load)
+    assert top.root is not None and top.name is not None
+    nodes = list(top.root.walk())
+    backends = tuple(n.resolved["backend"].name or n.resolved["backend"].__name__ for n in nodes if n.kind == "selector_node")
+    skills: set[str] = set()
+    for n in nodes:
+        if n.kind == "skill":
+            skills.add(n.resolved["skill"].name or n.resolved["skill"].__name__)
+        elif n.kind == "selector_node":
+            skills.update(cls.name or cls.__name__ for cls in n.resolved["actions"].skills())
+    return TreeSummary(top.name, top.mode, len(nodes), backends, tuple(sorted(skills)))
+
+
 def load_tree(path: str | Path, overrides: dict[str, Any] | None = None, *, backend: str | None = None) -> SkillTree:
     """Load, validate and build a tree file; every problem is reported at once.
 
@@ -521,14 +591,8 @@ def load_tree(path: str | Path, overrides: dict[str, Any] | None = None, *, back
     """
     path = Path(path)
     load = _Load(backend=backend)
-    doc = load_yaml(path)
-    if overrides:
-        _apply_overrides(doc, overrides, load)
-    top = _parse_file(doc, [path.resolve()], load)
-    if top.root is not None:
-        _assign_names(top.root, load)
-    if load.problems or top.root is None or top.name is None:
-        raise TreeFileError(path, load.problems)
+    top = _parse_top(path, overrides, load)
+    assert top.root is not None and top.name is not None
     blackboard: dict[str, Any] = {}
     for layer in [*load.blackboards, top.blackboard]:  # the including file wins
         blackboard.update(layer)

@@ -102,6 +102,19 @@ class LocalExploration(Skill):
                 raise ValueError(f"policy must be 'module:Name', a trained policy .zip or an object with predict(); got '{value}'")
             return value
 
+    @classmethod
+    def check(cls, config: SkillConfig) -> None:
+        """A ``module:Name`` policy must name an allowed class (imported, not instantiated);
+        a checkpoint must exist (its contents are read only when the skill is built)."""
+        policy = getattr(config, "policy", None)
+        if not isinstance(policy, str):
+            return
+        if policy.endswith(".zip"):
+            if not resolve_data_path(policy).is_file():
+                raise HimosError(f"the local exploration policy {policy} does not exist (looked in {resolve_data_path(policy)})")
+            return
+        import_path(policy)
+
     def __init__(self, **config: Any) -> None:
         super().__init__(**config)
         policy = self.config.policy
