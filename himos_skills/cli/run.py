@@ -6,9 +6,12 @@ is exactly what ``himos eval`` counts for that key, and the same seed always rep
 
 from __future__ import annotations
 
+import functools
+import math
+import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import typer
@@ -34,35 +37,151 @@ def _scale_to_height(image: np.ndarray, height: int) -> np.ndarray:
     return image[rows][:, cols]
 
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+CAPTION_PIXELS = 11  # font size of a GIF frame's caption (a 45-character caption is ~300 px wide)
+CAPTION_PAD = 3  # pixels around the caption text
+CAPTION_BACKGROUND = 24  # grey level of the caption band (the text is white)
+CAPTION_FONT = "DejaVu Sans Mono"  # ships with matplotlib, so every install has it; fixed width
+DRIVEN, TELEPORTED = "driven", "teleported"
+StepKind = Literal["driven", "teleported"]
+TELEPORTED_STYLE = (0, (4, 3))  # dashes: a teleported segment is a jump, not a way the robot went
+
+
+@functools.cache
+def _glyphs(pixels: int) -> tuple[dict[str, np.ndarray], int, int]:
+    """Printable ASCII rasterised once by matplotlib's FreeType binding, each glyph in a cell of
+    the same size on a common baseline: ``(cells, cell height, cell width)``.
+
+    A caption is then a concatenation of cells, microseconds per GIF frame; drawing text with a
+    matplotlib figure, or FreeType per string, costs milliseconds, at 200 frames an episode.
+    """
+    from matplotlib import font_manager, ft2font
+
+    font = ft2font.FT2Font(font_manager.findfont(font_manager.FontProperties(family=CAPTION_FONT)))
+    font.set_size(pixels, 72)  # points at 72 dpi are pixels
+    scale = pixels / font.units_per_EM
+    ascent, descent = math.ceil(font.ascender * scale), math.ceil(-font.descender * scale)
+    width = round(font.load_char(ord("M")).horiAdvance / 64)  # 26.6 fixed point
+    cells: dict[str, np.ndarray] = {}
+    for code in range(32, 127):
+        cell = np.zeros((ascent + descent, width), dtype=np.float32)
+        glyph = font.load_char(code)
+        font.set_text(chr(code), 0.0)
+        font.draw_glyphs_to_bitmap(antialiased=True)
+        ink = np.asarray(font.get_image(), dtype=np.float32) / 255.0
+        top, left = ascent - round(glyph.horiBearingY / 64), max(0, round(glyph.horiBearingX / 64))
+        rows = slice(max(top, 0), min(top + ink.shape[0], cell.shape[0]))
+        cols = slice(left, min(left + ink.shape[1], width))
+        if chr(code) != " " and rows.stop > rows.start and cols.stop > cols.start:
+            cell[rows, cols] = ink[rows.start - top : rows.stop - top, : cols.stop - left]
+        cells[chr(code)] = cell
+    return cells, ascent + descent, width
+
+
+def caption_band(text: str, width: int) -> np.ndarray:
+    """An RGB band ``width`` pixels wide with ``text`` in white on dark grey (cut with ``~`` if too long)."""
+    cells, height, cell_width = _glyphs(CAPTION_PIXELS)
+    fits = max(0, (width - 2 * CAPTION_PAD) // cell_width)
+    if len(text) > fits:
+        text = text[: max(0, fits - 1)] + "~"
+    ink = np.zeros((height + 2 * CAPTION_PAD, width), dtype=np.float32)
+    if text:
+        strip = np.concatenate([cells.get(c, cells["?"]) for c in text], axis=1)
+        ink[CAPTION_PAD : CAPTION_PAD + height, CAPTION_PAD : CAPTION_PAD + strip.shape[1]] = strip
+    grey = CAPTION_BACKGROUND + ink * (255 - CAPTION_BACKGROUND)
+    return np.repeat(np.round(grey).astype(np.uint8)[..., None], 3, axis=2)
+
+
+def running_skill(ctx: SkillContext) -> str | None:
+    """The skill whose ledger is open in the context (between ``begin`` and ``end``), if any."""
+    ledger = ctx._ledger  # the context has no public accessor for it yet
+    return ledger.outcome.skill if ledger is not None else None
+
+
+def caption(ctx: SkillContext) -> str:
+    """What a GIF frame says: the step, the skill running and the targets found so far."""
+    found = sum(t.found for t in ctx.task.targets)
+    skill = running_skill(ctx) or ("episode over" if ctx.done else "-")
+    return f"step {ctx.steps:>4} | {skill} | found {found}/{len(ctx.task.targets)}"
+
+
+_STEP_METHODS: dict[Any, StepKind] = {
+    SkillContext.drive.__code__: DRIVEN,  # the base controller
+    SkillContext.wait.__code__: DRIVEN,  # an arm motion; a physical opening moves the base with the door
+    SkillContext.teleport.__code__: TELEPORTED,  # teleport-mode navigation, the opening's back-off, a turn to face
+}
+
+
+def step_kind(depth: int = 8) -> StepKind:
+    """How the low-level step now reporting to ``ctx.on_step`` moved the base.
+
+    An ``on_step`` hook is called from inside the context's step method, and each of the three
+    is exactly one step (``SkillContext``'s docstring), so the method on the call stack is the
+    way the step was made; nothing else in the context tells a teleport from a kinematic
+    ``wait(moved)``. Called from outside a step, it says ``driven``.
+    """
+    frame = sys._getframe(1)
+    for _ in range(depth):
+        if frame is None:
+            break
+        kind = _STEP_METHODS.get(frame.f_code)
+        if kind is not None:
+            return kind
+        frame = frame.f_back
+    return DRIVEN
+
+
+def path_runs(poses: list[tuple[float, float]], moves: list[StepKind]) -> list[tuple[StepKind, np.ndarray]]:
+    """The path cut into runs of one kind: ``moves[i]`` is how the base went from ``poses[i]``
+    to ``poses[i + 1]``. A step that did not move the base continues the run it is in, so a turn
+    between two teleports does not cut a dashed line in two."""
+    runs: list[tuple[StepKind, list[tuple[float, float]]]] = []
+    for i, kind in enumerate(moves):
+        start, end = poses[i], poses[i + 1]
+        if runs and (runs[-1][0] == kind or start == end):
+            runs[-1][1].append(end)
+        elif start != end:
+            runs.append((kind, [start, end]))
+    return [(kind, np.asarray(points)) for kind, points in runs]
+
+
 class EpisodeRecorder:
-    """Collects what the pictures need while the episode runs: poses, and GIF frames if asked."""
+    """Collects what the pictures need while the episode runs: poses and how each step moved
+    the base (driven or teleported), and captioned GIF frames if asked."""
 
     def __init__(self, gif: bool, every: int = GIF_EVERY, height: int = GIF_HEIGHT, third_person: bool = False) -> None:
         self.gif, self.every, self.height, self.third_person = gif, every, height, third_person
         self.poses: list[tuple[float, float]] = []
+        self.moves: list[StepKind] = []  # moves[i]: how the base went from poses[i] to poses[i + 1]
         self.frames: list[np.ndarray] = []
         self.ctx: SkillContext | None = None
 
     def attach(self, ctx: SkillContext) -> None:
         self.ctx = ctx
         self.poses = [(ctx.pose.x, ctx.pose.y)]
+        self.moves = []
         ctx.on_step.append(self.step)
         if self.gif:
             self.frames.append(self.frame(ctx))
 
     def step(self, ctx: SkillContext) -> None:
         self.poses.append((ctx.pose.x, ctx.pose.y))
+        self.moves.append(step_kind())
         if self.gif and ctx.steps % self.every == 0:
             self.frames.append(self.frame(ctx))
 
     def frame(self, ctx: SkillContext) -> np.ndarray:
-        """Map (y up, robot drawn) and first-person RGB side by side (and the robot from behind)."""
+        """A caption band (step, skill running, targets found) over the map (y up, robot drawn)
+        and the first-person RGB side by side (and the robot from behind)."""
         top_down = np.flipud(ctx.map_rgb(robot=True))
         camera = ctx.world.render()[0].rgb[..., :3]
         panels = [_scale_to_height(top_down, self.height), _scale_to_height(camera, self.height)]
         if self.third_person:
             panels.append(_scale_to_height(ctx.world.third_person_image(), self.height))
-        return np.concatenate(panels, axis=1)
+        image = np.concatenate(panels, axis=1)
+        return np.concatenate([caption_band(caption(ctx), image.shape[1]), image], axis=0)
 
     def write_gif(self, path: Path) -> None:
         import imageio.v3 as iio
@@ -72,12 +191,15 @@ class EpisodeRecorder:
         path.parent.mkdir(parents=True, exist_ok=True)
         iio.imwrite(path, np.stack(frames), duration=GIF_FRAME_MS, loop=0)
 
-    def write_picture(self, path: Path, title: str) -> None:
-        """The final semantic map in world metres with the driven path and the targets (found or not)."""
-        import matplotlib
+    def picture(self, title: str) -> "Figure":
+        """The final semantic map in world metres with the path (driven solid, teleported dashed)
+        and the targets (found or not).
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        A teleport-mode navigation jumps the base from waypoint to waypoint: drawn like a
+        driven path, its straight segments through furniture corners would read as a robot
+        that drove through them.
+        """
+        from matplotlib.figure import Figure
 
         ctx = self.ctx
         assert ctx is not None
@@ -85,11 +207,16 @@ class EpisodeRecorder:
         rows, cols = semantic_map.shape
         x0, y0 = semantic_map.origin
         extent = (x0, x0 + cols * semantic_map.resolution, y0, y0 + rows * semantic_map.resolution)
-        fig, ax = plt.subplots(figsize=PICTURE_SIZE)
+        fig = Figure(figsize=PICTURE_SIZE)  # no pyplot: no global figure state, any backend
+        ax = fig.subplots()
         ax.imshow(ctx.map_rgb(robot=True), origin="lower", extent=extent, interpolation="nearest")
-        path_xy = np.asarray(self.poses)
-        ax.plot(path_xy[:, 0], path_xy[:, 1], color=PATH_COLOUR, linewidth=1.5, label="driven path")
-        ax.plot(*path_xy[0], marker="o", color=PATH_COLOUR, markersize=8, label="start")
+        labelled: set[StepKind] = set()
+        for kind, points in path_runs(self.poses, self.moves):
+            label = f"{kind} path" if kind not in labelled else "_nolegend_"
+            labelled.add(kind)
+            style = TELEPORTED_STYLE if kind == TELEPORTED else "solid"
+            ax.plot(points[:, 0], points[:, 1], color=PATH_COLOUR, linewidth=1.5, linestyle=style, label=label)
+        ax.plot(*self.poses[0], marker="o", color=PATH_COLOUR, markersize=8, label="start")
         for status, body in zip(ctx.task.targets, ctx.world.targets):
             x, y = body.position[:2]
             marker, colour = ("*", "gold") if status.found else ("x", "red")
@@ -99,9 +226,13 @@ class EpisodeRecorder:
         ax.set_ylabel("y (m)")
         ax.set_title(title)
         ax.legend(loc="upper right", fontsize="small")
+        return fig
+
+    def write_picture(self, path: Path, title: str) -> None:
+        """Write :meth:`picture` as a PNG."""
+        fig = self.picture(title)
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=PICTURE_DPI, bbox_inches="tight")
-        plt.close(fig)
 
 
 def describe(result: EpisodeResult) -> list[str]:
