@@ -13,18 +13,76 @@ from __future__ import annotations
 import math
 from functools import cached_property
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
-from himos_skills.errors import UnknownNameError
+from himos_skills.errors import InputFileError, UnknownNameError
 from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.paths import APARTMENTS_DIR
 
 FORMAT = "himos-apartment/1"
 
-Point = tuple[float, float]
+# --- limits of an apartment file (docs/apartment_format.md, "Limits") -------------------
+# Apartment files are untrusted input: a user's own home, or one passed around. Each number
+# below bounds what one file can make the simulator, the occupancy grids or the drawings do.
+#
+# Every coordinate lies within this distance of the origin. PyBullet and the depth camera
+# work in float32, whose spacing at 1000 m is 0.06 mm (finer than the millimetre files are
+# written to); a home moved 1e7 m away rendered NaN depth and hung env.step.
+MAX_COORDINATE = 1000.0  # m
+# The bounding box of everything in the file spans at most this in x and in y. The shipped
+# homes span at most 15 m; 50 m is a large villa. An occupancy grid at 5 cm is then at most
+# about 1000 x 1000 cells; a 300 m home took minutes to rasterise, a 1e5 m one asked for TiBs.
+MAX_EXTENT = 50.0  # m
+# The shortest length where a length is meant: a furniture extent, a container strip. A
+# thinner box is no obstacle at any grid resolution in use (5 cm), and a zero-length strip
+# gave NaN sampling probabilities.
+MIN_LENGTH = 0.01  # m
+# Angles (door yaw, furniture yaw, container facing) are written within one turn either way;
+# a larger angle is a typo (degrees for radians) and loses precision in cos/sin.
+MAX_ANGLE = 2 * math.pi  # rad
+WALL_HEIGHT_RANGE = (0.5, 5.0)  # m, exclusive below, inclusive above
+WALL_THICKNESS_RANGE = (0.01, 0.5)  # m, exclusive below, inclusive above
+MAX_FURNITURE_HEIGHT = WALL_HEIGHT_RANGE[1]  # m: nothing stands taller than the tallest wall
+MAX_NAME_LENGTH = 100  # characters of a name or a room kind
+# Items per list: a hundred times what a generated home holds, so hand-written homes are never
+# short of them, while the quadratic steps (wall junctions, the geometry checks) stay fast.
+MAX_ROOMS = 100
+MAX_WALLS = 1000
+MAX_DOORS = 200
+MAX_FURNITURE = 1000
+MAX_CONTAINER_AREAS = 500
+
+
+def _within_origin(value: float) -> float:
+    if abs(value) > MAX_COORDINATE:
+        raise ValueError(f"every coordinate must lie within {MAX_COORDINATE:g} m of the origin (see the limits in docs/apartment_format.md)")
+    return value
+
+
+def _printable(text: str) -> str:
+    if not text.isprintable():
+        raise ValueError("must be printable text (no control characters or line breaks)")
+    return text
+
+
+def _not_bool(value: Any) -> Any:
+    # YAML reads yes/no/on/off as booleans, and pydantic would take them as 1.0 and 0.0
+    if isinstance(value, bool):
+        raise ValueError(f"must be a number, not the boolean {str(value).lower()}")
+    return value
+
+
+# Every number is finite (NaN and infinities are refused wherever they are written) and never
+# a boolean. Text that reads as a number is taken, since PyYAML leaves ``1e5`` (no dot) a string.
+Finite = Annotated[float, BeforeValidator(_not_bool), Field(allow_inf_nan=False)]
+Coordinate = Annotated[Finite, AfterValidator(_within_origin)]
+Point = tuple[Coordinate, Coordinate]
+Angle = Annotated[Finite, Field(ge=-MAX_ANGLE, le=MAX_ANGLE)]
+Name = Annotated[str, Field(min_length=1, max_length=MAX_NAME_LENGTH), AfterValidator(_printable)]
 
 # The splits an apartment can belong to. Seen apartments are trained on and unseen ones are
 # the test set, as in the paper. Validation apartments are ours: trained on by nothing and
@@ -45,17 +103,18 @@ def split_of_name(name: str) -> Split:
 # A doorway narrower than this cannot be crossed by the shipped robots (TIAGo's base is
 # 0.54 m across); the generator uses 0.9 m, as real interior doors.
 MIN_DOOR_WIDTH = 0.7
+MAX_DOOR_WIDTH = 1.6  # m, a wide double door
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Room(_Strict):
     """An axis-aligned room rectangle, used for drawing, labels and spawning."""
 
-    name: str
-    kind: str = Field(description="bedroom, kitchen, bathroom, living_room, corridor, ...")
+    name: Name
+    kind: Name = Field(description="bedroom, kitchen, bathroom, living_room, corridor, ...")
     min: Point
     max: Point
 
@@ -103,10 +162,10 @@ class Door(_Strict):
     design.md section 2) never open.
     """
 
-    name: str
+    name: Name
     hinge: Point
-    yaw: float
-    width: float = Field(0.9, ge=MIN_DOOR_WIDTH, le=1.6)
+    yaw: Angle
+    width: Finite = Field(0.9, ge=MIN_DOOR_WIDTH, le=MAX_DOOR_WIDTH)
     opens: Literal["left", "right"] = "left"
     locked: bool = False
 
@@ -133,16 +192,20 @@ class Door(_Strict):
 class Furniture(_Strict):
     """A static box obstacle (sofa, bed, table, shelf): it blocks both paths and sight."""
 
-    name: str
+    name: Name
     center: Point
-    size: tuple[float, float, float] = Field(description="extent in x, y, z before yaw (metres)")
-    yaw: float = 0.0
+    size: tuple[Finite, Finite, Finite] = Field(description="extent in x, y, z before yaw (metres)")
+    yaw: Angle = 0.0
 
     @field_validator("size")
     @classmethod
     def _positive(cls, size: tuple[float, float, float]) -> tuple[float, float, float]:
         if min(size) <= 0:
             raise ValueError(f"every extent must be positive; got {size}")
+        if min(size) < MIN_LENGTH:
+            raise ValueError(f"every extent must be at least {MIN_LENGTH} m; got {size}")
+        if max(size[:2]) > MAX_EXTENT or size[2] > MAX_FURNITURE_HEIGHT:
+            raise ValueError(f"a piece of furniture is at most {MAX_EXTENT:g} m across and {MAX_FURNITURE_HEIGHT:g} m high; got {size}")
         return size
 
     def corners(self) -> np.ndarray:
@@ -162,7 +225,13 @@ class ContainerArea(_Strict):
 
     start: Point
     end: Point
-    facing: float = Field(description="yaw the container's front looks towards (into the room)")
+    facing: Angle = Field(description="yaw the container's front looks towards (into the room)")
+
+    @model_validator(mode="after")
+    def _long_enough(self) -> "ContainerArea":
+        if self.length < MIN_LENGTH:
+            raise ValueError(f"a container area needs a length: start and end must be at least {MIN_LENGTH} m apart")
+        return self
 
     @property
     def length(self) -> float:
@@ -173,15 +242,15 @@ class Apartment(_Strict):
     """One apartment file (format ``himos-apartment/1``)."""
 
     format: Literal["himos-apartment/1"] = FORMAT
-    name: str
+    name: Name
     split: Split
-    wall_height: float = Field(2.4, gt=0.5, le=5.0)
-    wall_thickness: float = Field(0.12, gt=0.01, le=0.5)
-    rooms: list[Room] = Field(min_length=1)
-    walls: list[Wall] = Field(min_length=3)
-    doors: list[Door] = Field(default_factory=list)
-    furniture: list[Furniture] = Field(default_factory=list)
-    container_areas: list[ContainerArea] = Field(min_length=1)
+    wall_height: Finite = Field(2.4, gt=WALL_HEIGHT_RANGE[0], le=WALL_HEIGHT_RANGE[1])
+    wall_thickness: Finite = Field(0.12, gt=WALL_THICKNESS_RANGE[0], le=WALL_THICKNESS_RANGE[1])
+    rooms: list[Room] = Field(min_length=1, max_length=MAX_ROOMS)
+    walls: list[Wall] = Field(min_length=3, max_length=MAX_WALLS)
+    doors: list[Door] = Field(default_factory=list, max_length=MAX_DOORS)
+    furniture: list[Furniture] = Field(default_factory=list, max_length=MAX_FURNITURE)
+    container_areas: list[ContainerArea] = Field(min_length=1, max_length=MAX_CONTAINER_AREAS)
 
     @field_validator("rooms", "doors", "furniture")
     @classmethod
@@ -191,6 +260,45 @@ class Apartment(_Strict):
         if duplicates:
             raise ValueError(f"names must be unique within {info.field_name}; repeated: {', '.join(duplicates)}")
         return items
+
+    @model_validator(mode="after")
+    def _compact(self) -> "Apartment":
+        """Everything within :data:`MAX_EXTENT` in x and y; the error names the farthest-out key.
+
+        The farthest point from the median of all points is the likeliest typo (a room moved
+        by a stray digit), so the error is placed on it.
+        """
+        keys, points = zip(*self.key_points(), strict=True)
+        pts = np.asarray(points, dtype=float)
+        span = pts.max(axis=0) - pts.min(axis=0)
+        if (span <= MAX_EXTENT).all():
+            return self
+        worst = int(np.argmax(np.abs(pts - np.median(pts, axis=0)).max(axis=1)))
+        axis = "x" if span[0] > MAX_EXTENT else "y"
+        message = (
+            f"the apartment spans {span[0]:.1f} m x {span[1]:.1f} m; at most {MAX_EXTENT:g} m in x and in y are allowed "
+            f"(see the limits in docs/apartment_format.md); this point lies farthest out in {axis}"
+        )
+        error = PydanticCustomError("apartment_extent", message)
+        raise ValidationError.from_exception_data(
+            type(self).__name__, [InitErrorDetails(type=error, loc=tuple(keys[worst].split(".")), input=points[worst])]
+        )
+
+    def key_points(self) -> list[tuple[str, tuple[float, float]]]:
+        """Every point the file places, with its dotted key (``doors.2.hinge``); the door's latch
+        and furniture corners are placed by their item's key."""
+        out: list[tuple[str, Any]] = []
+        for i, r in enumerate(self.rooms):
+            out += [(f"rooms.{i}.min", r.min), (f"rooms.{i}.max", r.max)]
+        for i, w in enumerate(self.walls):
+            out += [(f"walls.{i}.start", w.start), (f"walls.{i}.end", w.end)]
+        for i, d in enumerate(self.doors):
+            out += [(f"doors.{i}.hinge", d.hinge), (f"doors.{i}", d.latch)]
+        for i, f in enumerate(self.furniture):
+            out += [(f"furniture.{i}.center", f.center)] + [(f"furniture.{i}", tuple(c)) for c in f.corners().tolist()]
+        for i, a in enumerate(self.container_areas):
+            out += [(f"container_areas.{i}.start", a.start), (f"container_areas.{i}.end", a.end)]
+        return out
 
     @cached_property
     def bounds(self) -> tuple[Point, Point]:
@@ -208,10 +316,23 @@ class Apartment(_Strict):
         return [d for d in self.doors if not d.locked]
 
 
-def load_apartment(path: Path | str) -> Apartment:
-    """Load and validate an apartment file; errors name the file, line and key."""
+def load_apartment(path: Path | str, check: bool = True) -> Apartment:
+    """Load and validate an apartment file; errors name the file, line and key.
+
+    Validation is the schema (types, finite numbers within the limits) and then, unless
+    ``check`` is False, the geometry checks of :mod:`himos_skills.sim.apartment_check`
+    (walls closed, doors on walls, rooms reachable, ...). Pass ``check=False`` only to look
+    at a broken home (draw it to see what is wrong); nothing should run in one.
+    """
     document = load_yaml(path)
-    return validate(document, Apartment)
+    apartment = validate(document, Apartment)
+    if check:
+        from himos_skills.sim.apartment_check import check_apartment  # it needs occupancy, which needs this module
+
+        problems = check_apartment(apartment, document)
+        if problems:
+            raise InputFileError(document.source, problems)
+    return apartment
 
 
 def apartment_path(name: str, directory: Path = APARTMENTS_DIR) -> Path:

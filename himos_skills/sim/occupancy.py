@@ -23,11 +23,17 @@ import numpy as np
 from scipy import ndimage
 from skimage.draw import polygon as fill_polygon
 
-from himos_skills.sim.apartment import Apartment, Door, Wall
+from himos_skills.errors import HimosError
+from himos_skills.sim.apartment import MAX_EXTENT, Apartment, Door, Wall
 
 # Free cells kept around the apartment's bounds, so that walls never touch the grid edge
 # and the distance transform sees them as obstacles with free space on both sides.
 GRID_MARGIN = 0.25  # m
+
+# Most cells one grid may have: 16 M cells are a 50 m x 50 m home (MAX_EXTENT, the largest
+# an apartment file may describe) at 1.25 cm per cell. The guard stands behind the
+# loader's limits for apartments built in code: a 1e5 m home once asked for 3.6 TiB.
+MAX_GRID_CELLS = 16_000_000
 
 # Two wall endpoints closer than this are taken as one junction (file coordinates are
 # written to the millimetre).
@@ -82,11 +88,24 @@ class Grid:
         return 0 <= row < rows and 0 <= col < cols
 
 
-def _empty_grid(apartment: Apartment, resolution: float) -> Grid:
+class GridTooLargeError(HimosError):
+    """An apartment whose grid would not fit in memory (or is not a number of cells at all)."""
+
+
+def empty_grid(apartment: Apartment, resolution: float) -> Grid:
+    """A free grid over the apartment's bounds plus :data:`GRID_MARGIN`; refuses absurd sizes."""
     (x0, y0), (x1, y1) = apartment.bounds
+    width, height = x1 - x0 + 2 * GRID_MARGIN, y1 - y0 + 2 * GRID_MARGIN
+    if not (math.isfinite(width) and math.isfinite(height) and math.isfinite(resolution)):
+        raise GridTooLargeError(f"apartment '{apartment.name}': its bounds {apartment.bounds} are not finite numbers")
+    cols = int(math.ceil(width / resolution))
+    rows = int(math.ceil(height / resolution))
+    if rows * cols > MAX_GRID_CELLS:
+        raise GridTooLargeError(
+            f"apartment '{apartment.name}' spans {width:.1f} m x {height:.1f} m: {rows} x {cols} cells at {resolution} m "
+            f"exceed the {MAX_GRID_CELLS} cells a grid may have (apartment files may span at most {MAX_EXTENT:g} m)"
+        )
     origin = (x0 - GRID_MARGIN, y0 - GRID_MARGIN)
-    cols = int(math.ceil((x1 - x0 + 2 * GRID_MARGIN) / resolution))
-    rows = int(math.ceil((y1 - y0 + 2 * GRID_MARGIN) / resolution))
     return Grid(np.zeros((rows, cols), dtype=bool), origin, resolution)
 
 
@@ -109,14 +128,23 @@ def segment_box(start: np.ndarray, end: np.ndarray, thickness: float, extend_sta
     return np.array([a - normal, b - normal, b + normal, a + normal])
 
 
-def _touches_other_wall(point: np.ndarray, index: int, starts: np.ndarray, ends: np.ndarray) -> bool:
-    """Whether ``point`` lies on any wall segment other than wall ``index`` (a corner or T-junction)."""
+def _junction_ends(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """(n, 2) bool: whether each wall's start and end lies on another wall (a corner or T-junction).
+
+    All endpoints against all segments at once: this runs on every load and every raster, and
+    a hand-written home may hold hundreds of walls.
+    """
+    points = np.concatenate([starts, ends])  # (2n, 2)
     seg = ends - starts
     lengths_sq = np.maximum((seg**2).sum(axis=1), 1e-12)
-    t = np.clip(((point - starts) * seg).sum(axis=1) / lengths_sq, 0.0, 1.0)
-    distance = np.linalg.norm(starts + t[:, None] * seg - point, axis=1)
-    distance[index] = np.inf
-    return bool((distance < JUNCTION_TOLERANCE).any())
+    rel = points[:, None, :] - starts[None, :, :]  # (2n, n, 2)
+    t = np.clip((rel * seg[None]).sum(axis=2) / lengths_sq[None], 0.0, 1.0)
+    distance = np.linalg.norm(rel - t[..., None] * seg[None], axis=2)
+    n = len(starts)
+    own = np.arange(2 * n) % n
+    distance[np.arange(2 * n), own] = np.inf  # a wall's own ends are on itself
+    touches = (distance < JUNCTION_TOLERANCE).any(axis=1)
+    return np.stack([touches[:n], touches[n:]], axis=1)
 
 
 def wall_boxes(walls: Sequence[Wall], thickness: float) -> list[np.ndarray]:
@@ -125,12 +153,13 @@ def wall_boxes(walls: Sequence[Wall], thickness: float) -> list[np.ndarray]:
     An end that meets another wall is lengthened by half the thickness, so corners are
     closed; a free end (a doorway's jamb) is not, so a doorway keeps its full width.
     """
-    starts = np.array([w.start for w in walls], dtype=float)
-    ends = np.array([w.end for w in walls], dtype=float)
+    starts = np.array([w.start for w in walls], dtype=float).reshape(-1, 2)
+    ends = np.array([w.end for w in walls], dtype=float).reshape(-1, 2)
+    junctions = _junction_ends(starts, ends)
     boxes = []
     for i in range(len(walls)):
-        ext_a = thickness / 2 if _touches_other_wall(starts[i], i, starts, ends) else 0.0
-        ext_b = thickness / 2 if _touches_other_wall(ends[i], i, starts, ends) else 0.0
+        ext_a = thickness / 2 if junctions[i, 0] else 0.0
+        ext_b = thickness / 2 if junctions[i, 1] else 0.0
         boxes.append(segment_box(starts[i], ends[i], thickness, ext_a, ext_b))
     return boxes
 
@@ -163,9 +192,9 @@ def rasterize(
     they never open. ``extra_footprints`` are (4, 2) corner arrays (e.g. the containers of
     an episode).
     """
-    if resolution <= 0:
+    if not resolution > 0:  # NaN too
         raise ValueError(f"resolution must be positive; got {resolution}")
-    grid = _empty_grid(apartment, resolution)
+    grid = empty_grid(apartment, resolution)
     thickness = apartment.wall_thickness
     boxes = wall_boxes(apartment.walls, thickness)
     boxes += [door_box(d, thickness) for d in apartment.doors if d.locked or doors == "closed"]
