@@ -19,6 +19,7 @@ manner of SkiROS2's conditions.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -59,7 +60,9 @@ class Parameter:
         if self.type is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if not isinstance(value, self.type) or (self.type is int and isinstance(value, bool)):
-            raise SkillArgumentError(f"skill '{skill}': argument '{self.name}' must be {self.type.__name__}; got {value!r}")
+            raise SkillArgumentError(f"skill '{skill}': argument '{self.name}' must be {self.type.__name__}; got {value!r:.80}")
+        if self.type is float and not math.isfinite(value):
+            raise SkillArgumentError(f"skill '{skill}': argument '{self.name}' must be a finite number; got {value!r}")
         if self.minimum is not None and value < self.minimum or self.maximum is not None and value > self.maximum:
             raise SkillArgumentError(f"skill '{skill}': argument '{self.name}' must be within [{self.minimum}, {self.maximum}]; got {value!r}")
         return value
