@@ -1,1 +1,1 @@
-"""An example himos-skills plug-in: a skill (look_around) and a selector (nearest_first)."""
+"""An example himos-skills plug-in: skills (look_around, drive_forward), a selector (nearest_first) and a condition (instance_near)."""
