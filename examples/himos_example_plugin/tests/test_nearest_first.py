@@ -50,3 +50,30 @@ def test_the_plugin_tree_loads_and_runs_an_episode() -> None:
     tree_file = Path(__file__).parents[1] / "trees" / "plugin.yaml"
     result = run_episode(EpisodeSpec(tree=str(tree_file), split="seen", scene="seen_01", num_objects=1, episode=0))
     assert result.steps > 0 and result.skills
+
+
+def test_an_instance_with_no_path_is_passed_over_until_a_door_changes() -> None:
+    """reset, observe and considered: the outcome the node reports after a skill ends is remembered."""
+    from himos_skills.skills.outcome import FailureReason, SkillOutcome, Status
+
+    make = default_context_factory(scene="seen_01", num_objects=1)
+    actions = ActionSet(LocalExploration(), FrontierExploration(), NavigateToInstance(), OpenInstance())
+    ctx = make(4)  # a container is mapped at the start
+    selector = NearestFirst()
+    selector.reset(ctx, actions, np.random.default_rng(0))
+    mask = actions.mask(ctx)
+    assert np.array_equal(selector.considered(ctx, mask), mask)  # nothing remembered yet
+    choice = selector.select(ctx, actions, mask)
+    assert choice >= 2  # the container
+    # what the node passes to observe() when the chosen skill found no plan (no step taken)
+    selector.observe(choice, SkillOutcome("open_instance", {"slot": choice - 2}, Status.FAILURE, FailureReason.PLANNING, "no path"))
+    considered = selector.considered(ctx, mask)
+    assert mask[choice] and not considered[choice]
+    assert selector.select(ctx, actions, mask) != choice
+    ctx.world.set_open(ctx.world.doors[0])  # the open-door count changes: new ways
+    assert selector.select(ctx, actions, mask) == choice
+    assert np.array_equal(selector.considered(ctx, mask), mask)
+    selector.reset(ctx, actions, np.random.default_rng(0))  # a new episode forgets, too
+    selector.observe(choice, SkillOutcome("open_instance", {"slot": choice - 2}, Status.FAILURE, FailureReason.EXECUTION, "the door is locked"))
+    assert np.array_equal(selector.considered(ctx, mask), mask)  # only a missing path is remembered
+    make.world.close()
