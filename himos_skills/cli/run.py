@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import functools
 import math
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
@@ -16,8 +15,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 import numpy as np
 import typer
 
-from himos_skills.evaluation.episode import EpisodeResult, EpisodeSpec, WorldCache, run_episode
-from himos_skills.evaluation.protocol import scene_split
+from himos_skills.evaluation.episode import EpisodeResult, EpisodeSpec, WorldCache, resolve_scene, run_episode
 from himos_skills.skills.context import SkillContext
 from himos_skills.tree.skill_tree import SkillTree
 
@@ -94,43 +92,17 @@ def caption_band(text: str, width: int) -> np.ndarray:
     return np.repeat(np.round(grey).astype(np.uint8)[..., None], 3, axis=2)
 
 
-def running_skill(ctx: SkillContext) -> str | None:
-    """The skill whose ledger is open in the context (between ``begin`` and ``end``), if any."""
-    ledger = ctx._ledger  # the context has no public accessor for it yet
-    return ledger.outcome.skill if ledger is not None else None
-
-
 def caption(ctx: SkillContext) -> str:
     """What a GIF frame says: the step, the skill running and the targets found so far."""
     found = sum(t.found for t in ctx.task.targets)
-    skill = running_skill(ctx) or ("episode over" if ctx.done else "-")
+    skill = ctx.running_skill or ("episode over" if ctx.done else "-")
     return f"step {ctx.steps:>4} | {skill} | found {found}/{len(ctx.task.targets)}"
 
 
-_STEP_METHODS: dict[Any, StepKind] = {
-    SkillContext.drive.__code__: DRIVEN,  # the base controller
-    SkillContext.wait.__code__: DRIVEN,  # an arm motion; a physical opening moves the base with the door
-    SkillContext.teleport.__code__: TELEPORTED,  # teleport-mode navigation, the opening's back-off, a turn to face
-}
-
-
-def step_kind(depth: int = 8) -> StepKind:
-    """How the low-level step now reporting to ``ctx.on_step`` moved the base.
-
-    An ``on_step`` hook is called from inside the context's step method, and each of the three
-    is exactly one step (``SkillContext``'s docstring), so the method on the call stack is the
-    way the step was made; nothing else in the context tells a teleport from a kinematic
-    ``wait(moved)``. Called from outside a step, it says ``driven``.
-    """
-    frame = sys._getframe(1)
-    for _ in range(depth):
-        if frame is None:
-            break
-        kind = _STEP_METHODS.get(frame.f_code)
-        if kind is not None:
-            return kind
-        frame = frame.f_back
-    return DRIVEN
+def step_kind(ctx: SkillContext) -> StepKind:
+    """How the last low-level step moved the base: a teleport jumps, a drive or an arm motion
+    (a physical opening moves the base with the door) is a way the robot went."""
+    return TELEPORTED if ctx.last_step == "teleport" else DRIVEN
 
 
 def path_runs(poses: list[tuple[float, float]], moves: list[StepKind]) -> list[tuple[StepKind, np.ndarray]]:
@@ -168,7 +140,7 @@ class EpisodeRecorder:
 
     def step(self, ctx: SkillContext) -> None:
         self.poses.append((ctx.pose.x, ctx.pose.y))
-        self.moves.append(step_kind())
+        self.moves.append(step_kind(ctx))
         if self.gif and ctx.steps % self.every == 0:
             self.frames.append(self.frame(ctx))
 
@@ -286,7 +258,7 @@ def run(
     tree_file: Annotated[Path, typer.Argument(help="the tree YAML file", metavar="TREE.yaml")],
     scene: Annotated[str, typer.Option(help="apartment name (himos scenes list) or file")] = "seen_01",
     objects: Annotated[int, typer.Option(help="number of targets k (1-6)", min=1, max=6)] = 1,
-    seed: Annotated[int, typer.Option(help="episode seed: the same seed replays the same episode")] = 0,
+    seed: Annotated[int, typer.Option(help="episode seed (non-negative): the same seed replays the same episode", min=0)] = 0,
     robot: Annotated[str, typer.Option(help="robot name")] = "tiago",
     picture: Annotated[Path | None, typer.Option(help="write the trajectory on the final semantic map here (PNG)")] = None,
     gif: Annotated[Path | None, typer.Option(help="write map + camera frames here (GIF)")] = None,
@@ -296,5 +268,6 @@ def run(
     from himos_skills.tree.loader import load_tree
 
     tree = load_tree(tree_file)
-    spec = EpisodeSpec(str(tree_file), scene_split(scene), scene, objects, episode=0, seed=seed, robot=robot)
+    # the evaluation's episode 0 of (apartment, k, seed), named and seeded as himos eval names and seeds it
+    spec = EpisodeSpec.of(str(tree_file), resolve_scene(scene), objects, episode=0, seed=seed, robot=robot)
     run_one(tree, spec, picture=picture, gif=gif, third_person=third_person)

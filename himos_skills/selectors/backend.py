@@ -62,14 +62,18 @@ class SelectorBackend:
         return False
 
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
-        """A new episode starts; ``rng`` is the episode's generator for this backend."""
+        """A new episode starts, before its first decision; ``rng`` is the episode's generator
+        for this backend (seeded by the episode: draw from it so seeds replay). A backend is
+        built once per tree and serves all its episodes: per-episode state belongs here."""
         self.rng = rng
 
     def select(self, ctx: SkillContext, actions: ActionSet, mask: np.ndarray) -> int:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def observe(self, action: int, outcome: SkillOutcome) -> None:
-        """What happened with the chosen action (optional)."""
+        """What happened with the chosen action, after its skill ends (status, reason,
+        duration) and before the next decision (optional). Slots change only between
+        decisions, so the action's slot still holds the instance it ran on."""
 
     def considered(self, ctx: SkillContext, mask: np.ndarray) -> np.ndarray:
         """The valid actions this backend would still choose among, after its last ``select``:
@@ -78,5 +82,7 @@ class SelectorBackend:
         A policy imitating a rule-based backend is shown this mask (``imitation.teacher_mask``):
         shown the plain one, it sees the teacher pass over valid doors for no visible reason
         (SGoLAM+ explored locally in 605 of 804 such decisions with a door it knew to be
-        unreachable still valid) and learns to pass over reachable ones too. Default: ``mask``."""
+        unreachable still valid) and learns to pass over reachable ones too. The selector node
+        never calls it; a backend that wants its memory applied calls it from ``select``.
+        Default: ``mask``."""
         return np.asarray(mask, dtype=bool)

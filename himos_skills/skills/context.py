@@ -36,6 +36,7 @@ from himos_skills.task.search_task import SearchTask
 
 Mode = Literal["train", "eval"]
 FrontierStrategy = Literal["nearest", "geometric_utility"]
+StepMethod = Literal["drive", "teleport", "wait"]  # the three ways a low-level step is made
 COARSE_HALF_EXTENT = MapConfig().coarse_size * MapConfig().coarse_resolution / 2  # 7.4 m
 FRONTIER_CIRCLE_MARGIN = 0.3  # m inside the coarse map's edge where far frontiers are drawn
 FRONTIER_VISITED_RADIUS = 0.5  # m around a visited frontier goal where no frontier is chosen again
@@ -85,6 +86,7 @@ class SkillContext:
     traversability: TraversabilityCache | None = None
     navigation_goal: tuple[tuple[float, float], float] | None = None  # (xy, tolerance) of the last navigation
     visited_frontiers: list[tuple[float, float]] = field(default_factory=list)  # goals already driven to
+    last_step: StepMethod | None = None  # how the last low-level step was made (pictures draw teleported paths dashed)
     _ledger: _Ledger | None = None
     _frontier_stamp: tuple[int, int] = (-1, -1)
 
@@ -150,6 +152,11 @@ class SkillContext:
     def target_found(self, mapped: MappedInstance) -> bool:
         return mapped.label in self.found_labels()
 
+    @property
+    def running_skill(self) -> str | None:
+        """The skill whose ledger is open (between ``begin`` and ``end``), else None."""
+        return self._ledger.outcome.skill if self._ledger is not None else None
+
     # ----------------------------------------------------------------- ledger
     def begin(self, skill: str, arguments: dict[str, Any]) -> None:
         outcome = SkillOutcome(skill=skill, arguments=dict(arguments), status=Status.SUCCESS)
@@ -168,21 +175,26 @@ class SkillContext:
 
     # ----------------------------------------------------------------- steps
     def drive(self, command: np.ndarray) -> BaseStep:
-        """One low-level step of a base velocity command in [-1, 1]."""
+        """One low-level step of a base velocity command in [-1, 1]; returns a ``BaseStep``:
+        ``moved`` (metres) and ``collided`` (the move was not taken; the collision penalty is
+        booked)."""
         command = np.clip(np.asarray(command, dtype=np.float32), -1.0, 1.0)
         result = self.world.move_base(command)
         if result.collided:
             self.reward(RewardComponent.COLLISION, self.task.config.reward_collision)
         self.last_action = command
         self.last_command = np.zeros_like(command) if result.collided else command
+        self.last_step = "drive"
         self._after_step(result.moved, result.collided)
         return result
 
     def teleport(self, pose: BasePose) -> bool:
-        """One low-level step that sets the base pose (training-mode navigation); False if blocked."""
+        """One low-level step that sets the base pose (training-mode navigation); False if
+        blocked (no step is taken then)."""
         before = self.world.robot.pose
         if not self.world.teleport_base(pose):
             return False
+        self.last_step = "teleport"
         self._after_step(math.hypot(pose.x - before.x, pose.y - before.y), False)
         return True
 
@@ -192,6 +204,7 @@ class SkillContext:
         ``moved``: metres the base was moved kinematically in it (a physical opening follows
         the door with the base); they count in the episode's path length, hence its SPL.
         """
+        self.last_step = "wait"
         self._after_step(moved, False)
 
     def _after_step(self, moved: float, collided: bool) -> None:
