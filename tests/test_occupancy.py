@@ -116,3 +116,32 @@ def test_rasterize_is_fast_on_the_largest_shipped_apartment() -> None:
         rasterize(largest, 0.05, "closed")
         times.append(time.perf_counter() - start)
     assert statistics.median(times) < 0.05
+
+
+def test_an_absurd_grid_is_refused_not_allocated() -> None:
+    """Apartments built in code skip the loader's limits; the grid refuses before allocating."""
+    from himos_skills.sim.occupancy import GridTooLargeError
+
+    base = two_rooms()
+    far = Room.model_construct(name="far", kind="bedroom", min=(1e5, 1e5), max=(1e5 + 3, 1e5 + 3))
+    huge = Apartment.model_construct(**{**dict(base), "rooms": [*base.rooms, far]})
+    start = time.perf_counter()
+    with pytest.raises(GridTooLargeError, match="exceed"):
+        rasterize(huge, 0.05)
+    assert time.perf_counter() - start < 0.5
+    nan_room = Room.model_construct(name="nan", kind="bedroom", min=(math.nan, 0.0), max=(1.0, 1.0))
+    with pytest.raises(GridTooLargeError, match="not finite"):
+        rasterize(Apartment.model_construct(**{**dict(base), "rooms": [nan_room]}), 0.05)
+    with pytest.raises(ValueError, match="resolution"):
+        rasterize(base, math.nan)
+
+
+def test_wall_junctions_lengthen_only_the_ends_that_meet_a_wall() -> None:
+    from himos_skills.sim.occupancy import wall_boxes
+
+    walls = [Wall(start=(0.0, 0.0), end=(2.0, 0.0)), Wall(start=(2.0, 0.0), end=(2.0, 2.0)), Wall(start=(1.0, 0.0), end=(1.0, -1.0)), Wall(start=(5.0, 5.0), end=(6.0, 5.0))]
+    boxes = wall_boxes(walls, 0.2)
+    xs = boxes[0][:, 0]
+    assert xs.min() == pytest.approx(0.0) and xs.max() == pytest.approx(2.1)  # free start, corner end
+    assert boxes[2][:, 1].max() == pytest.approx(0.1)  # a T-junction on wall 0's middle
+    assert boxes[3][:, 0].min() == pytest.approx(5.0) and boxes[3][:, 0].max() == pytest.approx(6.0)  # alone

@@ -3,6 +3,8 @@
 The plans are how a person checks a generated or hand-written apartment, and how episode
 reports show where the containers, targets and the robot's start were; they are drawn from
 the file's data alone (no simulator), with matplotlib's Agg backend so they work headless.
+Names come from the file and are drawn as plain text: matplotlib would parse ``$...$`` in
+them as maths, and a name like ``$\frac{$`` would stop the drawing with a parser error.
 """
 
 from __future__ import annotations
@@ -49,6 +51,9 @@ START_ARROW_LENGTH = 0.6  # m
 TARGET_COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"]
 FIGURE_INCHES_PER_METRE = 0.75
 FIGURE_MIN_INCHES = 6.0
+# A 50 m home (apartment.MAX_EXTENT) at 0.75 in/m; anything larger (built in code, past the
+# loader's limits) is drawn smaller rather than as a picture of gigapixels.
+FIGURE_MAX_INCHES = 40.0
 DPI = 120
 
 
@@ -77,7 +82,7 @@ def _draw_rooms(apartment: Apartment, ax: Axes) -> None:
         w, h = room.max[0] - room.min[0], room.max[1] - room.min[1]
         ax.add_patch(Rectangle(room.min, w, h, facecolor=ROOM_COLOURS.get(room.kind, DEFAULT_ROOM_COLOUR), edgecolor="none", zorder=0))
         label = f"{room.name}\n{room.area:.1f} m²"
-        ax.text(room.min[0] + w / 2, room.min[1] + h / 2, label, ha="center", va="center", fontsize=7, color="#555555", zorder=1)
+        ax.text(room.min[0] + w / 2, room.min[1] + h / 2, label, ha="center", va="center", fontsize=7, color="#555555", zorder=1, parse_math=False)
 
 
 def _draw_walls(apartment: Apartment, ax: Axes) -> None:
@@ -118,7 +123,7 @@ def _draw_furniture(apartment: Apartment, ax: Axes) -> None:
         face = TALL_FURNITURE_FACE if item.size[2] >= TALL_FURNITURE_HEIGHT else FURNITURE_FACE
         ax.add_patch(Polygon(item.corners(), closed=True, facecolor=face, edgecolor=FURNITURE_EDGE, linewidth=0.8, zorder=3))
         label = _short_name(item.name, room_names)
-        ax.text(*item.center, label, ha="center", va="center", fontsize=5, color="#333333", zorder=4)
+        ax.text(*item.center, label, ha="center", va="center", fontsize=5, color="#333333", zorder=4, parse_math=False)
 
 
 def _draw_container_areas(apartment: Apartment, ax: Axes) -> None:
@@ -193,12 +198,12 @@ def save_plan_png(apartment: Apartment, path: Path | str, overlay: Any = None, t
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     (x0, y0), (x1, y1) = apartment.bounds
-    width = max(FIGURE_MIN_INCHES, (x1 - x0) * FIGURE_INCHES_PER_METRE) + 3.0  # + the legend's column
-    height = max(FIGURE_MIN_INCHES * 0.7, (y1 - y0) * FIGURE_INCHES_PER_METRE + 1.0)
+    width = min(max(FIGURE_MIN_INCHES, (x1 - x0) * FIGURE_INCHES_PER_METRE), FIGURE_MAX_INCHES) + 3.0  # + the legend's column
+    height = min(max(FIGURE_MIN_INCHES * 0.7, (y1 - y0) * FIGURE_INCHES_PER_METRE + 1.0), FIGURE_MAX_INCHES)
     fig, ax = plt.subplots(figsize=(width, height))
     try:
         draw_plan(apartment, ax, overlay)
-        ax.set_title(title or f"{apartment.name} ({apartment.split}, {len(apartment.rooms)} rooms, {apartment.floor_area:.0f} m²)")
+        ax.set_title(title or f"{apartment.name} ({apartment.split}, {len(apartment.rooms)} rooms, {apartment.floor_area:.0f} m²)", parse_math=False)
         fig.tight_layout()
         fig.savefig(path, dpi=DPI)
     finally:
