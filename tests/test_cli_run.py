@@ -41,3 +41,21 @@ def test_run_is_deterministic_for_a_seed() -> None:
     b = run_one(load_tree(GREEDY), spec, echo=second.append)
     assert (a.steps, a.spl, a.success, a.path_length) == (b.steps, b.spl, b.success, b.path_length)
     assert [line for line in first if INVOCATION.match(line)] == [line for line in second if INVOCATION.match(line)]
+
+
+def test_scenes_show_draws_the_episode_himos_run_runs(tmp_path: Path) -> None:
+    """One derivation of the layout seed: the picture of --seed S --objects K is the episode run runs."""
+    from himos_skills.evaluation.episode import WorldCache, resolve_scene, start_episode
+
+    spec = EpisodeSpec.of(str(GREEDY), resolve_scene("seen_02"), 3, episode=0, seed=4)  # what `himos run --scene seen_02 --objects 3 --seed 4` runs
+    worlds = WorldCache()
+    try:
+        layout = start_episode(spec, worlds).layout
+    finally:
+        worlds.close()
+    result = runner.invoke(app, ["scenes", "show", "seen_02", "--seed", "4", "--objects", "3", "--out", str(tmp_path / "plan.png")])
+    assert result.exit_code == 0, result.output
+    x, y, yaw = layout.start
+    assert f"seen/seen_02/k3/e0/s4: targets {', '.join(layout.categories)}; start ({x:.2f}, {y:.2f}, {yaw:.2f})" in result.output
+    other = runner.invoke(app, ["scenes", "show", "seen_02", "--seed", "5", "--objects", "3", "--out", str(tmp_path / "other.png")])
+    assert f"start ({x:.2f}, {y:.2f}, {yaw:.2f})" not in other.output  # another seed, another episode

@@ -36,9 +36,10 @@ def comparable(records: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
 
 
 def lines(folder: Path) -> list[dict[str, Any]]:
-    records, truncated = read_episodes(folder / EPISODES_FILE)
-    assert not truncated
-    return records
+    """The folder's episode records; the file must be clean (one record per terminated line)."""
+    read = read_episodes(folder / EPISODES_FILE)
+    assert not read.truncated and not read.repairs, read.repairs
+    return read.records
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +69,16 @@ def test_the_validation_split_is_planned_only_when_asked_for() -> None:
 
 @pytest.mark.parametrize(
     "changes, words",
-    [({"ks": (7,)}, "k must be in 1..6"), ({"splits": ("train",)}, "splits must be"), ({"scenes": ("unseen_01",)}, "unseen_01"), ({"episodes": 0}, "at least 1")],
+    [
+        ({"ks": (7,)}, "k must be in 1..6"),
+        ({"splits": ("train",)}, "splits must be"),
+        ({"scenes": ("unseen_01",)}, "unseen_01 \\(split unseen\\) belong to no evaluated split"),
+        ({"episodes": 0}, "at least 1"),
+        ({"episodes": 1_000_000_000}, r"2,000,000,000 episodes \(1 apartments x 2 k x 1 seeds x 1,000,000,000 episodes\) exceed the plan limit of 100,000"),
+        ({"seeds": (0, -1)}, "seeds are non-negative integers \\(got -1\\)"),
+        ({"ks": (1, 1)}, "k repeat 1"),
+        ({"scenes": ("seen_01", "seen_01")}, "scenes repeat seen_01"),
+    ],
 )
 def test_bad_plans_are_refused(changes: dict[str, Any], words: str) -> None:
     with pytest.raises(HimosError, match=words):
@@ -115,11 +125,112 @@ def test_resuming_into_a_folder_of_another_plan_names_the_difference(reference: 
         evaluate(EvaluationPlan(str(other_tree), **TINY), out, progress=False)
 
 
-def test_a_corrupt_line_that_is_not_the_last_is_an_error(tmp_path: Path) -> None:
+def _killed_copy(reference: Path, tmp_path: Path, episodes: bytes) -> Path:
+    """The reference folder with another episodes file, as a kill or an editor left it."""
+    out = tmp_path / "folder"
+    shutil.copytree(reference, out)
+    (out / EPISODES_FILE).write_bytes(episodes)
+    return out
+
+
+def test_a_complete_last_line_without_its_newline_is_kept_and_the_next_record_goes_on_a_line_of_its_own(reference: Path, tmp_path: Path) -> None:
+    first, _ = (reference / EPISODES_FILE).read_bytes().splitlines(keepends=True)[:2]
+    out = _killed_copy(reference, tmp_path, first.rstrip(b"\n"))
+    evaluate(tiny_plan(), out, workers=1, progress=False)  # runs the second episode only
+    resumed = lines(out)  # clean: the second record was not glued onto the first
+    assert comparable(resumed) == comparable(lines(reference))
+    assert resumed[0] == json.loads(first)  # the first one kept, not run again
+    assert json.loads((out / "summary.json").read_text())["episodes"] == 2
+    evaluate(tiny_plan(), out, workers=1, progress=False)  # and every later resume works
+    assert len(lines(out)) == 2
+
+
+def test_records_glued_onto_one_line_by_an_older_himos_are_split_not_lost(reference: Path, tmp_path: Path) -> None:
+    first, second = (reference / EPISODES_FILE).read_bytes().splitlines(keepends=True)[:2]
+    out = _killed_copy(reference, tmp_path, first.rstrip(b"\n") + second)
+    summary = evaluate(tiny_plan(), out, workers=1, progress=False)  # nothing to run
+    assert [r["wall_time"] for r in lines(out)] == [json.loads(first)["wall_time"], json.loads(second)["wall_time"]]
+    assert summary.episodes == 2 and json.loads((out / "summary.json").read_text())["episodes"] == 2
+
+
+def test_a_record_missing_keys_is_an_error_naming_the_file_and_line(reference: Path, tmp_path: Path) -> None:
+    first, second = (reference / EPISODES_FILE).read_bytes().splitlines(keepends=True)[:2]
+    damaged = {k: v for k, v in json.loads(first).items() if k not in ("spl", "steps")}
+    out = _killed_copy(reference, tmp_path, json.dumps(damaged).encode() + b"\n" + second)
+    with pytest.raises(HimosError, match=rf"{EPISODES_FILE}:1: episode record seen/seen_01/k1/e0/s1 lacks spl, steps; delete line 1"):
+        evaluate(tiny_plan(), out, workers=1, progress=False)
+    assert (out / EPISODES_FILE).read_bytes() == json.dumps(damaged).encode() + b"\n" + second  # refused, not rewritten
+
+
+def test_a_cut_plan_is_an_error_naming_it_when_episodes_depend_on_it(reference: Path, tmp_path: Path) -> None:
+    out = tmp_path / "cut"
+    shutil.copytree(reference, out)
+    plan = (out / PLAN_FILE).read_text()
+    (out / PLAN_FILE).write_text(plan[: len(plan) // 2])
+    with pytest.raises(HimosError, match=rf"{PLAN_FILE} is not a valid plan .* holds episodes"):
+        evaluate(tiny_plan(), out, workers=1, progress=False)
+
+
+def test_a_cut_plan_with_no_episode_yet_is_written_anew(tmp_path: Path) -> None:
+    from himos_skills.evaluation.protocol import _check_plan
+
+    (tmp_path / PLAN_FILE).write_text('{"format": 2, "tree": "gre')
+    _check_plan(tmp_path, tiny_plan())
+    assert json.loads((tmp_path / PLAN_FILE).read_text()) == tiny_plan().to_json()
+
+
+def test_a_corrupt_line_that_is_not_the_last_is_an_error(reference: Path, tmp_path: Path) -> None:
+    first, second = (reference / EPISODES_FILE).read_bytes().splitlines(keepends=True)[:2]
     path = tmp_path / EPISODES_FILE
-    path.write_text('{"key": "a"}\n{"key": \n{"key": "b"}\n')
-    with pytest.raises(HimosError, match=":2:"):
+    path.write_bytes(first + b'{"key": \n' + second)
+    with pytest.raises(HimosError, match=":2: not a valid episode line"):
         read_episodes(path)
+
+
+def test_ctrl_c_keeps_the_finished_episodes_says_so_and_exits_130(reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """A real interrupt (KeyboardInterrupt in the main thread) while `himos eval` runs an episode."""
+    import _thread
+    import sys
+    import threading
+    import time
+
+    from himos_skills.cli.main import main
+
+    first = (reference / EPISODES_FILE).read_bytes().splitlines(keepends=True)[0]
+    out = _killed_copy(reference, tmp_path, first)
+    main_thread = threading.main_thread().ident
+
+    def running_episodes() -> bool:
+        frame = sys._current_frames().get(main_thread)  # type: ignore[arg-type]
+        while frame is not None and frame.f_code.co_name != "_run_into":
+            frame = frame.f_back
+        return frame is not None
+
+    def interrupt_once_episodes_run() -> None:  # what Ctrl-C does: KeyboardInterrupt in the main thread
+        deadline = time.monotonic() + 120
+        while not running_episodes() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        time.sleep(0.2)  # into the episode
+        _thread.interrupt_main()
+
+    args = ["himos", "eval", str(GREEDY), "--out", str(out), "--split", "seen", "--objects", "1,2", "--episodes", "1", "--seeds", "1", "--scenes", "seen_01", "--quiet"]
+    monkeypatch.setattr(sys, "argv", args)
+    threading.Thread(target=interrupt_once_episodes_run, daemon=True).start()
+    with pytest.raises(SystemExit) as exit_:
+        main()
+    assert exit_.value.code == 130
+    assert f"interrupted: 1 of 2 episodes kept in {out}; run the same command again to resume" in capsys.readouterr().err
+    assert lines(out) == [json.loads(first)]
+    assert json.loads((out / "summary.json").read_text())["episodes"] == 1
+
+
+def test_an_out_that_is_a_file_or_cannot_be_made_is_a_clear_error(tmp_path: Path) -> None:
+    a_file = tmp_path / "results.txt"
+    a_file.write_text("not a folder")
+    with pytest.raises(HimosError, match="is a file, not a folder"):
+        evaluate(tiny_plan(), a_file, progress=False)
+    with pytest.raises(HimosError, match="cannot create the evaluation folder"):
+        evaluate(tiny_plan(), a_file / "inside", progress=False)
 
 
 def test_two_workers_give_the_same_lines_as_one(reference: Path, tmp_path: Path) -> None:

@@ -122,3 +122,78 @@ def test_a_validation_table_shows_only_validation_and_beside_the_paper_splits_co
     assert "Validation Avg 1-6" in header and "Seen" not in header and "Unseen" not in header
     header = markdown_table({"v": validation, "greedy": full("greedy", 0.5)}).splitlines()[0]
     assert header.index("Seen 1-obj") < header.index("Unseen 1-obj") < header.index("Validation 1-obj")
+
+
+def test_the_keys_an_episode_line_must_have_are_the_episode_results_and_skill_statistics_fields() -> None:
+    import dataclasses
+
+    from himos_skills.evaluation.episode import EpisodeResult
+    from himos_skills.evaluation.summary import EPISODE_KEYS, SKILL_KEYS
+    from himos_skills.tree.statistics import SkillStats
+
+    assert EPISODE_KEYS == tuple(f.name for f in dataclasses.fields(EpisodeResult))
+    assert SKILL_KEYS == tuple(f.name for f in dataclasses.fields(SkillStats))
+    assert set(SKILL_KEYS) <= set(SkillStats().to_dict())
+
+
+def _lines(*records: dict[str, Any]) -> list[bytes]:
+    import json
+
+    return [json.dumps(r).encode() for r in records]
+
+
+@pytest.mark.parametrize(
+    "build, keys, truncated, repair",
+    [
+        (lambda a, b, c: a + b"\n" + b + b"\n", "ab", False, None),
+        (lambda a, b, c: a + b"\n" + b, "ab", False, "ended the last line 2 with its newline"),
+        (lambda a, b, c: a + b"\n" + b + c + b"\n", "abc", False, "split line 2, which held 2 records"),
+        (lambda a, b, c: a + b"\n" + b[:30], "a", True, "dropped the cut-off last line 2"),
+        (lambda a, b, c: a + b"\n" + b + c[:30], "ab", True, "dropped the cut-off end of the last line 2"),
+        (lambda a, b, c: a + b"\n\n" + b + b"\n", "ab", False, "removed blank line 2"),
+    ],
+)
+def test_reading_mends_what_a_kill_or_an_older_append_left(tmp_path: Path, build: Any, keys: str, truncated: bool, repair: str | None) -> None:
+    from himos_skills.evaluation.summary import read_episodes
+
+    a, b, c = _lines(*(record("seen", 1, e, True, 0.5) for e in range(3)))
+    path = tmp_path / "episodes.jsonl"
+    path.write_bytes(build(a, b, c))
+    read = read_episodes(path)
+    assert [r["episode"] for r in read.records] == ["abc".index(k) for k in keys]
+    assert read.truncated == truncated
+    assert (read.repairs == []) if repair is None else any(repair in note for note in read.repairs), read.repairs
+
+
+@pytest.mark.parametrize(
+    "damage, words",
+    [
+        (lambda r: {k: v for k, v in r.items() if k != "success"}, "lacks success"),
+        (lambda r: {**r, "steps": "many"}, "wrong type of steps"),
+        (lambda r: {**r, "skills": {"open": {"calls": 1}}}, "skills must map each skill"),
+        (lambda r: [r], "a JSON list, not an episode record"),
+    ],
+)
+def test_a_complete_line_that_is_no_episode_record_is_an_error_naming_file_and_line(tmp_path: Path, damage: Any, words: str) -> None:
+    import json
+
+    from himos_skills.errors import HimosError
+    from himos_skills.evaluation.summary import read_episodes
+
+    good = record("seen", 1, 0, True, 0.5)
+    path = tmp_path / "episodes.jsonl"
+    path.write_text(json.dumps(good) + "\n" + json.dumps(damage(record("seen", 1, 1, True, 0.5))) + "\n")
+    with pytest.raises(HimosError, match=rf"episodes\.jsonl:2: .*{words}"):
+        read_episodes(path)
+
+
+def test_a_cut_plan_or_summary_is_an_error_naming_the_file(tmp_path: Path) -> None:
+    from himos_skills.errors import HimosError
+    from himos_skills.evaluation.summary import load_summary, tree_of
+
+    (tmp_path / "plan.json").write_text('{"tree": "trees/gre')
+    with pytest.raises(HimosError, match=r"plan\.json: not a valid plan"):
+        tree_of(tmp_path)
+    (tmp_path / "summary.json").write_text('{"tree": "g", "splits": {')
+    with pytest.raises(HimosError, match=r"summary\.json: not a valid summary"):
+        load_summary(tmp_path)

@@ -13,12 +13,22 @@ import typer
 
 from himos_skills.cli import run as run_cli
 from himos_skills.errors import HimosError
-from himos_skills.evaluation.protocol import EPISODES_PER_APARTMENT, TRAINING_SEEDS, EvaluationPlan, evaluate
+from himos_skills.evaluation.episode import resolve_scene
+from himos_skills.evaluation.protocol import (
+    EPISODES_PER_APARTMENT,
+    MAX_PLAN_EPISODES,
+    PLAN_SPLITS,
+    TRAINING_SEEDS,
+    EvaluationInterrupted,
+    EvaluationPlan,
+    evaluate,
+)
 from himos_skills.evaluation.summary import PAPER_KS, SPLIT_ORDER, combine_summaries, markdown_table, plot_summaries
 from himos_skills.sim.apartment import SPLITS
 
 DEFAULT_OUT = Path("out/eval")
 BOTH = "both"
+INTERRUPTED_EXIT = 130  # what shells report for Ctrl-C (128 + SIGINT)
 
 app = typer.Typer()
 app.command(name="run")(run_cli.run)
@@ -34,11 +44,18 @@ def _int_list(text: str, what: str) -> tuple[int, ...]:
     return values
 
 
-def _splits(text: str) -> tuple[str, ...]:
+def _splits(text: str | None, scenes: tuple[str, ...] | None) -> tuple[str, ...]:
+    """The evaluated splits: as asked; without --split, the paper's two, or with --scenes the
+    splits those apartments declare (so a file of one's own is evaluated as it says it is)."""
+    if text is None:
+        if scenes is None:
+            return SPLIT_ORDER
+        declared = {resolve_scene(scene).split for scene in scenes}
+        return tuple(s for s in PLAN_SPLITS if s in declared)
     if text == BOTH:
         return SPLIT_ORDER
-    if text not in SPLITS:
-        raise HimosError(f"--split: one of {', '.join(SPLITS)}, {BOTH} (got '{text}')")
+    if text not in PLAN_SPLITS:
+        raise HimosError(f"--split: one of {', '.join(PLAN_SPLITS)}, {BOTH} (got '{text}')")
     return (text,)
 
 
@@ -46,30 +63,39 @@ def _splits(text: str) -> tuple[str, ...]:
 def eval_command(
     tree_file: Annotated[Path, typer.Argument(help="the tree YAML file", metavar="TREE.yaml")],
     out: Annotated[Path | None, typer.Option(help="evaluation folder (default out/eval/<tree name>); an existing one is resumed")] = None,
-    split: Annotated[str, typer.Option(help="seen, unseen, both (seen and unseen) or validation")] = BOTH,
+    split: Annotated[
+        str | None, typer.Option(help="seen, unseen, both (seen and unseen), validation or custom; default both, or with --scenes the splits they declare")
+    ] = None,
     objects: Annotated[str, typer.Option(help="numbers of targets k, comma-separated")] = ",".join(map(str, PAPER_KS)),
-    episodes: Annotated[int, typer.Option(help="episodes per apartment per k")] = EPISODES_PER_APARTMENT,
-    seeds: Annotated[str, typer.Option(help="training seeds, comma-separated")] = ",".join(map(str, TRAINING_SEEDS)),
+    episodes: Annotated[int, typer.Option(help=f"episodes per apartment per k (a plan holds at most {MAX_PLAN_EPISODES:,})")] = EPISODES_PER_APARTMENT,
+    seeds: Annotated[str, typer.Option(help="training seeds (non-negative), comma-separated")] = ",".join(map(str, TRAINING_SEEDS)),
     workers: Annotated[int, typer.Option(help="parallel worker processes (1 = in this process)")] = 1,
     backend: Annotated[str, typer.Option(help="processes or ray")] = "processes",
     robot: Annotated[str, typer.Option(help="robot name")] = "tiago",
-    scenes: Annotated[str | None, typer.Option(help="apartments to use instead of all of each split, comma-separated")] = None,
+    scenes: Annotated[
+        str | None, typer.Option(help="apartments (shipped names or .yaml files) instead of all of each split, comma-separated; each counts in the split its file declares")
+    ] = None,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
     """Evaluate a tree with the paper's protocol (resumable) and print Table I."""
     if not tree_file.is_file():
         raise HimosError(f"tree file {tree_file} does not exist")
+    scene_list = tuple(s.strip() for s in scenes.split(",") if s.strip()) if scenes else None
     plan = EvaluationPlan(
         tree=str(tree_file),
-        splits=_splits(split),
+        splits=_splits(split, scene_list),
         ks=_int_list(objects, "objects"),
         episodes=episodes,
         seeds=_int_list(seeds, "seeds"),
         robot=robot,
-        scenes=tuple(s.strip() for s in scenes.split(",") if s.strip()) if scenes else None,
+        scenes=scene_list,
     )
     out_dir = out if out is not None else DEFAULT_OUT / tree_file.stem
-    summary = evaluate(plan, out_dir, workers=workers, backend=backend, progress=not quiet)  # type: ignore[arg-type]
+    try:
+        summary = evaluate(plan, out_dir, workers=workers, backend=backend, progress=not quiet)  # type: ignore[arg-type]
+    except EvaluationInterrupted as interrupted:
+        typer.secho(str(interrupted), err=True, fg=typer.colors.YELLOW)
+        raise typer.Exit(INTERRUPTED_EXIT) from None
     typer.echo(markdown_table({summary.tree: summary}))
     typer.echo(f"\nresults: {out_dir}/summary.json, table.md, plot.png, episodes.jsonl")
 

@@ -1,29 +1,125 @@
 """One evaluation episode of a tree: which episode it is, and what came out.
 
-An episode is named by (split, scene, k, episode index, seed); its layout seed is derived
-from those, so any worker, on any machine, runs exactly the same episode, and a resumed
-evaluation can tell which episodes it already has.
+An episode is named by (split, scene, k, episode index, seed). Its layout seed is derived
+from the apartment's *content* (a digest of its parsed form) and (k, episode index, seed),
+never from how the apartment was named or where its file lies: any worker, on any machine,
+given the same file by any path, runs exactly the same episode, and a resumed evaluation
+can tell which episodes it already has. :func:`episode_layout_seed` is the one place that
+derivation lives; ``himos eval``, ``himos run`` and ``himos scenes show`` all use it.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from himos_skills.errors import HimosError
 from himos_skills.manipulation.arm_planner import seed_planner
-from himos_skills.sim.episode import sample_episode
+from himos_skills.paths import APARTMENTS_DIR
+from himos_skills.sim.apartment import Apartment, apartment_path, load_apartment
+from himos_skills.sim.episode import EpisodeLayout, sample_episode
+from himos_skills.sim.objects import ObjectCatalog
 from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.context import SkillContext
 from himos_skills.tree.skill_tree import SkillTree
 
+CUSTOM_SPLIT = "custom"  # the group of an apartment file that declares no split
+LAYOUT_SEED_BITS = 31  # layout seeds are non-negative 31-bit integers (numpy and OMPL take them)
+
+
+# --------------------------------------------------------------------------- scenes
+def apartment_digest(apartment: Apartment) -> str:
+    """sha256 of an apartment's canonical parsed form (sorted-key JSON of the validated model).
+
+    Comments, key order, number formatting and defaults left out do not change it; any
+    change to what the simulator builds does.
+    """
+    canonical = json.dumps(apartment.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class Scene:
+    """An apartment as an evaluation names it: its declared name and split, its content digest,
+    and where its file is when it is not the shipped apartment of that name."""
+
+    name: str  # the apartment's ``name:``; episode keys use it, so they read like seen_03
+    split: str  # the apartment's ``split:``, or "custom" where it declares none
+    digest: str  # apartment_digest: what its layout seeds come from
+    source: str | None = None  # the file (absolute), unless it is the shipped apartment ``name``
+
+    @property
+    def location(self) -> str:
+        """What loads it: the shipped name, or the file."""
+        return self.source or self.name
+
+
+@functools.lru_cache(maxsize=256)
+def _scene_of_file(path: str, raw_sha256: str) -> Scene:
+    """Cached by the file's path and bytes: planning an evaluation parses each apartment once."""
+    apartment = load_apartment(Path(path))
+    digest = apartment_digest(apartment)
+    shipped = APARTMENTS_DIR / f"{apartment.name}.yaml"
+    is_shipped = shipped.is_file() and (shipped.resolve() == Path(path) or _file_digest(shipped) == digest)
+    return Scene(apartment.name, getattr(apartment, "split", None) or CUSTOM_SPLIT, digest, None if is_shipped else path)
+
+
+def _file_digest(path: Path) -> str:
+    return resolve_scene(str(path)).digest
+
+
+def resolve_scene(scene: str) -> Scene:
+    """A shipped apartment's name or an apartment file, loaded and validated, as a :class:`Scene`.
+
+    A file whose content is a shipped apartment's (a copy, another path to it) is that
+    apartment: the same name, the same episodes.
+    """
+    if Path(scene).suffix in (".yaml", ".yml") and not Path(scene).is_file():
+        raise HimosError(f"apartment file {scene} does not exist (a shipped apartment is named without .yaml: himos scenes list)")
+    path = apartment_path(scene).resolve()
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise HimosError(f"apartment file {path}: cannot be read ({exc.strerror or exc})") from exc
+    return _scene_of_file(str(path), hashlib.sha256(raw).hexdigest())
+
+
+def scene_split(scene: str) -> str:
+    """The split an apartment (name or file) declares (``seen_03`` -> ``seen``), or "custom"."""
+    return resolve_scene(scene).split
+
+
+def episode_layout_seed(apartment: Apartment | str, num_objects: int, episode: int, seed: int) -> int:
+    """The layout seed of episode ``episode`` of k = ``num_objects`` with ``seed`` in an apartment.
+
+    ``apartment`` is the apartment or its :func:`apartment_digest`. The only derivation of
+    an episode's layout seed: evaluation, ``himos run`` and ``himos scenes show`` agree
+    because they all call this.
+    """
+    digest = apartment if isinstance(apartment, str) else apartment_digest(apartment)
+    key = hashlib.sha256(f"{digest}|{num_objects}|{episode}|{seed}".encode()).digest()
+    return int.from_bytes(key[:4], "little") & ((1 << LAYOUT_SEED_BITS) - 1)
+
+
+def episode_layout(apartment: Apartment, catalog: ObjectCatalog, robot_radius: float, num_objects: int, episode: int, seed: int) -> EpisodeLayout:
+    """The evaluation layout (targets, containers, start) of an episode, as every command draws it."""
+    layout_seed = episode_layout_seed(apartment, num_objects, episode, seed)
+    return sample_episode(apartment, catalog, layout_seed, robot_radius, mode="eval", num_objects=num_objects)
+
 
 @dataclass(frozen=True)
 class EpisodeSpec:
-    """Which episode: the tree file, where, how many targets, which one, which seed, which robot."""
+    """Which episode: the tree file, where, how many targets, which one, which seed, which robot.
+
+    ``scene`` is the apartment's name (a shipped name, or the ``name:`` of a file given in
+    ``source``); keys use it. ``source`` is the apartment file when it is not shipped.
+    """
 
     tree: str
     split: str
@@ -32,6 +128,11 @@ class EpisodeSpec:
     episode: int
     seed: int = 0
     robot: str = "tiago"
+    source: str | None = None
+
+    @classmethod
+    def of(cls, tree: str, scene: Scene, num_objects: int, episode: int, seed: int = 0, robot: str = "tiago") -> "EpisodeSpec":
+        return cls(tree, scene.split, scene.name, num_objects, episode, seed, robot, scene.source)
 
     @property
     def key(self) -> str:
@@ -39,9 +140,14 @@ class EpisodeSpec:
         return f"{self.split}/{self.scene}/k{self.num_objects}/e{self.episode}/s{self.seed}"
 
     @property
+    def location(self) -> str:
+        """What loads the apartment: the file, else the shipped name."""
+        return self.source or self.scene
+
+    @property
     def layout_seed(self) -> int:
-        digest = hashlib.sha256(f"{self.scene}|{self.num_objects}|{self.episode}|{self.seed}".encode()).digest()
-        return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
+        """From the apartment's content and (k, episode, seed): see :func:`episode_layout_seed`."""
+        return episode_layout_seed(resolve_scene(self.location).digest, self.num_objects, self.episode, self.seed)
 
 
 @dataclass
@@ -71,9 +177,11 @@ class EpisodeResult:
 
 
 def start_episode(spec: EpisodeSpec, worlds: WorldCache, mode: str = "eval") -> SkillContext:
-    world = worlds.get(spec.scene, spec.robot)
-    layout = sample_episode(world.apartment, world.catalog, spec.layout_seed, world.robot.spec.base_radius, mode="eval", num_objects=spec.num_objects)
-    return SkillContext.start(world, layout, mode=mode, seed=spec.layout_seed)  # type: ignore[arg-type]
+    """The episode's world with its layout applied; the layout seed comes from the apartment
+    the world was built from (what runs is what is seeded)."""
+    world = worlds.get(spec.location, spec.robot)
+    layout = episode_layout(world.apartment, world.catalog, world.robot.spec.base_radius, spec.num_objects, spec.episode, spec.seed)
+    return SkillContext.start(world, layout, mode=mode, seed=layout.seed)  # type: ignore[arg-type]
 
 
 def run_episode(
@@ -91,8 +199,9 @@ def run_episode(
     worlds = worlds or WorldCache()
     try:
         started = time.perf_counter()
+        world = worlds.get(spec.location, spec.robot)
         # the arm planner's random stream: a process's first episode fixes it (himos run replays)
-        seed_planner(spec.layout_seed)
+        seed_planner(episode_layout_seed(world.apartment, spec.num_objects, spec.episode, spec.seed))
         ctx = start_episode(spec, worlds, mode=tree.mode)
         if on_context is not None:
             on_context(ctx)

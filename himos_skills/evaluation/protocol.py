@@ -1,19 +1,22 @@
 """The paper's evaluation protocol: which episodes, run where, written so a killed run resumes.
 
-A plan names every episode up front (split x k x apartment x seed x episode index), so the
+A plan names every episode up front (split x apartment x k x seed x episode index), so the
 set of episodes never depends on how many workers ran or how often a run was interrupted.
 Each finished episode is one JSON line in ``episodes.jsonl``, flushed and fsynced before the
 next one is written: a kill loses at most the episodes still running, and the next run
-skips every key already in the file. ``plan.json`` pins the settings, so results made
-under one plan are never mixed with another's.
+skips every key already in the file (repairing what a kill or an editor can leave: a cut
+last line, a last line without its newline). ``plan.json`` pins the settings and the
+apartments' contents, so results made under one plan are never mixed with another's.
 """
 
 from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import hashlib
 import json
+import logging
 import multiprocessing
 import os
 from collections.abc import Callable, Iterator, Sequence
@@ -23,28 +26,29 @@ from pathlib import Path
 from typing import IO, Any, Literal
 
 from himos_skills.errors import HimosError
-from himos_skills.evaluation.episode import EpisodeSpec, WorldCache, run_episode
+from himos_skills.evaluation.episode import CUSTOM_SPLIT, EpisodeSpec, Scene, WorldCache, resolve_scene, run_episode
+from himos_skills.evaluation.episode import scene_split as scene_split  # re-exported: where callers looked for it
 from himos_skills.evaluation.summary import EPISODES_FILE, PAPER_KS, SPLIT_ORDER, Summary, read_episodes, summarize
 from himos_skills.sim.apartment import SPLITS, list_apartments
 from himos_skills.tree.skill_tree import SkillTree
 
+log = logging.getLogger(__name__)
+
 EPISODES_PER_APARTMENT = 25  # per apartment per k (paper Sec. V)
 TRAINING_SEEDS: tuple[int, ...] = (0, 1, 2)  # the paper averages over 3 training seeds
+# The most episodes one plan may hold: 15 times the full protocol (6750), over a day of one
+# core at 1-15 s an episode. The plan lists every episode up front, so a typo like
+# --episodes 1000000000 must be refused before it is built, not die building it.
+MAX_PLAN_EPISODES = 100_000
 PLAN_FILE = "plan.json"
 LOCK_FILE = ".lock"
-PLAN_FORMAT = 1  # bump when plan.json's meaning changes
+# bump when plan.json's meaning changes. 2: layout seeds come from the apartments' content,
+# not their names (format 1 folders hold other layouts), and the contents are pinned
+PLAN_FORMAT = 2
+PLAN_SPLITS: tuple[str, ...] = (*SPLITS, CUSTOM_SPLIT)  # "custom": files that declare no split
 RAY_PIN = "ray==2.60.0"
 Backend = Literal["processes", "ray"]
 TreeFactory = Callable[[], SkillTree]
-
-
-def scene_split(scene: str) -> str:
-    """The split a shipped apartment belongs to, from its name (``seen_03`` -> ``seen``)."""
-    stem = Path(scene).stem
-    for split in SPLITS:
-        if stem.startswith(f"{split}_"):
-            return split
-    return "custom"
 
 
 def _tree_digest(tree: str) -> str | None:
@@ -53,14 +57,20 @@ def _tree_digest(tree: str) -> str | None:
     return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
 
 
+def _repeated(values: Sequence[Any]) -> list[Any]:
+    return sorted({v for v in values if list(values).count(v) > 1}, key=str)
+
+
 @dataclass(frozen=True)
 class EvaluationPlan:
     """Every setting that decides which episodes an evaluation runs.
 
     ``seeds`` are the paper's training seeds: for a learned tree, one checkpoint per seed
     would be evaluated; for rule-based trees they are repetitions with other layouts (the
-    seed enters each episode's layout seed). ``scenes`` overrides the shipped apartments of
-    each split; a scene's split comes from its name.
+    seed enters each episode's layout seed). ``scenes`` (shipped names or apartment files)
+    replaces the shipped apartments of each split; each is grouped by the split its file
+    declares (``custom`` if none), and each group must be among ``splits``. At most
+    ``MAX_PLAN_EPISODES`` episodes.
     """
 
     tree: str
@@ -73,9 +83,9 @@ class EvaluationPlan:
 
     def __post_init__(self) -> None:
         problems = []
-        unknown = [s for s in self.splits if s not in SPLITS]
+        unknown = [s for s in self.splits if s not in PLAN_SPLITS]
         if unknown or not self.splits:
-            problems.append(f"splits must be among {', '.join(SPLITS)} (got {', '.join(self.splits) or 'none'})")
+            problems.append(f"splits must be among {', '.join(PLAN_SPLITS)} (got {', '.join(self.splits) or 'none'})")
         bad_k = [k for k in self.ks if k not in PAPER_KS]
         if bad_k or not self.ks:
             problems.append(f"k must be in 1..{PAPER_KS[-1]} (got {', '.join(map(str, self.ks)) or 'none'})")
@@ -83,22 +93,65 @@ class EvaluationPlan:
             problems.append(f"episodes per apartment must be at least 1 (got {self.episodes})")
         if not self.seeds:
             problems.append("at least one seed is needed")
-        if self.scenes is not None:
-            stray = [s for s in self.scenes if scene_split(s) not in self.splits]
-            if stray:
-                problems.append(f"scenes {', '.join(stray)} belong to no evaluated split ({', '.join(self.splits)}); shipped names start with seen_, unseen_ or validation_")
+        negative = [s for s in self.seeds if s < 0]
+        if negative:
+            problems.append(f"seeds are non-negative integers (got {', '.join(map(str, negative))})")
+        for name, values in (("splits", self.splits), ("k", self.ks), ("seeds", self.seeds), ("scenes", self.scenes or ())):
+            if _repeated(values):
+                problems.append(f"{name} repeat {', '.join(map(str, _repeated(values)))}: each may appear once")
+        apartments = len(self.scenes) if self.scenes is not None else sum(len(list_apartments(split=s)) for s in self.splits if s in SPLITS)
+        size = apartments * len(self.ks) * len(self.seeds) * max(self.episodes, 0)
+        if size > MAX_PLAN_EPISODES:
+            problems.append(
+                f"{size:,} episodes ({apartments} apartments x {len(self.ks)} k x {len(self.seeds)} seeds x {self.episodes:,} episodes) "
+                f"exceed the plan limit of {MAX_PLAN_EPISODES:,} (the full protocol is 6,750); split the work over several --out folders"
+            )
         if problems:
             raise HimosError("evaluation plan: " + "; ".join(problems))
+        self._check_scenes()
 
-    def scenes_of(self, split: str) -> list[str]:
-        if self.scenes is not None:
-            return [s for s in self.scenes if scene_split(s) == split]
-        return list_apartments(split=split)
+    @functools.cached_property
+    def _groups(self) -> dict[str, list[Scene]]:
+        """The apartments of each evaluated split, loaded and validated (a bad file fails here)."""
+        if self.scenes is None:
+            return {split: [resolve_scene(name) for name in list_apartments(split=split)] for split in self.splits}
+        groups: dict[str, list[Scene]] = {split: [] for split in self.splits}
+        for scene in map(resolve_scene, self.scenes):
+            groups.setdefault(scene.split, []).append(scene)
+        return groups
+
+    def _check_scenes(self) -> None:
+        if self.scenes is None:
+            empty = [s for s in self.splits if not self._groups[s]]
+            if empty:
+                raise HimosError(f"evaluation plan: no shipped apartments in split {', '.join(empty)}; name apartment files with --scenes")
+            return
+        stray = {split: [s.location for s in scenes] for split, scenes in self._groups.items() if split not in self.splits}
+        if stray:
+            listed = "; ".join(f"{', '.join(names)} (split {split})" for split, names in stray.items())
+            raise HimosError(f"evaluation plan: scenes {listed} belong to no evaluated split ({', '.join(self.splits)}); a scene's split is the one its file declares (split:), custom if none")
+        by_name: dict[str, list[str]] = {}
+        for scenes in self._groups.values():
+            for scene in scenes:
+                by_name.setdefault(scene.name, []).append(scene.location)
+        clashes = {name: places for name, places in by_name.items() if len(places) > 1}
+        if clashes:
+            listed = "; ".join(f"'{name}' ({', '.join(places)})" for name, places in clashes.items())
+            raise HimosError(f"evaluation plan: episode keys are named after the apartments' name:, and several scenes share one: {listed}; give each apartment its own name")
+
+    def scenes_of(self, split: str) -> list[Scene]:
+        """The apartments of one split, in the order given (shipped ones by name)."""
+        return list(self._groups.get(split, []))
+
+    @property
+    def size(self) -> int:
+        """How many episodes the plan holds."""
+        return sum(len(self.scenes_of(s)) for s in self.splits) * len(self.ks) * len(self.seeds) * self.episodes
 
     def specs(self) -> list[EpisodeSpec]:
         """Every episode, scene-major: a worker then mostly needs one world at a time."""
         return [
-            EpisodeSpec(self.tree, split, scene, k, episode, seed, self.robot)
+            EpisodeSpec.of(self.tree, scene, k, episode, seed, self.robot)
             for split in self.splits
             for scene in self.scenes_of(split)
             for k in self.ks
@@ -116,24 +169,31 @@ class EvaluationPlan:
             "episodes": self.episodes,
             "seeds": list(self.seeds),
             "robot": self.robot,
-            "scenes": {split: self.scenes_of(split) for split in self.splits},
+            "scenes": {split: [s.name for s in self.scenes_of(split)] for split in self.splits},
+            "apartments": {s.name: s.digest for split in self.splits for s in self.scenes_of(split)},  # their content (episode_layout_seed)
         }
 
     @staticmethod
     def differences(saved: dict[str, Any], current: dict[str, Any]) -> list[str]:
         """What differs between two plan.json documents, in words (empty if they agree).
 
-        The tree is compared by name and content, not by its absolute path, so an
-        evaluation folder survives moving the checkout.
+        The tree is compared by name and content, the apartments by content, neither by
+        path, so an evaluation folder survives moving the checkout or the apartment files.
         """
+        if saved.get("format") != current["format"]:
+            return [f"format: {saved.get('format')} -> {current['format']} (the folder was made by another version of himos, whose episodes differ)"]
         out = []
-        if Path(saved.get("tree", "")).name != Path(current["tree"]).name:
+        if Path(str(saved.get("tree", ""))).name != Path(current["tree"]).name:
             out.append(f"tree: {saved.get('tree')} -> {current['tree']}")
         elif saved.get("tree_sha256") != current["tree_sha256"]:
             out.append(f"tree: the content of {current['tree']} changed since the folder was started")
-        for key in ("format", "splits", "ks", "episodes", "seeds", "robot", "scenes"):
+        for key in ("splits", "ks", "episodes", "seeds", "robot", "scenes"):
             if saved.get(key) != current[key]:
                 out.append(f"{key}: {saved.get(key)} -> {current[key]}")
+        before = saved.get("apartments") or {}
+        changed = [name for name, digest in current["apartments"].items() if name in before and before[name] != digest]
+        if changed:
+            out.append(f"apartments: the content of {', '.join(changed)} changed since the folder was started")
         return out
 
 
@@ -147,9 +207,9 @@ class _Worker:
     scene: str | None = None
 
     def run(self, spec: EpisodeSpec) -> dict[str, Any]:
-        if self.scene is not None and spec.scene != self.scene:
+        if self.scene is not None and spec.location != self.scene:
             self.worlds.close()  # plans are scene-major: holding one world at a time bounds memory
-        self.scene = spec.scene
+        self.scene = spec.location
         return run_episode(spec, tree=self.tree, worlds=self.worlds).to_json()
 
 
@@ -240,10 +300,37 @@ def _run_ray(specs: Sequence[EpisodeSpec], workers: int, factory: TreeFactory | 
 
 
 # --------------------------------------------------------------------------- the folder
+class EvaluationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during ``evaluate``: the finished episodes are kept (and summarised); run again to resume.
+
+    A ``KeyboardInterrupt``, so code that stops on Ctrl-C still stops; it says what was kept.
+    """
+
+    def __init__(self, kept: int, total: int, out_dir: Path) -> None:
+        self.kept, self.total, self.out_dir = kept, total, out_dir
+        super().__init__(f"interrupted: {kept} of {total} episodes kept in {out_dir}; run the same command again to resume")
+
+
+def _prepare_folder(out_dir: Path) -> None:
+    """The evaluation folder, created if needed; a path that cannot be one is an error naming it."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise HimosError(f"--out {out_dir} is a file, not a folder; name a folder (it is created if missing)")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HimosError(f"--out {out_dir}: cannot create the evaluation folder ({exc.strerror or exc}); name a folder you can write to") from exc
+    if not os.access(out_dir, os.W_OK | os.X_OK):
+        raise HimosError(f"--out {out_dir}: cannot write in this folder (permission denied); name a folder you can write to")
+
+
 @contextlib.contextmanager
 def _locked(out_dir: Path) -> Iterator[None]:
     """One evaluation per folder at a time: two writers would run the same episodes twice."""
-    with open(out_dir / LOCK_FILE, "w") as handle:
+    try:
+        handle = open(out_dir / LOCK_FILE, "w")
+    except OSError as exc:
+        raise HimosError(f"--out {out_dir}: cannot write its lock file ({exc.strerror or exc}); name a folder you can write to") from exc
+    with handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError as exc:
@@ -254,37 +341,73 @@ def _locked(out_dir: Path) -> Iterator[None]:
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
+def _write_atomically(path: Path, text: str) -> None:
+    """Write a whole file or nothing: a kill mid-write leaves the old file (or none), never half of one."""
+    temporary = path.with_name(path.name + ".tmp")
+    with open(temporary, "w") as handle:
+        handle.write(text)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(temporary, path)
+
+
+def _read_plan(path: Path) -> dict[str, Any] | None:
+    """A folder's saved plan; None if it is unreadable (cut by a kill while an older himos wrote it)."""
+    try:
+        saved = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError):
+        return None
+    return saved if isinstance(saved, dict) else None
+
+
 def _check_plan(out_dir: Path, plan: EvaluationPlan) -> None:
+    """Pin the folder to the plan, or refuse a folder made under another.
+
+    An unreadable plan.json is rewritten when no episode depends on it yet; with episodes in
+    the folder it is an error, since which plan made them can no longer be told.
+    """
     current = plan.to_json()
     path = out_dir / PLAN_FILE
+    episodes = out_dir / EPISODES_FILE
+    has_episodes = episodes.exists() and episodes.stat().st_size > 0
     if path.exists():
-        saved = json.loads(path.read_text())
-        differences = EvaluationPlan.differences(saved, current)
-        if differences:
-            raise HimosError(f"{out_dir} holds an evaluation with another plan; not resuming into it. Differences: " + "; ".join(differences) + ". Use another --out or delete the folder.")
-        return
-    if (out_dir / EPISODES_FILE).exists():
+        saved = _read_plan(path)
+        if saved is None and has_episodes:
+            raise HimosError(
+                f"{path} is not a valid plan (cut off or edited), and {episodes} holds episodes: which plan made them cannot be told. "
+                "Restore plan.json, or use another --out (or delete the folder) to start over."
+            )
+        if saved is not None:
+            differences = EvaluationPlan.differences(saved, current)
+            if differences:
+                raise HimosError(f"{out_dir} holds an evaluation with another plan; not resuming into it. Differences: " + "; ".join(differences) + ". Use another --out or delete the folder.")
+            return
+        log.warning("%s was not a valid plan and no episode depends on it: writing it anew", path)
+    elif has_episodes:
         raise HimosError(f"{out_dir} has {EPISODES_FILE} but no {PLAN_FILE}; cannot tell which plan made it")
-    path.write_text(json.dumps(current, indent=2) + "\n")
+    _write_atomically(path, json.dumps(current, indent=2) + "\n")
 
 
 def _load_finished(out_dir: Path, plan_keys: set[str]) -> dict[str, dict[str, Any]]:
-    """The finished episodes by key; rewrites the file if its last line was cut off or keys repeat."""
+    """The finished episodes by key, the file repaired to one record per line first if needed.
+
+    Repairs: a cut-off last line is dropped (its episode runs again); a last line without
+    its newline gets one (else the next record would be glued to it); records glued onto
+    one line are split; a repeated key keeps its first record. Everything else wrong is an
+    error naming the line (see :func:`~himos_skills.evaluation.summary.read_episodes`).
+    """
     path = out_dir / EPISODES_FILE
-    records, truncated = read_episodes(path)
+    lines = read_episodes(path)
     finished: dict[str, dict[str, Any]] = {}
-    for record in records:
+    for number, record in zip(lines.line_numbers, lines.records):
         if record["key"] not in plan_keys:
-            raise HimosError(f"{path}: episode {record['key']} is not in this folder's plan")
+            raise HimosError(f"{path}:{number}: episode {record['key']} is not in this folder's plan")
         finished.setdefault(record["key"], record)
-    if truncated or len(finished) != len(records):
-        temporary = path.with_suffix(".jsonl.tmp")
-        with open(temporary, "w") as handle:
-            for record in finished.values():
-                handle.write(json.dumps(record) + "\n")
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temporary, path)
+    repeated = len(lines.records) - len(finished)
+    if lines.repairs or repeated:
+        _write_atomically(path, "".join(json.dumps(record) + "\n" for record in finished.values()))
+        notes = lines.repairs + ([f"dropped {repeated} repeated episode line(s)"] if repeated else [])
+        log.warning("%s repaired: %s", path, "; ".join(notes))
     return finished
 
 
@@ -292,6 +415,18 @@ def _append(handle: IO[str], record: dict[str, Any]) -> None:
     handle.write(json.dumps(record) + "\n")
     handle.flush()
     os.fsync(handle.fileno())
+
+
+def _summarize_folder(out_dir: Path, specs: Sequence[EpisodeSpec], tree: str) -> Summary:
+    """The summary of what the episodes file holds (in plan order), written beside it."""
+    order = {spec.key: index for index, spec in enumerate(specs)}
+    kept: dict[str, dict[str, Any]] = {}
+    for record in read_episodes(out_dir / EPISODES_FILE).records:
+        if record["key"] in order:
+            kept.setdefault(record["key"], record)
+    summary = summarize(sorted(kept.values(), key=lambda r: order[r["key"]]), tree)
+    summary.write(out_dir)
+    return summary
 
 
 def evaluate(
@@ -306,7 +441,9 @@ def evaluate(
 
     ``workers=1`` with the process backend runs in this process (simplest to debug).
     ``tree_factory`` builds the tree instead of loading ``plan.tree`` (it must be a
-    module-level function so that spawned workers can import it).
+    module-level function so that spawned workers can import it). Ctrl-C raises
+    :class:`EvaluationInterrupted` and an error a :class:`HimosError`, each after writing the
+    summary of the episodes kept and saying how many they are.
     """
     if workers < 1:
         raise HimosError(f"workers must be at least 1 (got {workers})")
@@ -316,32 +453,56 @@ def evaluate(
         _import_ray()  # fail before touching the folder
     if tree_factory is None and not Path(plan.tree).is_file():
         raise HimosError(f"tree file {plan.tree} does not exist")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    _prepare_folder(out_dir)
     specs = plan.specs()
+    tree = Path(plan.tree).stem
     with _locked(out_dir):
-        _check_plan(out_dir, plan)
+        _check_plan(out_dir, plan)  # a refused folder is left as it is: no summary written into it
         finished = _load_finished(out_dir, {s.key for s in specs})
         todo = [s for s in specs if s.key not in finished]
-        if todo:
-            if backend == "ray":
-                results = _run_ray(todo, workers, tree_factory)
-            elif workers == 1:
-                results = _run_inline(todo, plan, tree_factory)
-            else:
-                results = _run_processes(todo, plan, min(workers, len(todo)), tree_factory)
-            from tqdm import tqdm
+        try:
+            if todo:
+                _run_into(out_dir, plan, todo, len(specs), finished, workers, backend, progress, tree_factory)
+        except KeyboardInterrupt:
+            summary = _summarize_folder(out_dir, specs, tree)
+            raise EvaluationInterrupted(summary.episodes, len(specs), out_dir) from None
+        except HimosError as exc:
+            summary = _summarize_folder(out_dir, specs, tree)
+            raise HimosError(f"{exc}\n{summary.episodes} of {len(specs)} episodes kept in {out_dir}; run the same command again to resume") from exc
+        except Exception:
+            summary = _summarize_folder(out_dir, specs, tree)
+            log.error("%d of %d episodes kept in %s; run the same command again to resume", summary.episodes, len(specs), out_dir)
+            raise
+        return _summarize_folder(out_dir, specs, tree)
 
-            bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc=f"eval {Path(plan.tree).stem}", unit="ep", disable=not progress)
-            successes = sum(bool(r["success"]) for r in finished.values())
-            with open(out_dir / EPISODES_FILE, "a") as handle:
-                for record in results:
-                    _append(handle, record)
-                    finished[record["key"]] = record
-                    successes += bool(record["success"])
-                    bar.update()
-                    bar.set_postfix(success=f"{successes / len(finished):.0%}")
-            bar.close()
-        ordered = [finished[s.key] for s in specs if s.key in finished]
-        summary = summarize(ordered, Path(plan.tree).stem)
-        summary.write(out_dir)
-    return summary
+
+def _run_into(
+    out_dir: Path,
+    plan: EvaluationPlan,
+    todo: Sequence[EpisodeSpec],
+    total: int,
+    finished: dict[str, dict[str, Any]],
+    workers: int,
+    backend: Backend,
+    progress: bool,
+    tree_factory: TreeFactory | None,
+) -> None:
+    """Run ``todo``, appending each record to the episodes file as it comes (any order)."""
+    if backend == "ray":
+        results = _run_ray(todo, workers, tree_factory)
+    elif workers == 1:
+        results = _run_inline(todo, plan, tree_factory)
+    else:
+        results = _run_processes(todo, plan, min(workers, len(todo)), tree_factory)
+    from tqdm import tqdm
+
+    successes = sum(bool(r["success"]) for r in finished.values())
+    bar = tqdm(total=total, initial=total - len(todo), desc=f"eval {Path(plan.tree).stem}", unit="ep", disable=not progress)
+    # closing(): on Ctrl-C or an error, stop the workers now, not when the generator is collected
+    with bar, contextlib.closing(results), open(out_dir / EPISODES_FILE, "a") as handle:
+        for record in results:
+            _append(handle, record)
+            finished[record["key"]] = record
+            successes += bool(record["success"])
+            bar.update()
+            bar.set_postfix(success=f"{successes / len(finished):.0%}")

@@ -14,7 +14,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -35,34 +35,109 @@ MISSING = "–"
 
 
 # --------------------------------------------------------------------------- reading
-def read_episodes(path: Path) -> tuple[list[dict[str, Any]], bool]:
-    """The episode records of a JSONL file, and whether its last line was cut off.
+# The keys of an episode line (EpisodeResult's fields) and of its per-skill entries (SkillStats').
+EPISODE_KEYS: tuple[str, ...] = (
+    "key", "split", "scene", "num_objects", "episode", "seed", "robot", "success", "spl", "steps",
+    "path_length", "shortest_path", "collisions", "found", "stalled", "wall_time", "skills",
+)
+SKILL_KEYS: tuple[str, ...] = ("calls", "successes", "steps", "path_length", "reward", "failures")
+_INTEGER_KEYS = ("num_objects", "episode", "seed", "steps", "collisions", "found")
+_NUMBER_KEYS = ("spl", "path_length", "shortest_path", "wall_time")
+
+
+class EpisodeLines(NamedTuple):
+    """What an episodes file holds, and what had to be mended to read it."""
+
+    records: list[dict[str, Any]]
+    line_numbers: list[int]  # the line of each record, for messages
+    truncated: bool  # a cut-off last line was dropped: its episode runs again
+    repairs: list[str]  # what differs from one record per newline-terminated line (empty: the file is clean)
+
+
+def _record_problem(record: Any) -> str | None:
+    """Why a parsed line is not an episode record (None if it is one)."""
+    if not isinstance(record, dict):
+        return f"a JSON {type(record).__name__}, not an episode record (an object with {', '.join(EPISODE_KEYS[:3])}, ...)"
+    missing = [key for key in EPISODE_KEYS if key not in record]
+    if missing:
+        return f"episode record {record.get('key', '?')} lacks {', '.join(missing)}"
+    wrong = [key for key in _INTEGER_KEYS if not isinstance(record[key], int) or isinstance(record[key], bool)]
+    wrong += [key for key in _NUMBER_KEYS if not isinstance(record[key], (int, float)) or isinstance(record[key], bool)]
+    wrong += [key for key in ("success", "stalled") if not isinstance(record[key], bool)]
+    wrong += [key for key in ("key", "split", "scene", "robot") if not isinstance(record[key], str)]
+    if wrong:
+        return f"episode record {record['key']}: wrong type of {', '.join(wrong)}"
+    skills = record["skills"]
+    if not isinstance(skills, dict) or not all(isinstance(s, dict) and all(k in s for k in SKILL_KEYS) for s in skills.values()):
+        return f"episode record {record['key']}: skills must map each skill to {{{', '.join(SKILL_KEYS)}}}"
+    return None
+
+
+def _split_objects(text: str) -> tuple[list[Any], str | None]:
+    """The JSON values written back to back on one line, and the error at the first bad one."""
+    decoder = json.JSONDecoder()
+    values: list[Any] = []
+    position = 0
+    while position < len(text):
+        try:
+            value, position = decoder.raw_decode(text, position)
+        except ValueError as exc:
+            return values, str(exc)
+        values.append(value)
+        while position < len(text) and text[position].isspace():
+            position += 1
+    return values, None
+
+
+def read_episodes(path: Path) -> EpisodeLines:
+    """The episode records of a JSONL file, mended where a kill (or an old bug) left it.
 
     A run killed while writing leaves at most one partial line, the last one; that line is
-    dropped (the episode is simply run again). A bad line anywhere else is not what a kill
-    does, so it is an error rather than something to skip silently.
+    dropped (the episode is simply run again). A last line that is complete but lacks its
+    newline is kept (the caller adds the newline before appending), and records glued onto
+    one line (what appending to such a line did) are split. Anything else wrong, a bad
+    line that is not the last or a complete record missing keys, is not what a kill does:
+    it is an error naming the file and line, rather than an episode lost or counted twice.
     """
     if not path.exists():
-        return [], False
+        return EpisodeLines([], [], False, [])
     raw = path.read_bytes()
     lines = raw.split(b"\n")
+    last = max((i for i, line in enumerate(lines) if line.strip()), default=-1)
     records: list[dict[str, Any]] = []
+    numbers: list[int] = []
+    repairs: list[str] = []
     truncated = False
-    for number, line in enumerate(lines, start=1):
+    for index, line in enumerate(lines):
+        number = index + 1
         if not line.strip():
+            if line or index < len(lines) - 1:  # all but the empty rest after the final newline
+                repairs.append(f"removed blank line {number}")
             continue
         try:
-            record = json.loads(line)
-            if not isinstance(record, dict) or "key" not in record:
-                raise ValueError("not an episode record")
-        except ValueError as exc:
-            is_last = all(not rest.strip() for rest in lines[number:])
-            if is_last:
-                truncated = True
-                break
-            raise HimosError(f"{path}:{number}: not a valid episode line ({exc}); only a cut-off last line is tolerated") from exc
-        records.append(record)
-    return records, truncated
+            values, error = _split_objects(line.decode("utf-8"))
+        except UnicodeDecodeError as exc:
+            values, error = [], f"not UTF-8 text ({exc.reason})"
+        if error is not None:
+            if index != last:
+                raise HimosError(
+                    f"{path}:{number}: not a valid episode line ({error}). A killed run can cut only the last line, so this file was changed "
+                    f"otherwise: delete line {number} (its episode runs again) or the folder"
+                )
+            truncated = True
+            cut = f"the cut-off end of the last line {number}" if values else f"the cut-off last line {number}"
+            repairs.append(f"dropped {cut} (its episode runs again)")
+        if len(values) > 1:
+            repairs.append(f"split line {number}, which held {len(values)} records")
+        for value in values:
+            problem = _record_problem(value)
+            if problem is not None:
+                raise HimosError(f"{path}:{number}: {problem}; delete line {number} (its episode runs again) or the folder")
+            records.append(value)
+            numbers.append(number)
+    if raw and not raw.endswith(b"\n") and not truncated:
+        repairs.append(f"ended the last line {last + 1} with its newline")
+    return EpisodeLines(records, numbers, truncated, repairs)
 
 
 # --------------------------------------------------------------------------- numbers
@@ -184,9 +259,16 @@ class Summary:
     def write(self, out_dir: Path) -> None:
         """summary.json, table.md and plot.png in ``out_dir``."""
         out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / SUMMARY_FILE).write_text(json.dumps(self.to_json(), indent=2) + "\n")
-        (out_dir / TABLE_FILE).write_text(markdown_table({self.tree: self}) + "\n")
+        _write_whole(out_dir / SUMMARY_FILE, json.dumps(self.to_json(), indent=2) + "\n")
+        _write_whole(out_dir / TABLE_FILE, markdown_table({self.tree: self}) + "\n")
         plot_summaries({self.tree: self}, out_dir / PLOT_FILE)
+
+
+def _write_whole(path: Path, text: str) -> None:
+    """Replace a file in one step: a kill leaves the old summary, never half of a new one."""
+    temporary = path.with_name(path.name + ".tmp")
+    temporary.write_text(text)
+    temporary.replace(path)
 
 
 def summarize(records: Iterable[dict[str, Any]], tree: str) -> Summary:
@@ -211,14 +293,19 @@ def summarize_dir(out_dir: Path, tree: str | None = None) -> Summary:
     path = out_dir / EPISODES_FILE
     if not path.exists():
         raise HimosError(f"{out_dir}: no {EPISODES_FILE}; is this an evaluation folder (himos eval --out)?")
-    records, _ = read_episodes(path)
-    return summarize(records, tree_of(out_dir) if tree is None else tree)
+    return summarize(read_episodes(path).records, tree_of(out_dir) if tree is None else tree)
 
 
 def tree_of(out_dir: Path) -> str:
     """The tree an evaluation folder evaluated (its plan.json), else the folder's name."""
     plan = out_dir / "plan.json"
-    return Path(json.loads(plan.read_text())["tree"]).stem if plan.exists() else out_dir.name
+    if not plan.exists():
+        return out_dir.name
+    try:
+        saved = json.loads(plan.read_text())
+        return Path(saved["tree"]).stem
+    except (ValueError, UnicodeDecodeError, KeyError, TypeError) as exc:
+        raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc}); it names the tree this folder evaluated") from exc
 
 
 def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
@@ -231,7 +318,7 @@ def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
     for directory in dirs:
         groups.setdefault(tree_of(directory), []).append(directory)
     for tree, folders in groups.items():
-        records = [read_episodes(folder / EPISODES_FILE)[0] if (folder / EPISODES_FILE).exists() else None for folder in folders]
+        records = [read_episodes(folder / EPISODES_FILE).records if (folder / EPISODES_FILE).exists() else None for folder in folders]
         if len(folders) > 1 and all(r is not None for r in records):
             split_sets = [{record["split"] for record in rs} for rs in records]  # type: ignore[union-attr]
             if sum(len(splits) for splits in split_sets) == len(set().union(*split_sets)):  # disjoint
@@ -247,7 +334,10 @@ def load_summary(out_dir: Path) -> Summary:
     if (out_dir / EPISODES_FILE).exists():
         return summarize_dir(out_dir)
     if (out_dir / SUMMARY_FILE).exists():
-        return Summary.from_json(json.loads((out_dir / SUMMARY_FILE).read_text()))
+        try:
+            return Summary.from_json(json.loads((out_dir / SUMMARY_FILE).read_text()))
+        except (ValueError, UnicodeDecodeError, KeyError, TypeError) as exc:
+            raise HimosError(f"{out_dir / SUMMARY_FILE}: not a valid summary ({type(exc).__name__}: {exc}); rerun himos eval --out {out_dir}") from exc
     raise HimosError(f"{out_dir}: neither {EPISODES_FILE} nor {SUMMARY_FILE}; run himos eval --out {out_dir} first")
 
 
