@@ -1,8 +1,9 @@
-"""``himos demo``: the main job until shipped trees and weights exist.
+"""``himos demo``: the world alone, without skills (``make demo`` is an evaluation instead).
 
 It draws an unseen apartment with a sampled episode, drives the robot through it for a
 while with a simple bump-and-turn controller (a reactive wanderer, not a search policy),
-and writes the plan with the driven trajectory, a first-person GIF and a JSON summary.
+and writes the plan with the driven trajectory, a first-person GIF and a JSON summary into
+its own folder (``out/demo_drive``), not ``make demo``'s ``out/demo``.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from typing import Annotated
 
 import numpy as np
 import typer
+
+from himos_skills.errors import HimosError
 
 WANDER_BACK_STEPS = 4  # steps the wanderer backs off after bumping into something
 WANDER_TURN_STEPS = (6, 16)  # then it turns for a random number of steps in this range
@@ -32,11 +35,15 @@ def _wander(rng: np.random.Generator, state: dict, collided: bool) -> np.ndarray
     return np.array([1.0, float(rng.uniform(-0.2, 0.2))], dtype=np.float32)
 
 
+# Not out/demo: that is `make demo`'s evaluation folder, whose summary.json this would overwrite.
+DEFAULT_OUT = Path("out/demo_drive")
+
+
 def demo(
-    out: Annotated[Path, typer.Option(help="folder for the pictures and the summary")] = Path("out/demo"),
+    out: Annotated[Path, typer.Option(help="folder for the pictures and the summary")] = DEFAULT_OUT,
     scene: Annotated[str, typer.Option(help="apartment to drive in")] = "unseen_01",
-    seed: Annotated[int, typer.Option(help="episode seed")] = 0,
-    steps: Annotated[int, typer.Option(help="low-level steps to drive")] = 300,
+    seed: Annotated[int, typer.Option(help="episode seed (non-negative)", min=0)] = 0,
+    steps: Annotated[int, typer.Option(help="low-level steps to drive", min=1)] = 300,
 ) -> None:
     """Draw an apartment, step the robot through it, and write what it saw."""
     import imageio.v3 as iio
@@ -50,7 +57,12 @@ def demo(
     from himos_skills.sim.episode import layout_overlay
     from himos_skills.sim.plan_drawing import draw_plan
 
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise HimosError(f"--out {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HimosError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from exc
     env = InteractiveSearchEnv(scenes=scene, mode="eval", num_objects=3)
     obs, info = env.reset(seed=seed)
     assert env.layout is not None and env.world is not None

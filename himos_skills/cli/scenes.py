@@ -14,8 +14,13 @@ app = typer.Typer(help="List, draw and generate apartments.", no_args_is_help=Tr
 
 
 @app.command("list")
-def list_scenes(split: Annotated[Optional[str], typer.Option(help="seen or unseen")] = None) -> None:
+def list_scenes(split: Annotated[Optional[str], typer.Option(help="seen, unseen or validation")] = None) -> None:
     """Each shipped apartment with its split, rooms, area and doors."""
+    from himos_skills.errors import HimosError
+    from himos_skills.sim.apartment import SPLITS
+
+    if split is not None and split not in SPLITS:  # else an empty table would look like a split with no homes
+        raise HimosError(f"--split: one of {', '.join(SPLITS)} (got '{split}')")
     typer.echo(f"{'name':<12} {'split':<7} {'rooms':>5} {'area m2':>8} {'doors':>5} {'locked':>6}")
     for name in list_apartments():
         apt = load_apartment(apartment_path(name))
