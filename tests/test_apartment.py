@@ -119,3 +119,69 @@ def test_the_example_in_the_format_reference_loads(tmp_path: Path) -> None:
     entrance = apartment.doors[0]
     assert entrance.locked and entrance.normal[1] > 0.99  # swings into the room (+y)
     assert abs(entrance.latch[0] - 2.5) < 1e-6
+
+
+def test_names_are_drawn_as_plain_text(tmp_path: Path) -> None:
+    """A name matplotlib would parse as maths (``$\\frac{$``) used to stop `himos scenes show`."""
+    from himos_skills.sim.plan_drawing import save_plan_png
+
+    text = MINIMAL.replace("name: room,", r"name: '$\frac{$',").replace("name: bed,", "name: '$x^$',").replace("name: tiny", "name: '$_$'")
+    apartment = load_apartment(write(tmp_path, text))
+    assert apartment.rooms[0].name == r"$\frac{$"
+    assert save_plan_png(apartment, tmp_path / "plan.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "words"),
+    [
+        ("max: [3.0, 3.0]", "max: [.nan, 3.0]", "rooms.0.max.0", "finite"),
+        ("max: [3.0, 3.0]", "max: [1200.0, 3.0]", "rooms.0.max.0", "within 1000 m"),
+        ("facing: -1.570796", "facing: 12.0", "container_areas.0.facing", "less than or equal"),
+        ("size: [1.4, 2.0, 0.5]", "size: [1.4, 2.0, 0.001]", "furniture.0.size", "at least 0.01"),
+        ("size: [1.4, 2.0, 0.5]", "size: [1.4, 2.0, .inf]", "furniture.0.size.2", "finite"),
+        ("kind: bedroom,", "kind: yes,", "rooms.0.kind", "string"),
+        ("end: [2.5, 2.63]", "end: [0.5, 2.63]", "container_areas.0", "needs a length"),
+    ],
+    ids=["nan", "far", "angle", "thin", "inf-size", "bool-kind", "zero-strip"],
+)
+def test_numbers_are_finite_and_within_the_limits(tmp_path: Path, old: str, new: str, key: str, words: str) -> None:
+    path = write(tmp_path, MINIMAL.replace(old, new))
+    with pytest.raises(InputFileError) as caught:
+        load_apartment(path)
+    assert any(p.key == key and words in p.message for p in caught.value.problems), str(caught.value)
+
+
+def test_the_extent_limit_names_the_point_farthest_out(tmp_path: Path) -> None:
+    text = MINIMAL.replace("- {start: [0.5, 2.63], end: [2.5, 2.63]", "- {start: [0.5, 2.63], end: [60.0, 2.63]")
+    with pytest.raises(InputFileError) as caught:
+        load_apartment(write(tmp_path, text))
+    problem = caught.value.problems[0]
+    assert problem.key == "container_areas.0.end" and "at most 50 m" in problem.message
+    assert problem.line == line_of(text, "end: [60.0")
+
+
+def test_a_geometry_problem_is_refused_on_load_with_its_line(tmp_path: Path) -> None:
+    text = MINIMAL.replace("  - {start: [3.0, 3.0], end: [0.0, 3.0]}\n", "")
+    path = write(tmp_path, text)
+    with pytest.raises(InputFileError) as caught:
+        load_apartment(path)
+    assert f"{path}:{line_of(text, 'name: room')}: key 'rooms.0' room 'room' is open to the outside" in str(caught.value)
+
+
+def test_scenes_check_prints_ok_or_every_problem(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from himos_skills.cli.main import app
+
+    runner = CliRunner()
+    good = write(tmp_path, MINIMAL)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(MINIMAL.replace("  - {start: [3.0, 3.0], end: [0.0, 3.0]}\n", "").replace("center: [1.5, 1.0]", "center: [1.5, 2.9]"))
+    result = runner.invoke(app, ["scenes", "check", str(good), "seen_01"])
+    assert result.exit_code == 0 and f"{good}: ok" in result.output and "seen_01.yaml: ok" in result.output
+    result = runner.invoke(app, ["scenes", "check", str(good), str(bad), str(tmp_path / "missing.yaml")])
+    assert result.exit_code == 2
+    assert f"{good}: ok" in result.output
+    assert f"{bad}:{line_of(MINIMAL, 'name: room')}: key 'rooms.0'" in result.output and "key 'furniture.0.center'" in result.output  # every problem
+    assert "missing.yaml: cannot be read" in result.output
+    assert runner.invoke(app, ["scenes", "check"]).exit_code == 0  # every shipped apartment
