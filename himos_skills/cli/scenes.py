@@ -14,8 +14,13 @@ app = typer.Typer(help="List, draw and generate apartments.", no_args_is_help=Tr
 
 
 @app.command("list")
-def list_scenes(split: Annotated[Optional[str], typer.Option(help="seen or unseen")] = None) -> None:
+def list_scenes(split: Annotated[Optional[str], typer.Option(help="seen, unseen or validation")] = None) -> None:
     """Each shipped apartment with its split, rooms, area and doors."""
+    from himos_skills.errors import HimosError
+    from himos_skills.sim.apartment import SPLITS
+
+    if split is not None and split not in SPLITS:  # else an empty table would look like a split with no homes
+        raise HimosError(f"--split: one of {', '.join(SPLITS)} (got '{split}')")
     typer.echo(f"{'name':<12} {'split':<7} {'rooms':>5} {'area m2':>8} {'doors':>5} {'locked':>6}")
     for name in list_apartments():
         apt = load_apartment(apartment_path(name))
@@ -29,11 +34,19 @@ def list_scenes(split: Annotated[Optional[str], typer.Option(help="seen or unsee
 def show(
     name: Annotated[str, typer.Argument(help="apartment name (see `himos scenes list`) or a .yaml path")],
     out: Annotated[Path, typer.Option("--out", help="PNG file to write")],
-    seed: Annotated[Optional[int], typer.Option(help="also draw the episode of this seed: containers, targets, start")] = 0,
-    objects: Annotated[Optional[int], typer.Option(help="number of targets k (evaluation draw); default: training draw")] = None,
+    seed: Annotated[Optional[int], typer.Option(help="also draw the episode of this seed: containers, targets, start", min=0)] = 0,
+    objects: Annotated[
+        Optional[int], typer.Option(help="number of targets k: draw the episode `himos run --seed S --objects K` runs (default: a training draw)", min=1, max=6)
+    ] = None,
     robot: Annotated[str, typer.Option(help="robot whose size decides where it can start")] = "tiago",
 ) -> None:
-    """A top-down picture: rooms, doors, locked doors, furniture, containers, targets, start."""
+    """A top-down picture: rooms, doors, locked doors, furniture, containers, targets, start.
+
+    With ``--objects K`` the episode is the evaluation's episode 0 of (apartment, K, seed),
+    drawn by the same function as ``himos run`` and ``himos eval``: the picture shows what
+    they run.
+    """
+    from himos_skills.evaluation.episode import EpisodeSpec, episode_layout, resolve_scene
     from himos_skills.sim.episode import layout_overlay, sample_episode
     from himos_skills.sim.objects import object_catalog
     from himos_skills.sim.plan_drawing import save_plan_png
@@ -44,13 +57,24 @@ def show(
     title = f"{apt.name} ({apt.split}, {len(apt.rooms)} rooms, {apt.floor_area:.0f} m2)"
     if seed is not None:
         catalog = object_catalog()
-        layout = sample_episode(
-            apt, catalog, seed, robot_radius=robot_spec(robot).base_radius, mode="eval" if objects else "train", num_objects=objects
-        )
+        radius = robot_spec(robot).base_radius
+        if objects is not None:
+            layout = episode_layout(apt, catalog, radius, objects, 0, seed)
+            episode = EpisodeSpec.of("", resolve_scene(name), objects, 0, seed, robot).key
+        else:
+            layout = sample_episode(apt, catalog, seed, robot_radius=radius, mode="train")
+            episode = f"training draw of seed {seed}"
         overlay = layout_overlay(layout, catalog)
-        title += f" - episode seed {seed}: {', '.join(layout.categories)}"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    save_plan_png(apt, out, overlay=overlay, title=title)
+        title += f" - {episode}: {', '.join(layout.categories)}"
+        x, y, yaw = layout.start
+        typer.echo(f"{episode}: targets {', '.join(layout.categories)}; start ({x:.2f}, {y:.2f}, {yaw:.2f})")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        save_plan_png(apt, out, overlay=overlay, title=title)
+    except OSError as exc:
+        from himos_skills.errors import HimosError
+
+        raise HimosError(f"--out {out}: cannot write the picture ({exc.strerror or exc})") from exc
     typer.echo(f"wrote {out}")
 
 
