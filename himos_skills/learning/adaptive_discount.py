@@ -46,6 +46,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
+from himos_skills.learning.checkpoint import PlainCheckpoint
+
 GAMMA = 0.99  # Supp. "Training Details": gamma_adaptive^n = 0.99, the mean per-decision discount
 DISCOUNT_N = 7  # Supp. "Training Details": mean skill duration, HIMOS and "w/o frontier"
 DISCOUNT_N_WITHOUT_LOCAL = 10  # Supp. "Training Details": mean skill duration, "w/o expl"
@@ -144,7 +146,7 @@ class AdaptiveMaskableDictRolloutBuffer(_AdaptiveDiscountMixin, MaskableDictRoll
     """MaskableDictRolloutBuffer (Dict observations, as himos/HighLevel-v0's) with adaptive discounts."""
 
 
-class AdaptiveMaskablePPO(MaskablePPO):
+class AdaptiveMaskablePPO(PlainCheckpoint, MaskablePPO):
     """MaskablePPO whose discount per decision is ``gamma ** (info["duration"] / discount_n)``.
 
     ``gamma`` keeps its meaning (the discount of an average-length decision); ``discount_n`` is

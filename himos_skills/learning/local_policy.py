@@ -36,6 +36,7 @@ from torch.nn import functional as F
 
 from himos_skills.envs.local_search import DIRECTION_BINS, DIRECTION_KEY
 from himos_skills.errors import HimosError
+from himos_skills.learning.checkpoint import CheckpointError, PlainCheckpoint, check_checkpoint, load_model
 from himos_skills.learning.encoders import small_cnn
 
 FINE_FEATURES = 128  # Supp. "Network architectures": the fine map becomes 128 features
@@ -117,8 +118,11 @@ class DirectionAwarePolicy(MultiInputActorCriticPolicy):
         return values, log_prob, entropy
 
 
-class DirectionAwarePPO(PPO):
-    """PPO whose policy is :class:`DirectionAwarePolicy`; logs the auxiliary loss and accuracy."""
+class DirectionAwarePPO(PlainCheckpoint, PPO):
+    """PPO whose policy is :class:`DirectionAwarePolicy`; logs the auxiliary loss and accuracy.
+
+    Its checkpoints carry the plain description that lets them load without unpickling
+    (:class:`~himos_skills.learning.checkpoint.PlainCheckpoint`)."""
 
     def _setup_model(self) -> None:
         super()._setup_model()
@@ -152,6 +156,17 @@ class LearnedLocalPolicy:
     def load(cls, path: str | Path, deterministic: bool = True) -> "LearnedLocalPolicy":
         return cls(_load_model(str(Path(path).resolve())), deterministic)
 
+    @staticmethod
+    def check(path: str | Path) -> None:
+        """What ``himos tree check`` runs instead of :meth:`load`: the checkpoint reads without
+        unpickling and holds a local explorer; nothing is built."""
+        file = Path(path)
+        try:
+            checkpoint = check_checkpoint(file, DirectionAwarePPO)
+            checkpoint.class_of("policy_class", DirectionAwarePolicy)
+        except CheckpointError as error:
+            raise HimosError(f"'{file}' is not a local exploration checkpoint ({error})") from None
+
     def predict(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         obs = dict(observation)
         obs[DIRECTION_KEY] = np.zeros(1, dtype=np.float32)
@@ -164,14 +179,18 @@ class LearnedLocalPolicy:
 
 @lru_cache(maxsize=8)
 def _load_model(path: str) -> DirectionAwarePPO:
-    """Load a checkpoint once per process: every skill and episode shares the frozen network."""
+    """Load a checkpoint once per process: every skill and episode shares the frozen network.
+
+    Read without unpickling anything the file holds (:func:`~himos_skills.learning.checkpoint.load_model`):
+    a tree, ``himos eval-local`` or a training config may name a file from anywhere."""
     file = Path(path)
     if not file.is_file():
         raise HimosError(f"local exploration policy '{file}' does not exist (expected a .zip written by 'himos train local-exploration')")
     try:
-        model = DirectionAwarePPO.load(file, device="cpu")
-    except Exception as error:  # a zip of something else: SB3 raises several kinds
-        raise HimosError(f"'{file}' is not a local exploration checkpoint ({type(error).__name__}: {error})") from error
+        model = load_model(file, DirectionAwarePPO, device="cpu")
+    except CheckpointError as error:
+        raise HimosError(f"'{file}' is not a local exploration checkpoint ({error})") from None
+    assert isinstance(model, DirectionAwarePPO)
     if not isinstance(model.policy, DirectionAwarePolicy):
         raise HimosError(f"'{file}' holds a {type(model.policy).__name__}, not a local exploration policy")
     model.policy.set_training_mode(False)
