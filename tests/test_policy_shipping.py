@@ -14,6 +14,7 @@ from himos_skills.cli.main import app
 from himos_skills.envs.local_search import DIRECTION_KEY, LocalSearchEnv
 from himos_skills.errors import HimosError
 from himos_skills.learning.config import LocalTrainConfig, load_config
+from himos_skills.learning.checkpoint import load_model
 from himos_skills.learning.local_policy import DirectionAwarePPO
 from himos_skills.learning.shipping import ship
 from himos_skills.learning.train_local import train_local_exploration
@@ -44,8 +45,8 @@ def test_the_shipped_policy_is_smaller_and_acts_like_the_checkpoint(run: Path, t
     env = LocalSearchEnv(scenes="seen_01", max_steps=8)
     obs, _ = env.reset(seed=0)
     env.close()
-    original = DirectionAwarePPO.load(checkpoint, device="cpu").predict(obs, deterministic=True)[0]
-    copied = DirectionAwarePPO.load(shipped, device="cpu").predict(obs, deterministic=True)[0]
+    original = load_model(checkpoint, DirectionAwarePPO).predict(obs, deterministic=True)[0]
+    copied = load_model(shipped, DirectionAwarePPO).predict(obs, deterministic=True)[0]
     np.testing.assert_array_equal(original, copied)
     assert DIRECTION_KEY in obs
 
@@ -69,15 +70,13 @@ def test_a_folder_without_a_run_is_refused(tmp_path: Path) -> None:
         ship(tmp_path, tmp_path / "policy")
 
 
-def test_a_card_naming_an_algorithm_that_does_not_load_is_refused(run: Path, tmp_path: Path) -> None:
+def test_a_card_naming_an_algorithm_we_do_not_train_is_refused_without_importing_it(run: Path, tmp_path: Path) -> None:
+    """The card's 'algorithm' is looked up among ours, never imported: a card is a file too."""
     copy = tmp_path / "run"
     shutil.copytree(run, copy)
     card = json.loads((copy / "card.json").read_text())
-    card["algorithm"] = "himos_skills.learning.local_policy:NoSuchPPO"
-    (copy / "card.json").write_text(json.dumps(card))
-    with pytest.raises(HimosError, match="algorithm 'himos_skills.learning.local_policy:NoSuchPPO' cannot be imported"):
-        ship(copy, tmp_path / "policy")
-    card["algorithm"] = "json:JSONDecoder"
-    (copy / "card.json").write_text(json.dumps(card))
-    with pytest.raises(HimosError, match="is not an SB3 algorithm class"):
-        ship(copy, tmp_path / "policy")
+    for named in ("himos_skills.learning.local_policy:NoSuchPPO", "json:JSONDecoder", "stable_baselines3:PPO"):
+        card["algorithm"] = named
+        (copy / "card.json").write_text(json.dumps(card))
+        with pytest.raises(HimosError, match=rf"algorithm '{named}' is not one HIMOS trains; expected one of .*:AdaptiveMaskablePPO"):
+            ship(copy, tmp_path / "policy")

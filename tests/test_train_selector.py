@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 from himos_skills.cli.main import app
 from himos_skills.errors import HimosError, InputFileError
 from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+from himos_skills.learning.checkpoint import load_model
 from himos_skills.learning.config import load_config
 from himos_skills.learning.encoders import SelectorExtractor
 from himos_skills.learning.train_selector import CARD, LATEST, checkpoint_name, train_selector
@@ -69,7 +70,7 @@ def test_a_tiny_run_checkpoints_writes_a_card_and_resumes(tmp_path: Path) -> Non
     assert (out / LATEST).read_text().strip() == checkpoint_name(32)
     card = json.loads((out / CARD).read_text())
     assert [(s["from"], s["to"], s["seed"]) for s in card["segments"]] == [(0, 16, 5), (16, 32, 21)]
-    model = AdaptiveMaskablePPO.load(out / checkpoint_name(32), device="cpu")
+    model = load_model(out / checkpoint_name(32), AdaptiveMaskablePPO)
     assert model.num_timesteps == 32 and model.discount_n == 7.0 and model.batch_size == 4
     assert model.clip_range(1.0) == pytest.approx(0.1) and model.ent_coef == pytest.approx(0.005)
 
@@ -168,7 +169,7 @@ def test_instance_features_train_into_the_checkpoints_observation_space(tmp_path
     config = load_config(_write(tmp_path, TINY.replace("  map_size: 64", "  map_size: 64\n  instance_features: true")))
     assert config.env_kwargs()["instance_features"] is True
     result = train_selector(config, resume=False, progress=False)
-    model = AdaptiveMaskablePPO.load(result.checkpoint, device="cpu")
+    model = load_model(result.checkpoint, AdaptiveMaskablePPO)
     assert model.observation_space["instances"].shape == (40,)
     extractor = model.policy.features_extractor
     assert extractor.vector_keys[-1] == "instances"
@@ -183,6 +184,6 @@ def test_instance_features_train_into_the_checkpoints_observation_space(tmp_path
 def test_actor_and_critic_share_one_extractor_unless_told_not_to(tmp_path: Path, share: bool) -> None:
     text = TINY if share else TINY.replace("  features_dim: 32", "  features_dim: 32\n  share_features_extractor: false")
     result = train_selector(load_config(_write(tmp_path, text)), resume=False, progress=False)
-    policy = AdaptiveMaskablePPO.load(result.checkpoint, device="cpu").policy
+    policy = load_model(result.checkpoint, AdaptiveMaskablePPO).policy
     assert policy.share_features_extractor is share
     assert (policy.vf_features_extractor is policy.pi_features_extractor) is share

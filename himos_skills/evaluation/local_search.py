@@ -38,10 +38,11 @@ class LocalSearchScore:
 def score_local_policy(policy: str, split: str = "unseen", episodes: int = 14, max_steps: int = 300, seed: int = 0, scenes: list[str] | None = None) -> LocalSearchScore:
     """Run ``policy`` (``module:Name`` or a checkpoint .zip) on ``episodes`` seeded episodes, cycling through the split's apartments."""
     env = LocalSearchEnv(scenes=scenes, split=split, max_steps=max_steps)  # type: ignore[arg-type]
-    agent = load_object(policy)
     found = targets = completed = collisions = steps = 0
     mapped = 0.0
     try:
+        # a checkpoint is read without unpickling (learning/checkpoint.py); a refused one still closes the env
+        agent = load_object(policy)
         for episode in range(episodes):
             scene = env.scenes[episode % len(env.scenes)]
             obs, _ = env.reset(seed=seed + episode, options={"scene": scene, "episode_seed": seed * 100_003 + episode})

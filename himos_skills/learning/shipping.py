@@ -2,7 +2,7 @@
 
 A training checkpoint carries Adam's moment estimates, twice the size of the network itself,
 which only a resumed run needs. The shipped ``policy.zip`` is the same SB3 checkpoint with a
-fresh optimizer (so it loads with the same ``load`` as any checkpoint and is a third of the
+fresh optimizer (so it loads like any checkpoint, without unpickling, and is a third of the
 size); training resumes from the run folder, never from the shipped file. The card is the
 run's ``card.json`` plus what was shipped: the checkpoint, its timesteps and the training
 time, summed over the run's segments from their logs.
@@ -11,7 +11,6 @@ time, summed over the run's segments from their logs.
 from __future__ import annotations
 
 import csv
-import importlib
 import json
 import shutil
 import time
@@ -21,36 +20,35 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from himos_skills.errors import HimosError
+from himos_skills.learning.checkpoint import CheckpointError, algorithm_named, load_model, qualified_name
 from himos_skills.learning.training_run import CARD, IMITATION_FILE, LATEST, _atomic_text, _atomic_write, git_revision
 
 POLICY_FILE = "policy.zip"
 PROGRESS_FILE = "progress.csv"
 
 
-def _algorithm(card: dict[str, Any]) -> Any:
-    """The SB3 class that loads the run's checkpoints: the card's ``algorithm`` (module:Class).
+def _algorithm(card: dict[str, Any]) -> type[BaseAlgorithm]:
+    """The SB3 class of the run's checkpoints: the card's ``algorithm`` (module:Class), looked up
+    among the algorithms HIMOS trains (:func:`~himos_skills.learning.checkpoint.algorithm_named`);
+    a name read from a card is never imported.
 
     Cards written before runs recorded it (both shipped policies' runs) name it only in
     their free-text ``model``, which is read as a fallback.
     """
+    from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+    from himos_skills.learning.local_policy import DirectionAwarePPO
+
     named = card.get("algorithm")
     if named is not None:
-        module, _, name = str(named).partition(":")
-        try:
-            cls = getattr(importlib.import_module(module), name)
-        except (ImportError, AttributeError) as error:
-            raise HimosError(f"{CARD}: algorithm '{named}' cannot be imported ({error}); expected module:Class of an SB3 algorithm") from error
-        if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
-            raise HimosError(f"{CARD}: algorithm '{named}' is not an SB3 algorithm class")
+        cls = algorithm_named(str(named))
+        if cls is None:
+            known = ", ".join(qualified_name(c) for c in (AdaptiveMaskablePPO, DirectionAwarePPO))
+            raise HimosError(f"{CARD}: algorithm '{named}' is not one HIMOS trains; expected one of {known}")
         return cls
     model = str(card.get("model", ""))
     if "selector" in model:
-        from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
-
         return AdaptiveMaskablePPO
     if "local exploration" in model:
-        from himos_skills.learning.local_policy import DirectionAwarePPO
-
         return DirectionAwarePPO
     raise HimosError(f"{CARD} describes '{model}', which is neither the selector nor the local exploration policy")
 
@@ -102,9 +100,11 @@ def ship(run: Path, dest: Path, checkpoint: Path | None = None) -> Path:
     if not checkpoint.is_file():
         raise HimosError(f"checkpoint {checkpoint} does not exist")
     algorithm = _algorithm(card)
-    model = algorithm.load(checkpoint, device="cpu")
-    policy = model.policy
-    policy.optimizer = policy.optimizer_class(policy.parameters(), lr=model.lr_schedule(1.0), **policy.optimizer_kwargs)
+    try:
+        model = load_model(checkpoint, algorithm, device="cpu")  # unpickles nothing: a run folder may come from anywhere
+    except CheckpointError as exc:
+        raise HimosError(f"cannot ship {checkpoint}: {exc}") from None
+    # load_model gives the policy a fresh optimizer (no Adam moments): what makes the shipped file small
     dest.mkdir(parents=True, exist_ok=True)
     _atomic_write(dest / POLICY_FILE, lambda handle: model.save(handle))  # type: ignore[arg-type]
     steps = int(model.num_timesteps)

@@ -78,7 +78,7 @@ def _fresh_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
     )
 
 
-LOCAL_EXPLORATION = Recipe("himos local exploration policy (PPO, Gaussian, direction head)", CHECKPOINT_PREFIX, DirectionAwarePPO, make_env, _new_model)
+LOCAL_EXPLORATION = Recipe("himos local exploration policy (PPO, Gaussian, direction head)", CHECKPOINT_PREFIX, DirectionAwarePPO, make_env, _new_model, _fresh_model)
 
 
 def train_local_exploration(config: LocalTrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:

@@ -159,7 +159,7 @@ def _fresh_model(config: TrainConfig, env: VecEnv) -> AdaptiveMaskablePPO:
     )
 
 
-SELECTOR = Recipe("himos selector (AdaptiveMaskablePPO)", CHECKPOINT_PREFIX, AdaptiveMaskablePPO, make_env, _new_model)
+SELECTOR = Recipe("himos selector (AdaptiveMaskablePPO)", CHECKPOINT_PREFIX, AdaptiveMaskablePPO, make_env, _new_model, _fresh_model)
 
 
 def train_selector(config: TrainConfig, resume: bool = False, progress: bool = True) -> TrainResult:

@@ -12,7 +12,10 @@ killed at any moment leaves the previous checkpoint, pointer and card intact. Ch
 taken at rollout boundaries (after PPO's update, before the next rollout), where the saved
 parameters and timestep counter agree; a rollout in progress when a run dies is lost, not half
 counted. A resumed run reseeds with ``seed + timesteps`` so it does not replay the episodes of
-the first segment; it is therefore not bit-identical to an uninterrupted run.
+the first segment; it is therefore not bit-identical to an uninterrupted run. It rebuilds the
+model from the run's config and takes from the checkpoint only its weights, Adam state,
+counters and episode statistics, read without unpickling
+(:func:`~himos_skills.learning.checkpoint.restore_training_state`).
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from tqdm import tqdm
 
 from himos_skills.errors import HimosError
+from himos_skills.learning.checkpoint import CheckpointError, qualified_name, restore_training_state
 from himos_skills.learning.config import RESUMABLE_KEYS, config_differences
 from himos_skills.paths import DATA_ROOT
 
@@ -72,9 +76,10 @@ class Recipe:
 
     model: str  # the card's description of what is trained
     prefix: str  # of checkpoint file names
-    algorithm: type[BaseAlgorithm]  # loads checkpoints
+    algorithm: type[BaseAlgorithm]  # what the checkpoints hold
     make_env: Callable[[Any, int], VecEnv]
-    new_model: Callable[[Any, VecEnv], BaseAlgorithm]
+    new_model: Callable[[Any, VecEnv], BaseAlgorithm]  # a fresh run's model (warm-started where the config says so)
+    fresh_model: Callable[[Any, VecEnv], BaseAlgorithm]  # the config's untrained model: a resumed run loads its checkpoint into it
 
 
 @dataclass(frozen=True)
@@ -257,7 +262,7 @@ def run_training(config: RunConfig, recipe: Recipe, resume: bool = False, progre
             raise HimosError(f"{out} already holds checkpoints (latest {previous.name}); pass --resume to continue or choose another out")
         card = {
             "model": recipe.model,
-            "algorithm": f"{recipe.algorithm.__module__}:{recipe.algorithm.__qualname__}",  # what loads the checkpoints
+            "algorithm": qualified_name(recipe.algorithm),  # what the checkpoints hold (looked up, never imported, by 'himos train ship')
             "seed": config.seed,
             "config": config.identity(),
             "git": git_revision(),
@@ -282,10 +287,17 @@ def run_training(config: RunConfig, recipe: Recipe, resume: bool = False, progre
                 return TrainResult(out, previous, start)
             seed = config.seed + start  # new episodes, not a replay of the first segment's
             env = recipe.make_env(config, seed)
-            model = recipe.algorithm.load(previous, env=env, device=config.device)
+            # the run's own config builds the model (the card check above made sure it is the
+            # run's); the checkpoint gives only weights, Adam state and counters, read without
+            # unpickling anything: a run folder may have come from anywhere
+            model = recipe.fresh_model(config, env)
+            try:
+                restore_training_state(model, previous)
+            except CheckpointError as exc:
+                raise HimosError(f"cannot resume {out}: {exc}") from None
             model.set_random_seed(seed)
-            # the checkpoint pickles the last observation of the old envs; these are new ones,
-            # so learn() must reset them instead of stepping from that stale observation
+            # learn() resets the new envs (no last observation is restored) instead of stepping
+            # from the old envs' stale observation
             model._last_obs = None  # type: ignore[assignment]
             start = model.num_timesteps
         else:

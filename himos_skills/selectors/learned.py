@@ -7,21 +7,23 @@ in ``himos/HighLevel-v0``: the observation is built by the same
 checkpoint was trained with, with the backend's own history of the actions it chose.
 
 The checkpoint is loaded and checked when the backend is built, i.e. when the tree is loaded
-(``himos tree check`` reports a missing or foreign file with the tree's file, line and key),
+(``himos tree check`` checks it without building it, and reports a missing or foreign file
+with the tree's file, line and key),
 and kept once per file and device in this process, so every tree and episode of one process
 shares one copy. Torch and SB3 are imported only then: naming another backend never pays for
-them.
+them. Nothing in the file is unpickled (:mod:`~himos_skills.learning.checkpoint`): a crafted
+zip is refused, naming the file and the entry, before any of it runs. A ``device`` this
+machine lacks (``cuda:7`` on a CPU-only host) is refused with the devices it has.
 """
 
 from __future__ import annotations
 
 import hashlib
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from himos_skills.envs.high_level_observation import HighLevelObservation, has_instance_features, map_size_of
 from himos_skills.errors import HimosError
@@ -35,7 +37,6 @@ from himos_skills.skills.outcome import FailureReason, SkillOutcome
 SHIPPED_POLICY = "policies/himos_selector_dagger/policy.zip"  # the main tree's selector (trees/himos.yaml)
 POLICY_FILE = "policy.zip"  # the checkpoint a policy folder holds, when it has no 'latest' pointer
 LATEST = "latest"  # himos train selector's pointer to its newest checkpoint (learning/train_selector.py)
-CHECKPOINT_ENTRIES = ("data", "policy.pth")  # what every SB3 checkpoint zip holds
 EXPECTED = (
     "an SB3 checkpoint .zip of the HIMOS selector (what 'himos train selector' writes), "
     f"or a folder holding one with a '{LATEST}' pointer or a {POLICY_FILE}"
@@ -71,48 +72,75 @@ def resolve_policy_path(policy: str) -> Path:
     return found.resolve()
 
 
-def _check_checkpoint_file(path: Path) -> None:
-    """Refuse, before unpickling anything, a file that is not an SB3 checkpoint at all."""
-    if not zipfile.is_zipfile(path):
-        raise HimosError(f"learned selector: {path} is not a zip file; expected {EXPECTED}")
-    with zipfile.ZipFile(path) as archive:
-        missing = [entry for entry in CHECKPOINT_ENTRIES if entry not in archive.namelist()]
-    if missing:
-        raise HimosError(f"learned selector: {path} is a zip without {' and '.join(missing)}, so not an SB3 checkpoint; expected {EXPECTED}")
-
-
 def load_selector_policy(path: Path, device: str = "cpu") -> Any:
     """The AdaptiveMaskablePPO in checkpoint ``path``, loaded once per file version and device.
 
-    Checked to be a selector: a maskable policy, the 12 high-level actions and the selector's
-    observation keys and shapes; anything else raises a HimosError naming the file.
+    Read without unpickling anything the file holds (:func:`~himos_skills.learning.checkpoint.load_model`):
+    a tree may name a checkpoint from anywhere. Checked to
+    be a selector: a maskable policy, the 12 high-level actions and the selector's observation
+    keys and shapes; anything else raises a HimosError naming the file.
     """
     stat = path.stat()
     key = (str(path), stat.st_mtime_ns, stat.st_size, device)
     if key in _MODELS:
         return _MODELS[key]
-    _check_checkpoint_file(path)
     try:
-        from gymnasium import spaces
-        from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
-
         from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+        from himos_skills.learning.checkpoint import CheckpointError, load_model
     except ImportError as exc:
         raise HimosError(f"the learned selector needs stable-baselines3, sb3-contrib and torch (the project's dependencies): {exc}") from None
     try:
-        model = AdaptiveMaskablePPO.load(path, device=device)
-    except Exception as exc:  # noqa: BLE001 - SB3 raises anything from a foreign or damaged zip
-        raise HimosError(f"learned selector: cannot load {path} ({type(exc).__name__}: {exc}); expected {EXPECTED}") from None
-    if not isinstance(model.policy, MaskableActorCriticPolicy):
-        raise HimosError(f"learned selector: {path} holds a {type(model.policy).__name__}, not a maskable policy; expected {EXPECTED}")
-    if not (isinstance(model.action_space, spaces.Discrete) and model.action_space.n == NUM_ACTIONS):
-        raise HimosError(f"learned selector: {path} has action space {model.action_space}; a selector's is Discrete({NUM_ACTIONS})")
-    try:
-        map_size_of(model.observation_space)
-    except ValueError as exc:
-        raise HimosError(f"learned selector: {path} is not a selector checkpoint: {exc}") from None
+        model = load_model(path, AdaptiveMaskablePPO, device=device)
+    except CheckpointError as exc:
+        raise HimosError(f"learned selector: {exc}; expected {EXPECTED}") from None
+    _check_selector(path, type(model.policy), model.action_space, model.observation_space)
     _MODELS[key] = model
     return model
+
+
+def check_selector_policy(path: Path) -> None:
+    """What ``himos tree check`` runs for the learned backend: :func:`load_selector_policy`'s
+    checks on the checkpoint's plain description and weights, building nothing."""
+    try:
+        from stable_baselines3.common.policies import BasePolicy
+
+        from himos_skills.learning.adaptive_discount import AdaptiveMaskablePPO
+        from himos_skills.learning.checkpoint import CheckpointError, check_checkpoint
+    except ImportError as exc:
+        raise HimosError(f"the learned selector needs stable-baselines3, sb3-contrib and torch (the project's dependencies): {exc}") from None
+    try:
+        checkpoint = check_checkpoint(path, AdaptiveMaskablePPO)
+    except CheckpointError as exc:
+        raise HimosError(f"learned selector: {exc}; expected {EXPECTED}") from None
+    policy_class = checkpoint.class_of("policy_class", BasePolicy)
+    _check_selector(path, policy_class, checkpoint.space("action_space"), checkpoint.space("observation_space"))
+
+
+def _check_selector(path: Path, policy_class: type, action_space: Any, observation_space: Any) -> None:
+    """A selector checkpoint: a maskable policy, the 12 high-level actions, the selector's observation."""
+    from gymnasium import spaces
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
+
+    if not issubclass(policy_class, MaskableActorCriticPolicy):
+        raise HimosError(f"learned selector: {path} holds a {policy_class.__name__}, not a maskable policy; expected {EXPECTED}")
+    if not (isinstance(action_space, spaces.Discrete) and action_space.n == NUM_ACTIONS):
+        raise HimosError(f"learned selector: {path} has action space {action_space}; a selector's is Discrete({NUM_ACTIONS})")
+    try:
+        map_size_of(observation_space)
+    except ValueError as exc:
+        raise HimosError(f"learned selector: {path} is not a selector checkpoint: {exc}") from None
+
+
+def available_devices() -> list[str]:
+    """The torch devices this machine has: cpu, and cuda, cuda:0 ... where there are GPUs, mps on Apple silicon."""
+    import torch as th
+
+    found = ["cpu"]
+    if th.cuda.is_available():
+        found += ["cuda", *(f"cuda:{i}" for i in range(th.cuda.device_count()))]
+    if getattr(th.backends, "mps", None) is not None and th.backends.mps.is_available():
+        found.append("mps")
+    return found
 
 
 class LearnedSelector(SelectorBackend):
@@ -147,7 +175,7 @@ class LearnedSelector(SelectorBackend):
             description="checkpoint .zip, or a folder with a 'latest' pointer or a policy.zip; relative to the data root, else the working directory",
         )
         deterministic: bool = Field(True, description="take the most probable valid action (false: sample it, seeded per episode)")
-        device: str = Field("cpu", description="torch device the policy runs on (cpu, cuda, auto)")
+        device: str = Field("cpu", description="torch device the policy runs on: cpu, auto (a GPU if there is one), cuda, cuda:N, mps")
         remember_no_path: bool = Field(
             True, description="mask an instance whose path planning failed until another door opens, as Greedy and SGoLAM+ do"
         )
@@ -161,6 +189,23 @@ class LearnedSelector(SelectorBackend):
             description="give the policy the valid-action mask (false: the 'without masking' ablation; the policy chooses among all "
             "actions and an invalid choice wastes a step, as in its training)",
         )
+
+        @field_validator("device")
+        @classmethod
+        def _device_exists(cls, value: str) -> str:
+            """A device this machine lacks is a load-time error, not a crash at the first decision."""
+            if value in ("cpu", "auto"):  # always there: no torch import for the common case
+                return value
+            available = available_devices()
+            if value not in available:
+                raise ValueError(f"device '{value}' is not available on this machine; available: {', '.join(['auto', *available])}")
+            return value
+
+    @classmethod
+    def check(cls, config: SelectorConfig) -> None:
+        """The checkpoint exists and is a selector's, read without unpickling or building it."""
+        assert isinstance(config, cls.Config)
+        check_selector_policy(resolve_policy_path(config.policy))
 
     def __init__(self, **config: Any) -> None:
         super().__init__(**config)

@@ -105,13 +105,17 @@ class LocalExploration(Skill):
     @classmethod
     def check(cls, config: SkillConfig) -> None:
         """A ``module:Name`` policy must name an allowed class (imported, not instantiated);
-        a checkpoint must exist (its contents are read only when the skill is built)."""
+        a checkpoint must exist and read as a local explorer's without unpickling (it is built
+        only when the skill is)."""
         policy = getattr(config, "policy", None)
         if not isinstance(policy, str):
             return
         if policy.endswith(".zip"):
             if not resolve_data_path(policy).is_file():
                 raise HimosError(f"the local exploration policy {policy} does not exist (looked in {resolve_data_path(policy)})")
+            from himos_skills.learning.local_policy import LearnedLocalPolicy  # torch only when a learned policy is named
+
+            LearnedLocalPolicy.check(resolve_data_path(policy))
             return
         import_path(policy)
 
