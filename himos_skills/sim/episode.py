@@ -11,7 +11,9 @@ exactly k.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -19,6 +21,7 @@ from scipy import ndimage
 from skimage.draw import polygon
 
 from himos_skills.errors import HimosError
+from himos_skills.paths import APARTMENTS_DIR
 from himos_skills.sim.apartment import Apartment
 from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners, grow_box, open_part_footprint, target_footprint
 from himos_skills.sim.occupancy import Grid, door_leaf_box, rasterize, traversable
@@ -68,7 +71,28 @@ class EpisodeLayout:
 
 
 class EpisodeSamplingError(HimosError):
-    """The apartment has no room for the requested episode (too few container areas, say)."""
+    """The apartment has no room for the requested episode; the message names the check that said no."""
+
+
+# The checks a draw can fail, as the error names them, and what would make it pass. Every
+# rejected draw counts against exactly one (the first that refused it).
+REJECTIONS: dict[str, str] = {
+    "container placement": "no spot along container_areas kept 2 m from the other containers and 1.2 m from doorways, "
+    "clear of walls and furniture, with room to open: it needs longer container_areas or fewer obstacles along them",
+    "container front unreachable": "a container's approach point (the robot's approach offsets) is not within "
+    f"{APPROACH_SNAP} m of floor the robot can reach: container_areas need more free floor in front of them",
+    "no free floor": "the robot fits nowhere: the rooms are smaller than the robot's clearance",
+    "no start clear of closed doors": "nowhere to start with every door closed",
+    "free target placement": "no spot for a free target more than 3 m (geodesic) from the start and 1.4 m from doors",
+    "start blocked by targets": "the start is inside a free target's footprint",
+    "target out of reach": "a free target cannot be reached within the found distance",
+    "floor cut off by open door leaves": "an open door leaf (at its magic-open angle) leaves a gap narrower than the robot's "
+    "clearance, cutting a part of the floor off: the doorways, or the gaps beside the open leaves, are too narrow for this robot",
+    "floor cut off by open containers": "an open container door or drawer cuts a part of the floor off: container_areas "
+    "along narrow passages need moving",
+    "container front unreachable when open": "with everything open, a container's front is no longer reachable",
+    "no tour through the targets": "no finite path from the start through every target",
+}
 
 
 @dataclass
@@ -78,6 +102,12 @@ class _Context:
     task: TaskConfig
     clearance: float
     rng: np.random.Generator
+    rejections: Counter[str] = field(default_factory=Counter)
+
+    def reject(self, check: str) -> None:
+        """Count a draw refused by ``check`` (a key of :data:`REJECTIONS`), for the error message."""
+        assert check in REJECTIONS, check
+        self.rejections[check] += 1
 
 
 def draw_categories(rng: np.random.Generator, categories: list[str], mode: Literal["train", "eval"], num_objects: int | None) -> list[str]:
@@ -163,17 +193,64 @@ def _solvable_geodesic(
     components, _ = ndimage.label(free, structure=np.ones((3, 3)))
     r, c = grid.world_to_cell(start[0], start[1])
     if not free[r, c]:
+        ctx.reject("start blocked by targets")
         return None
     region = components == components[r, c]
     geodesic = GeodesicMap(region, grid)
     if any(geodesic.snap_distance(pt) > APPROACH_SNAP for pt in approach):
+        ctx.reject("container front unreachable")
         return None
-    if not _stays_connected_when_open(ctx, containers, footprints, region, approach):
+    refusal = _open_refusal(ctx, containers, footprints, region, approach)
+    if refusal is not None:
+        ctx.reject(refusal)
         return None
     reach = ctx.task.found_distance - FOUND_MARGIN
     if any(geodesic.snap_distance((t.x, t.y)) > reach for t in targets if t.container is None):
+        ctx.reject("target out of reach")
         return None
     return geodesic
+
+
+def _open_refusal(
+    ctx: _Context, containers: list[ContainerPlacement], footprints: list[np.ndarray], region: np.ndarray, approach: list[tuple[float, float]]
+) -> str | None:
+    """Which check refuses the layout with everything open (None: it stays connected), and why.
+
+    Told apart only on refusal (one more raster), so a draw that passes costs what it did:
+    the door leaves alone, or the containers too, cut the floor; or a front is cut off.
+    """
+    if _stays_connected_when_open(ctx, containers, footprints, region, approach):
+        return None
+    pocket, _ = _open_pockets(ctx, [], footprints, region, doors=True)
+    if pocket:
+        return "floor cut off by open door leaves"
+    pocket, _ = _open_pockets(ctx, containers, footprints, region, doors=True)
+    return "floor cut off by open containers" if pocket else "container front unreachable when open"
+
+
+def _open_pockets(
+    ctx: _Context, containers: list[ContainerPlacement], footprints: list[np.ndarray], region: np.ndarray, doors: bool
+) -> tuple[bool, GeodesicMap | None]:
+    """Whether opening these containers (and the doors) cuts off a pocket of ``POCKET_AREA`` or
+    more, and the geodesic map of the main piece (None when nothing is left)."""
+    opened = list(footprints)
+    for placement in containers:
+        model = ctx.catalog.containers[placement.kind]
+        part = open_part_footprint(placement.kind, model, placement.x, placement.y, placement.yaw, model.magic_open_position)
+        opened.append(grow_box(part, ctx.task.geodesic_resolution / 2))
+    if doors:
+        angle = ctx.catalog.doors.magic_open_position
+        opened += [grow_box(door_leaf_box(door, angle), ctx.task.geodesic_resolution / 2) for door in ctx.apartment.doors if not door.locked]
+    grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", extra_footprints=opened)
+    still = traversable(grid, ctx.clearance) & region
+    components, count = ndimage.label(still, structure=np.ones((3, 3)))
+    if count == 0:
+        return True, None
+    sizes = np.bincount(components.ravel())[1:] * grid.resolution**2
+    main = int(np.argmax(sizes)) + 1
+    if np.any(np.delete(sizes, main - 1) >= POCKET_AREA):
+        return True, None
+    return False, GeodesicMap(components == main, grid)
 
 
 def _stays_connected_when_open(
@@ -189,24 +266,14 @@ def _stays_connected_when_open(
     target and the wall, and three targets behind it could never be reached). Doors are
     checked at the angle magic opening leaves them. Pockets smaller than ``POCKET_AREA`` (the
     corner behind an open door) do not count.
+
+    The robot's clearance decides it as much as the plan does: a 0.9 m doorway keeps about
+    0.84 m beside its own open leaf, so a robot planned with a clearance past about 0.37 m can
+    pass no open door (issue #17: TIAGo Pro with its 0.36 m length as radius, 0.405 m).
     """
-    opened = list(footprints)
-    for placement in containers:
-        model = ctx.catalog.containers[placement.kind]
-        part = open_part_footprint(placement.kind, model, placement.x, placement.y, placement.yaw, model.magic_open_position)
-        opened.append(grow_box(part, ctx.task.geodesic_resolution / 2))
-    angle = ctx.catalog.doors.magic_open_position
-    opened += [grow_box(door_leaf_box(door, angle), ctx.task.geodesic_resolution / 2) for door in ctx.apartment.doors if not door.locked]
-    grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", extra_footprints=opened)
-    still = traversable(grid, ctx.clearance) & region
-    components, count = ndimage.label(still, structure=np.ones((3, 3)))
-    if count == 0:
+    cut, geodesic = _open_pockets(ctx, containers, footprints, region, doors=True)
+    if cut or geodesic is None:
         return False
-    sizes = np.bincount(components.ravel())[1:] * grid.resolution**2
-    main = int(np.argmax(sizes)) + 1
-    if np.any(np.delete(sizes, main - 1) >= POCKET_AREA):
-        return False
-    geodesic = GeodesicMap(components == main, grid)
     return all(geodesic.snap_distance(pt) <= APPROACH_SNAP for pt in approach)
 
 
@@ -218,8 +285,12 @@ def sample_episode(
     mode: Literal["train", "eval"] = "train",
     num_objects: int | None = None,
     task: TaskConfig = TaskConfig(),
+    source: Path | str | None = None,
 ) -> EpisodeLayout:
-    """Draw a full, solvable episode layout for an apartment from a seed."""
+    """Draw a full, solvable episode layout for an apartment from a seed.
+
+    ``source``: the apartment's file, for the error (a shipped apartment's is found by name).
+    """
     rng = np.random.default_rng(seed)
     ctx = _Context(apartment, catalog, task, robot_radius + task.standing_margin, rng)
     base = rasterize(apartment, task.geodesic_resolution, doors="open")
@@ -227,32 +298,53 @@ def sample_episode(
         layout = _try_episode(ctx, base, seed, mode, num_objects)
         if layout is not None:
             return layout
-    raise EpisodeSamplingError(
-        f"apartment '{apartment.name}': no valid episode after {MAX_EPISODE_REDRAWS} draws (seed {seed}); "
-        "it needs longer container_areas or more free floor"
+    raise EpisodeSamplingError(_no_episode_message(ctx, seed, robot_radius, source))
+
+
+def apartment_file(apartment: Apartment, source: Path | str | None = None) -> str:
+    """The apartment's file as an error names it: the given one, a shipped one by name, or just the name."""
+    if source is not None:
+        return str(source)
+    shipped = APARTMENTS_DIR / f"{apartment.name}.yaml"
+    return str(shipped) if shipped.exists() else f"apartment '{apartment.name}' (file unknown)"
+
+
+def _no_episode_message(ctx: _Context, seed: int, robot_radius: float, source: Path | str | None) -> str:
+    """What refused the draws, most often first, and what would make the dominant check pass."""
+    counts = ctx.rejections.most_common()
+    dominant = counts[0][0] if counts else "container placement"
+    tally = ", ".join(f"{check} {n}" for check, n in counts)
+    return (
+        f"{apartment_file(ctx.apartment, source)}: no valid episode after {MAX_EPISODE_REDRAWS} draws (seed {seed}, "
+        f"robot radius {robot_radius:.2f} m, clearance {ctx.clearance:.3f} m); rejected by: {tally}. "
+        f"Mostly '{dominant}': {REJECTIONS[dominant]}"
     )
 
 
 def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "eval"], num_objects: int | None) -> EpisodeLayout | None:
     containers = _sample_containers(ctx, base)
     if containers is None:
+        ctx.reject("container placement")
         return None
     grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", extra_footprints=container_footprints(containers, ctx.catalog))
     free = traversable(grid, ctx.clearance)
     components, count = ndimage.label(free, structure=np.ones((3, 3)))
     if count == 0:
+        ctx.reject("no free floor")
         return None
     largest = np.argmax(np.bincount(components.ravel())[1:]) + 1
     reachable = components == largest
     geodesic = GeodesicMap(reachable, grid)
     approach = [container_approach_point(c, ctx.catalog) for c in containers]
     if any(geodesic.snap_distance(pt) > APPROACH_SNAP for pt in approach):
-        return None  # a container whose front cannot be reached
+        ctx.reject("container front unreachable")
+        return None
     cells = np.argwhere(reachable)
     # the robot starts with every door closed: never inside a doorway
     closed = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="closed", extra_footprints=container_footprints(containers, ctx.catalog))
     standable = cells[traversable(closed, ctx.clearance)[cells[:, 0], cells[:, 1]]]
     if len(standable) == 0:
+        ctx.reject("no start clear of closed doors")
         return None
     r, c = standable[int(ctx.rng.integers(len(standable)))]
     sx, sy = grid.cell_to_world(int(r), int(c))
@@ -269,6 +361,7 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
         model = ctx.catalog.target(category)
         if model.hidden:
             if not hidden_slots:
+                ctx.reject("container placement")  # fewer containers than hidden targets
                 return None
             index = int(hidden_slots.pop())
             box = containers[index]
@@ -277,6 +370,7 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
             continue
         for _ in range(MAX_TRIES):
             if len(far_cells) == 0:
+                ctx.reject("free target placement")
                 return None
             r, c = far_cells[int(ctx.rng.integers(len(far_cells)))]
             x, y = grid.cell_to_world(int(r), int(c))
@@ -288,12 +382,14 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
             goal_points.append((float(x), float(y)))
             break
         else:
+            ctx.reject("free target placement")
             return None
     final = _solvable_geodesic(ctx, containers, targets, start, approach)
     if final is None:
         return None
     shortest = shortest_visiting_length(final.pairwise([start[:2], *goal_points]))
     if not math.isfinite(shortest):
+        ctx.reject("no tour through the targets")
         return None
     return EpisodeLayout(
         apartment=ctx.apartment.name,
