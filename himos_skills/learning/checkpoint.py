@@ -66,6 +66,7 @@ DROPPED = ("_last_obs", "_last_episode_starts", "_last_original_obs", "ep_info_b
 PLAIN_EXTRA = ("n_envs",)  # plain in 'data' though not an attribute before _setup_model
 COUNTERS = ("num_timesteps", "_n_updates", "_episode_num")  # what a resumed run takes from its checkpoint
 MAX_JSON_BYTES = 64 * 2**20  # ours: our 'data' entries are under 2 MiB; the bound stops a zip inflating gigabytes of JSON
+MAX_TENSOR_BYTES = 2**30  # ours: a ResNet-18 selector's weights are under 100 MiB; the same bound for a torch entry
 CONVERT = "python policies/convert_checkpoints.py FILE (only for a file you trust: it unpickles it)"
 
 
@@ -316,6 +317,8 @@ class Checkpoint:
         with zipfile.ZipFile(self.path) as archive:
             if entry not in archive.namelist():
                 raise self.error(f"no '{entry}' entry (expected the {entry[: -len('.pth')]} state dict SB3 saves)")
+            if archive.getinfo(entry).file_size > MAX_TENSOR_BYTES:
+                raise self.error(f"entry '{entry}' is over {MAX_TENSOR_BYTES // 2**20} MiB; expected a policy's state dict")
             raw = archive.read(entry)
         try:
             state = th.load(io.BytesIO(raw), map_location=device, weights_only=True)
@@ -405,7 +408,10 @@ def _statistics(model: BaseAlgorithm, checkpoint: Checkpoint) -> None:
     for key in ("ep_info_buffer", "ep_success_buffer"):
         stored = checkpoint.description.get(key)
         if isinstance(stored, list):
-            setattr(model, key, deque(stored, maxlen=model._stats_window_size))
+            try:
+                setattr(model, key, deque(stored, maxlen=model._stats_window_size))
+            except (TypeError, ValueError):
+                raise checkpoint.error(f"entry '{DATA}' key '_stats_window_size' is {model._stats_window_size!r}; expected a window length") from None
 
 
 def load_model(path: Path, algorithm: type[BaseAlgorithm], device: str = "cpu") -> BaseAlgorithm:
