@@ -8,9 +8,7 @@ from its joint, never assumed (design.md section 3).
 
 from __future__ import annotations
 
-import hashlib
 import math
-import tempfile
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -24,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.paths import OBJECTS_DIR
 from himos_skills.sim.apartment import Door
+from himos_skills.sim.urdf_cache import cached_file
 
 ContainerKind = Literal["cabinet", "drawer"]
 PARKED_Z = -20.0  # unused pooled bodies wait far below the floor, out of every view
@@ -109,6 +108,18 @@ class ObjectCatalog(_Strict):
     def target(self, category: str) -> TargetModel:
         return next(t for t in self.targets if t.category == category)
 
+    def with_approach(self, approach: dict[ContainerKind, Approach]) -> "ObjectCatalog":
+        """This catalog as one robot sees it: its own approach offsets in front of each container kind.
+
+        A World holds its robot's catalog, so the episode sampler (which checks that every
+        container's approach point can be reached) and the navigation to it use the same
+        point. Kinds the robot names no offset for keep ``objects.yaml``'s.
+        """
+        containers = {kind: model.model_copy(update={"approach": approach.get(kind, model.approach)}) for kind, model in self.containers.items()}
+        if containers == self.containers:
+            return self
+        return self.model_copy(update={"containers": containers})
+
 
 @cache
 def object_catalog(path: Path = OBJECTS_DIR / "objects.yaml") -> ObjectCatalog:
@@ -116,17 +127,9 @@ def object_catalog(path: Path = OBJECTS_DIR / "objects.yaml") -> ObjectCatalog:
 
 
 def _render_template(template: str, values: dict[str, float | str]) -> Path:
-    """Fill a URDF template and write it to a content-addressed cache file."""
+    """Fill a URDF template and return its verified, content-named file in the URDF cache."""
     text = (OBJECTS_DIR / template).read_text().format(**{k: (f"{v:.5f}" if isinstance(v, float) else v) for k, v in values.items()})
-    digest = hashlib.sha1(text.encode()).hexdigest()[:12]
-    cache_dir = Path(tempfile.gettempdir()) / "himos-skills" / "objects"
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    target = cache_dir / f"{Path(template).name.split('.')[0]}-{digest}.urdf"
-    if not target.exists():
-        partial = target.with_suffix(f".{np.random.randint(1 << 30)}.tmp")
-        partial.write_text(text)
-        partial.replace(target)
-    return target
+    return cached_file("objects", Path(template).name.split(".")[0], text)
 
 
 def _link_index(client: BulletClient, body: int, name: str) -> int:

@@ -2,13 +2,19 @@
 
 The URDFs come from the ``example-robot-data`` package (installed, never downloaded). Its
 files name meshes as ``package://example-robot-data/robots/...``, which PyBullet cannot
-resolve, so :func:`resolved_urdf` writes a copy with absolute mesh paths into a cache folder.
+resolve, so :func:`resolved_urdf` writes a copy with absolute mesh paths into the verified,
+per-user URDF cache (:mod:`himos_skills.sim.urdf_cache`).
+
+A robot's description also says how big it is for planning and where it stands to open
+things: the paper adapts its navigation to the real robot with a robot-specific footprint
+(supplementary Sec. C), and so do we. ``base_radius`` is the disk the planners inflate by and
+the episode sampler stands the robot on, ``footprint`` the measured extents of the base with
+the arms tucked (tests check them against the URDF), and ``approach`` the robot's offsets in
+front of doors and containers (a longer base stands further back from a swinging leaf).
 """
 
 from __future__ import annotations
 
-import hashlib
-import tempfile
 from functools import cache
 from pathlib import Path
 from typing import Literal
@@ -18,8 +24,43 @@ from pydantic import BaseModel, ConfigDict, Field
 from himos_skills.errors import UnknownNameError
 from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.paths import ROBOTS_DIR
+from himos_skills.sim.objects import Approach, ContainerKind
+from himos_skills.sim.urdf_cache import cached_file
 
 _PACKAGE_PREFIX = "package://example-robot-data/robots/"
+
+
+class Footprint(BaseModel):
+    """The base's extents with the arms tucked, from its centre, in its own frame (metres).
+
+    Measured from the URDF's collision geometry (``tests/test_robots.py`` measures again);
+    the disk of ``base_radius`` covers the width, which is what a robot needs to pass a gap
+    lengthwise, while a long base's front and back can reach past it.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    front: float = Field(gt=0.0, lt=1.0)
+    back: float = Field(gt=0.0, lt=1.0)
+    half_width: float = Field(gt=0.0, lt=1.0)
+
+
+class DoorApproach(BaseModel):
+    """Where the robot stands to open a door: metres out from the doorway's centre along its normal."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    swing_side: float = Field(gt=0.0, description="on the side the leaf swings into: clear of its sweep")
+    other_side: float = Field(gt=0.0, description="on the other side: clear of the wall")
+
+
+class RobotApproach(BaseModel):
+    """The robot's own approach offsets (docs/skills.md, Navigation: goals)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    doors: DoorApproach
+    containers: dict[ContainerKind, Approach] = Field(description="per container kind, from its front face (sim/objects/objects.yaml)")
 
 
 class RobotSpec(BaseModel):
@@ -31,7 +72,9 @@ class RobotSpec(BaseModel):
     description: str
     urdf: str = Field(description="path relative to example-robot-data's robots folder")
     drive: Literal["differential", "omnidirectional"]
-    base_radius: float = Field(gt=0.1, lt=1.0)
+    base_radius: float = Field(gt=0.1, lt=1.0, description="planning disk: navigation inflation and where episodes stand the robot")
+    footprint: Footprint
+    approach: RobotApproach
     max_linear_velocity: float = Field(gt=0)
     max_angular_velocity: float = Field(gt=0)
     camera_link: str
@@ -79,16 +122,7 @@ def example_robot_data_dir() -> Path:
 
 
 def resolved_urdf(spec: RobotSpec) -> Path:
-    """A copy of the robot's URDF with absolute mesh paths, cached by content."""
+    """A copy of the robot's URDF with absolute mesh paths, from the verified URDF cache."""
     robots = example_robot_data_dir()
-    source = robots / spec.urdf
-    text = source.read_text().replace(_PACKAGE_PREFIX, f"{robots}/")
-    digest = hashlib.sha1(text.encode()).hexdigest()[:12]
-    cache_dir = Path(tempfile.gettempdir()) / "himos-skills" / "robots"
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    target = cache_dir / f"{spec.name}-{digest}.urdf"
-    if not target.exists():
-        partial = target.with_suffix(".tmp")
-        partial.write_text(text)
-        partial.replace(target)  # atomic: parallel workers never read half a file
-    return target
+    text = (robots / spec.urdf).read_text().replace(_PACKAGE_PREFIX, f"{robots}/")
+    return cached_file("robots", spec.name, text)

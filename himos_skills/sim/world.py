@@ -85,8 +85,9 @@ class World:
     ) -> None:
         self.apartment = apartment
         self.config = config
-        self.catalog = catalog or object_catalog()
         spec = robot_spec(robot)  # raises with the known names first, before any client exists
+        # the robot's own approach offsets: the sampler and the navigation then agree on them
+        self.catalog = (catalog or object_catalog()).with_approach(spec.approach.containers)
         with quiet_stdout():  # "pybullet build time" and argv banners
             self.client = BulletClient(connection_mode=p.DIRECT)
         self.client.setGravity(0, 0, config.gravity)

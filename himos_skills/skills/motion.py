@@ -25,6 +25,7 @@ from himos_skills.mapping.instances import MappedInstance
 from himos_skills.planning.grid_planner import CostField, plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
 from himos_skills.sim.robot import BasePose
+from himos_skills.sim.robots import DoorApproach
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, RewardComponent
@@ -36,10 +37,8 @@ NavigationMode = Literal["teleport", "drive"]
 WAYPOINT_SPACING = 0.5  # m, paper Sec. IV-B
 WAYPOINT_PENALTY = -0.05  # per waypoint, paper Sec. IV-C
 GOAL_TOLERANCE = 0.2  # m: at a door's or container's approach point
-# m from the doorway on the swing side: even at the goal tolerance, the robot's base stays
-# clear of the 0.88 m leaf sweeping around the hinge 0.45 m off the doorway's centre
-DOOR_APPROACH_FAR = 1.35
-DOOR_APPROACH_NEAR = 0.6  # m from the doorway on the other side
+# How far from a doorway the robot stands (on the swing side, clear of the leaf's sweep, and
+# on the other) is the robot's own: sim/robots/*.yaml, approach.doors (TIAGo 1.35 and 0.6 m).
 # m an untraversable goal may move: a target stands in an obstacle-free spot near furniture,
 # but where the robot opens a door or container it must not drift towards the moving part
 TARGET_SNAP = 0.6
@@ -75,11 +74,12 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
         # the side of the doorway's line the robot is on, unless it cannot get there from where
         # it is: a half-plane is not a room (a robot in the bathroom beside the bedroom is on the
         # bedroom's side of the bedroom door's line, and reaches that door from the corridor)
+        offsets = world.robot.spec.approach.doors
         for side in (facing, -facing):
-            goal = _door_goal(c, n, side)
+            goal = _door_goal(c, n, side, offsets)
             if _reachable(ctx, goal):
                 return goal
-        return _door_goal(c, n, facing)
+        return _door_goal(c, n, facing, offsets)
     if mapped.kind == SemanticClass.CONTAINER:
         container = world.containers[mapped.index]
         x, y = container.approach_point()
@@ -90,9 +90,9 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
     return Goal((float(target[0]), float(target[1])), tolerance, (float(target[0]), float(target[1])))
 
 
-def _door_goal(centre: np.ndarray, normal: np.ndarray, side: float) -> Goal:
+def _door_goal(centre: np.ndarray, normal: np.ndarray, side: float, offsets: DoorApproach) -> Goal:
     """In front of a doorway, on the swing side (``side`` +1, further off) or the other (-1)."""
-    point = centre + side * (DOOR_APPROACH_FAR if side > 0 else DOOR_APPROACH_NEAR) * normal
+    point = centre + side * (offsets.swing_side if side > 0 else offsets.other_side) * normal
     return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(centre[0]), float(centre[1])), DOOR_APPROACH_SNAP)
 
 

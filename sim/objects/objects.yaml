@@ -13,7 +13,8 @@ containers:
     magic_open_position: 1.57
     interior: {x: 0.0, y: 0.0, z: 0.06}  # where a hidden target stands, in the carcass frame
     # where the robot stands to open it, from the front face (x out, y to the hinge side):
-    # towards the handle, clear of the door leaf's 0.6 m swing
+    # towards the handle, clear of the door leaf's 0.6 m swing. TIAGo's offsets: every World
+    # uses its robot's own (sim/robots/*.yaml, approach), this one is for plans without a robot
     approach: {distance: 0.8, lateral: -0.2}
   drawer:
     template: drawer_unit.urdf.in
@@ -24,7 +25,7 @@ containers:
     open_threshold: 0.09  # m; authors' code counts a drawer as open past 0.09 m
     magic_open_position: 0.38
     interior: {x: 0.0, y: 0.0, z: 0.02}  # in the drawer link frame
-    approach: {distance: 0.75, lateral: 0.0}  # clear of the drawer's 0.4 m travel
+    approach: {distance: 0.75, lateral: 0.0}  # clear of the drawer's 0.4 m travel (TIAGo's, as above)
 
 doors:
   template: door.urdf.in

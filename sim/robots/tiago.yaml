@@ -5,7 +5,17 @@ name: tiago
 description: "TIAGo: differential-drive base, torso lift, 7-DoF arm (example-robot-data)"
 urdf: tiago_description/robots/tiago.urdf   # relative to example-robot-data's robots folder
 drive: differential
-base_radius: 0.30            # m: the base is 0.27 m, the tucked arm reaches 0.33 m front-left; planning clearance
+base_radius: 0.30            # m: the planning disk (the base is 0.27 m, the tucked arm reaches 0.33 m front-left)
+# measured from the URDF with the arm tucked (tests/test_robots.py measures again)
+footprint: {front: 0.29, back: 0.26, half_width: 0.26}
+# where it stands to open things (docs/skills.md, Navigation: goals)
+approach:
+  doors:
+    swing_side: 1.35   # m from the doorway: clear of the 0.88 m leaf's sweep round the hinge, 0.2 m goal tolerance included
+    other_side: 0.6    # m: the front clear of the wall at the goal tolerance
+  containers:          # from the front face; lateral + towards the hinge side
+    cabinet: {distance: 0.8, lateral: -0.2}   # towards the handle, clear of the door leaf's 0.6 m swing
+    drawer: {distance: 0.75, lateral: 0.0}    # clear of the drawer's 0.44 m travel, handle included
 max_linear_velocity: 0.6     # m/s
 max_angular_velocity: 1.2    # rad/s
 camera_link: xtion_rgb_optical_frame

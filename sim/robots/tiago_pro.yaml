@@ -5,7 +5,27 @@ name: tiago_pro
 description: "TIAGo Pro: omnidirectional base, torso lift, two 7-DoF arms, right arm used (example-robot-data)"
 urdf: tiago_pro_description/robots/tiago_pro.urdf
 drive: omnidirectional
-base_radius: 0.36            # m: the square omni base is 0.7 m across
+# The base is not square: 0.55 m wide and 0.77 m long (0.37 m ahead of its centre, 0.41 m
+# behind), measured from the URDF with both arms folded. The planning disk covers its width
+# plus the margin TIAGo has over its own (4 cm): what it needs to pass a gap lengthwise,
+# which it does, as the path follower and the teleporting navigation face along the path.
+# 0.36 (its length) made every doorway with its own open leaf (0.84 m left of 0.9 m)
+# impassable on the plans, and no episode could be drawn in 20 of 22 homes (issue #17).
+# Where its length does not fit (turning on the spot by a wall), the real body's collision
+# check refuses the pose and the omnidirectional base translates without turning instead.
+base_radius: 0.31
+footprint: {front: 0.37, back: 0.41, half_width: 0.28}
+approach:
+  doors:
+    # the front corners (0.46 m from the centre) clear of the 0.88 m leaf's sweep round the
+    # hinge 0.45 m off the doorway's centre, at the 0.2 m goal tolerance: sqrt(d^2 + 0.45^2) >= 0.88 + 0.2 + 0.46
+    swing_side: 1.5
+    other_side: 0.7    # the 0.37 m front clear of the wall (0.06 m) at the goal tolerance, 5 cm to spare
+  containers:
+    # standing on the handle side, the base's inner edge (0.28 m) meets the door leaf's
+    # 0.6 m arc 0.51 m out; its front is 0.37 m ahead: 0.51 + 0.37 + 0.02
+    cabinet: {distance: 0.9, lateral: -0.3}
+    drawer: {distance: 0.85, lateral: 0.0}    # the drawer's 0.44 m travel + the 0.37 m front + 0.04
 max_linear_velocity: 0.6
 max_angular_velocity: 1.2
 camera_link: head_front_camera_link
