@@ -92,3 +92,29 @@ def test_selectors_list() -> None:
     assert result.exit_code == 0, result.output
     assert "greedy  (himos_skills.selectors.greedy:Greedy)" in result.output and "door_radius" in result.output and "= 2.5" in result.output
     assert "SGoLAM+" in result.output
+
+
+def test_module_class_only_in_allowed_modules(tmp_path: Path, monkeypatch) -> None:
+    """`this:Zen` printed the Zen at check time; a user's own module works once allowed."""
+    monkeypatch.delenv(registry.ALLOWED_MODULES_VARIABLE, raising=False)
+    marker = tmp_path / "imported"
+    (tmp_path / "my_lab_skills.py").write_text(
+        f"open({str(marker)!r}, 'w').close()\n"
+        "from himos_skills.skills.builtin.frontier_exploration import FrontierExploration\n"
+        "class MyFrontier(FrontierExploration):\n    name = 'my_frontier'\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    tree = tmp_path / "mine.yaml"
+    shipped = (TREES_DIR / "greedy.yaml").read_text()
+    tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: nearest}", '{skill: "my_lab_skills:MyFrontier"}'))
+    refused = runner.invoke(app, ["tree", "check", str(tree)])
+    assert isinstance(refused.exception, InputFileError) and "module 'my_lab_skills' is not allowed" in str(refused.exception)
+    assert not marker.exists(), "a module nobody allowed was imported"
+    for name in ("this:Zen", "..:X", "himos_skills.cli.main:main"):
+        tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: nearest}", f'{{skill: "{name}"}}'))
+        result = runner.invoke(app, ["tree", "check", str(tree)])
+        assert isinstance(result.exception, InputFileError), (name, result.output)
+    tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: nearest}", '{skill: "my_lab_skills:MyFrontier"}'))
+    allowed = runner.invoke(app, ["--allow-module", "my_lab_skills", "tree", "check", str(tree)])
+    assert allowed.exit_code == 0 and "my_frontier" in allowed.output, allowed.output
+    assert marker.exists()

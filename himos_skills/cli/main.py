@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import logging
 import sys
+from typing import Annotated
 
 import typer
 
 from himos_skills.cli import demo, evaluate, scenes, skills, train, tree
 from himos_skills.errors import HimosError
+from himos_skills.tree import registry
 
 app = typer.Typer(help="himos-skills: interactive multi-object search with behaviour-tree skills.", no_args_is_help=True, add_completion=False)
 app.add_typer(scenes.app, name="scenes")
@@ -18,6 +20,18 @@ app.add_typer(skills.selectors_app, name="selectors")
 app.command(name="demo")(demo.demo)
 app.add_typer(evaluate.app)  # eval, eval-table, run at the top level
 app.add_typer(train.app, name="train")
+
+
+@app.callback()
+def allow(
+    allow_module: Annotated[
+        list[str],
+        typer.Option("--allow-module", help="let trees name module:Class in this module (and its submodules); repeatable; also HIMOS_ALLOWED_MODULES"),
+    ] = [],  # noqa: B006 - typer reads the default, never mutates it
+) -> None:
+    """Options for every command: which modules a tree may name besides himos_skills and installed plug-ins."""
+    if allow_module:
+        registry.allow_modules(allow_module)
 
 
 ERROR_EXIT = 2  # a HimosError: the input was wrong, the message says how
