@@ -96,7 +96,7 @@ def test_selectors_list() -> None:
 
 def test_module_class_only_in_allowed_modules(tmp_path: Path, monkeypatch) -> None:
     """`this:Zen` printed the Zen at check time; a user's own module works once allowed."""
-    monkeypatch.delenv(registry.ALLOWED_MODULES_VARIABLE, raising=False)
+    monkeypatch.setenv(registry.ALLOWED_MODULES_VARIABLE, "")  # recorded, so what --allow-module sets is undone after the test
     marker = tmp_path / "imported"
     (tmp_path / "my_lab_skills.py").write_text(
         f"open({str(marker)!r}, 'w').close()\n"

@@ -47,7 +47,7 @@ def planted(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     marker = tmp_path / "payload_ran"
     (tmp_path / f"{PAYLOAD_MODULE}.py").write_text(f"open({str(marker)!r}, 'w').write('ran')\nclass Payload:\n    pass\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.delenv("HIMOS_ALLOWED_MODULES", raising=False)
+    monkeypatch.setenv("HIMOS_ALLOWED_MODULES", "")
     return marker
 
 
