@@ -19,6 +19,7 @@ import json
 import logging
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -47,6 +48,7 @@ LOCK_FILE = ".lock"
 PLAN_FORMAT = 2
 PLAN_SPLITS: tuple[str, ...] = (*SPLITS, CUSTOM_SPLIT)  # "custom": files that declare no split
 RAY_PIN = "ray==2.60.0"
+POOL_STOP_TIMEOUT_S = 10.0  # seconds to wait for a terminated worker process to exit
 Backend = Literal["processes", "ray"]
 TreeFactory = Callable[[], SkillTree]
 
@@ -249,25 +251,50 @@ def _run_inline(specs: Sequence[EpisodeSpec], plan: EvaluationPlan, factory: Tre
         worker.worlds.close()
 
 
+def _init_pool_worker(tree: str, factory: TreeFactory | None) -> None:
+    """A pool worker ignores Ctrl-C: the parent stops the pool, so a terminal's SIGINT to the
+    whole process group does not leave workers running (or tracing back) on their own."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _init_worker(tree, factory)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop now: queued episodes cancelled, running ones killed (their results would be dropped).
+
+    ``shutdown`` alone waits for the episodes already handed to workers, which is a minute
+    of waiting after a Ctrl-C; Python 3.11 has no public way to kill a pool's workers.
+    """
+    pool.shutdown(wait=False, cancel_futures=True)
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(POOL_STOP_TIMEOUT_S)
+
+
 def _run_processes(specs: Sequence[EpisodeSpec], plan: EvaluationPlan, workers: int, factory: TreeFactory | None) -> Iterator[dict[str, Any]]:
     """Results in completion order from a spawn-context pool (fork would share PyBullet/torch state)."""
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_worker, initargs=(plan.tree, factory)) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_pool_worker, initargs=(plan.tree, factory))
+    done_all = False
+    try:
         pending: dict[Future, EpisodeSpec] = {pool.submit(_episode_task, spec, factory): spec for spec in specs}
-        try:
-            while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    spec = pending.pop(future)
-                    try:
-                        yield future.result()
-                    except HimosError:
-                        raise
-                    except Exception as exc:
-                        raise HimosError(f"episode {spec.key} failed in a worker: {type(exc).__name__}: {exc}") from exc
-        finally:
-            for future in pending:
-                future.cancel()
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                spec = pending.pop(future)
+                try:
+                    yield future.result()
+                except HimosError:
+                    raise
+                except Exception as exc:
+                    raise HimosError(f"episode {spec.key} failed in a worker: {type(exc).__name__}: {exc}") from exc
+        done_all = True
+    finally:
+        if done_all:
+            pool.shutdown(wait=True)
+        else:  # Ctrl-C, an error, or the consumer stopped reading
+            _stop_pool(pool)
 
 
 def _import_ray() -> Any:
