@@ -37,7 +37,8 @@ def _map_door(ctx: SkillContext, door_index: int) -> MappedInstance:
 def test_a_door_with_furniture_on_its_approach_point_is_still_opened() -> None:
     worlds = WorldCache()
     try:
-        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_05", 2, 0, 0), worlds, mode="eval")
+        # seed 1: a layout with a cabinet on the door's approach point (layouts are seeded from the apartment's content; the assert below checks the case)
+        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_05", 2, 0, 1), worlds, mode="eval")
         world = ctx.world
         door_index = next(i for i, d in enumerate(world.doors) if math.dist(d.spec.center, (6.15, 5.65)) < 0.05)
         door = world.doors[door_index]
