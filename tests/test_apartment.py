@@ -62,15 +62,19 @@ def test_the_minimal_example_loads(tmp_path: Path) -> None:
     assert apartment.wall_thickness == 0.12 and apartment.doors == []
 
 
+def test_a_home_that_declares_no_split_is_custom(tmp_path: Path) -> None:
+    assert load_apartment(write(tmp_path, MINIMAL.replace("split: seen\n", ""))).split == "custom"
+
+
 @pytest.mark.parametrize(
     ("old", "new", "key", "line_fragment"),
     [
         ("split: seen", "split: seen\nwall_height: tall", "wall_height", "wall_height"),
-        ("split: seen\n", "", "split", "format:"),
+        ("split: seen", "split: tested", "split", "split:"),
         ("split: seen", "split: seen\ncolour: red", "colour", "colour"),
         ("size: [1.4, 2.0, 0.5]", "size: [1.4, -2.0, 0.5]", "furniture.0.size", "name: bed"),
     ],
-    ids=["wrong-type", "missing-key", "unknown-key", "negative-size"],
+    ids=["wrong-type", "unknown-split", "unknown-key", "negative-size"],
 )
 def test_a_malformed_file_names_file_line_and_key(tmp_path: Path, old: str, new: str, key: str, line_fragment: str) -> None:
     text = MINIMAL.replace(old, new)

@@ -29,7 +29,6 @@ from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.context import SkillContext
 from himos_skills.tree.skill_tree import SkillTree
 
-CUSTOM_SPLIT = "custom"  # the group of an apartment file that declares no split
 LAYOUT_SEED_BITS = 31  # layout seeds are non-negative 31-bit integers (numpy and OMPL take them)
 
 
@@ -67,7 +66,7 @@ def _scene_of_file(path: str, raw_sha256: str) -> Scene:
     digest = apartment_digest(apartment)
     shipped = APARTMENTS_DIR / f"{apartment.name}.yaml"
     is_shipped = shipped.is_file() and (shipped.resolve() == Path(path) or _file_digest(shipped) == digest)
-    return Scene(apartment.name, getattr(apartment, "split", None) or CUSTOM_SPLIT, digest, None if is_shipped else path)
+    return Scene(apartment.name, apartment.split, digest, None if is_shipped else path)
 
 
 def _file_digest(path: Path) -> str:

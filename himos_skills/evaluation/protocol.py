@@ -27,10 +27,10 @@ from pathlib import Path
 from typing import IO, Any, Literal
 
 from himos_skills.errors import HimosError
-from himos_skills.evaluation.episode import CUSTOM_SPLIT, EpisodeSpec, Scene, WorldCache, resolve_scene, run_episode
+from himos_skills.evaluation.episode import EpisodeSpec, Scene, WorldCache, resolve_scene, run_episode
 from himos_skills.evaluation.episode import scene_split as scene_split  # re-exported: where callers looked for it
 from himos_skills.evaluation.summary import EPISODES_FILE, PAPER_KS, SPLIT_ORDER, Summary, read_episodes, summarize
-from himos_skills.sim.apartment import SPLITS, list_apartments
+from himos_skills.sim.apartment import CUSTOM_SPLIT, SPLITS, list_apartments
 from himos_skills.tree.skill_tree import SkillTree
 
 log = logging.getLogger(__name__)

@@ -91,6 +91,7 @@ Name = Annotated[str, Field(min_length=1, max_length=MAX_NAME_LENGTH), AfterVali
 # If it were made on the unseen split, the test would no longer be a test.
 Split = Literal["seen", "unseen", "validation"]
 SPLITS: tuple[str, ...] = ("seen", "unseen", "validation")
+CUSTOM_SPLIT = "custom"  # a user's apartment that is in none of the shipped splits (the default)
 
 
 def split_of_name(name: str) -> Split:
@@ -243,7 +244,7 @@ class Apartment(_Strict):
 
     format: Literal["himos-apartment/1"] = FORMAT
     name: Name
-    split: Split
+    split: Literal["seen", "unseen", "validation", "custom"] = CUSTOM_SPLIT  # Split, or custom
     wall_height: Finite = Field(2.4, gt=WALL_HEIGHT_RANGE[0], le=WALL_HEIGHT_RANGE[1])
     wall_thickness: Finite = Field(0.12, gt=WALL_THICKNESS_RANGE[0], le=WALL_THICKNESS_RANGE[1])
     rooms: list[Room] = Field(min_length=1, max_length=MAX_ROOMS)
