@@ -46,6 +46,7 @@ FURNITURE_RGBA = [0.45, 0.5, 0.58, 1.0]
 SETTLED_VELOCITY = 1e-3  # rad/s or m/s: slower joints count as still
 COLLISION_MARGIN = 0.005
 MAX_COMPOUND_SHAPES = 16
+START_HEADINGS = 24  # headings (15 degrees apart) tried for a start pose that touches something
 # the third-person picture: a camera behind and above the robot, looking past it
 THIRD_PERSON_SIZE = 192
 THIRD_PERSON_BACK = 1.6  # m behind the base
@@ -202,7 +203,27 @@ class World:
         }
         self.robot.set_rest_configuration()
         self.robot.set_pose(BasePose(*layout.start))
+        if self.robot_in_collision():
+            self._turn_clear_at_start()
         self._index_instances()
+
+    def _turn_clear_at_start(self) -> None:
+        """Turn a robot that starts touching something to the nearest heading where it does not.
+
+        The sampler stands the robot on its planning disk (``base_radius``, the width), with a
+        random heading; a base longer than it is wide (TIAGo Pro: 0.77 by 0.55 m) can then reach
+        a wall or furniture with its front or back (5 of 88 TIAGo Pro starts), and every step
+        of the episode would count a collision. Headings are tried nearest first; a robot that
+        fits the disk at every heading (TIAGo) never gets here, so its starts stay as drawn.
+        """
+        pose = self.robot.pose
+        for k in range(1, START_HEADINGS // 2 + 1):
+            for sign in (1.0, -1.0):
+                yaw = math.remainder(pose.yaw + sign * k * 2 * math.pi / START_HEADINGS, 2 * math.pi)
+                self.robot.set_pose(BasePose(pose.x, pose.y, yaw))
+                if not self.robot_in_collision():
+                    return
+        self.robot.set_pose(pose)
 
     # ----------------------------------------------------------------- stepping
     def robot_in_collision(self) -> bool:

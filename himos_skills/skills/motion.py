@@ -185,7 +185,7 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
     # a goal inside an obstacle was snapped to the nearest reachable cell: that is the goal now
     ctx.navigation_goal = (goal.point, max(goal.tolerance, end_error + 1e-3))
     if mode == "teleport":
-        result = yield from _teleport_along(ctx, points, max_steps)
+        result = yield from _teleport_along(ctx, points, max_steps, goal.look_at)
     else:
         result = yield from _drive_along(ctx, plan.points, points, max_steps)
     if result.status.value != "success":
@@ -194,7 +194,7 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
     return Execution.success()
 
 
-def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int) -> StepGenerator:
+def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int, look_at: tuple[float, float] | None = None) -> StepGenerator:
     previous = ctx.pose
     for i, (x, y) in enumerate(points):
         if ctx.steps_left == 0 or i >= max_steps:
@@ -202,7 +202,7 @@ def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int) -> St
         yaw = math.atan2(y - previous.y, x - previous.x) if (x, y) != (previous.x, previous.y) else previous.yaw
         ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
         pose = BasePose(float(x), float(y), yaw)
-        if not ctx.teleport(pose):
+        if not ctx.teleport(pose) and not _teleport_sideways(ctx, pose, previous.yaw, look_at):
             blocker = _blocker(ctx, pose)
             ctx.wait()  # the attempt took its step; the robot stays at the last feasible waypoint
             yield
@@ -210,6 +210,24 @@ def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int) -> St
         previous = ctx.pose
         yield
     return Execution.success()
+
+
+def _teleport_sideways(ctx: SkillContext, pose: BasePose, previous_yaw: float, look_at: tuple[float, float] | None) -> bool:
+    """An omnidirectional base reaches a waypoint its front or back would not fit at by not turning.
+
+    The plan keeps the base's width clear (``base_radius``), not its length: at a path's end by
+    a wall, TIAGo Pro facing along the path touched the wall with its 0.37 m front, though it
+    fits there lengthwise along the wall; beside a cabinet, the pose the opening skill chose
+    facing the cabinet was refused facing along the path. It can translate in any direction,
+    so it keeps its heading, faces what it came for, or turns across the path. A differential
+    base cannot, and gets ``False``.
+    """
+    if ctx.world.robot.spec.drive != "omnidirectional":
+        return False
+    headings = [previous_yaw, pose.yaw + math.pi / 2, pose.yaw - math.pi / 2]
+    if look_at is not None:
+        headings.insert(1, math.atan2(look_at[1] - pose.y, look_at[0] - pose.x))
+    return any(ctx.teleport(BasePose(pose.x, pose.y, yaw)) for yaw in headings)
 
 
 def _blocker(ctx: SkillContext, pose: BasePose) -> str:

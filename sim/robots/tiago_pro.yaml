@@ -23,8 +23,9 @@ approach:
     other_side: 0.7    # the 0.37 m front clear of the wall (0.06 m) at the goal tolerance, 5 cm to spare
   containers:
     # standing on the handle side, the base's inner edge (0.28 m) meets the door leaf's
-    # 0.6 m arc 0.51 m out; its front is 0.37 m ahead: 0.51 + 0.37 + 0.02
-    cabinet: {distance: 0.9, lateral: -0.3}
+    # 0.6 m arc 0.51 m out; its front is 0.37 m ahead: 0.51 + 0.37, and 0.12 for stopping
+    # short of the point (at 0.9 the swing met the robot 0.1 m closer, and it had to back off)
+    cabinet: {distance: 1.0, lateral: -0.3}
     drawer: {distance: 0.85, lateral: 0.0}    # the drawer's 0.44 m travel + the 0.37 m front + 0.04
 max_linear_velocity: 0.6
 max_angular_velocity: 1.2
