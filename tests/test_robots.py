@@ -79,3 +79,41 @@ def test_a_new_episode_starts_with_every_joint_at_rest(two_rooms) -> None:
         robot.set_rest_configuration()
         assert client.getJointState(robot.body, gripper)[0] == pytest.approx(0.0)
         assert client.getJointState(robot.body, head)[0] == pytest.approx(robot.spec.rest_positions["head_2_joint"])
+
+
+def _extent(world: World, direction: float) -> float:
+    """How far the robot (base and tucked arms) reaches from its centre along ``direction`` (rad, robot frame):
+    the nearest position of a thin wall, across that direction, that touches nothing (bisection, 1 mm)."""
+    import math
+
+    import pybullet as p
+
+    client = world.client
+    wall = client.createMultiBody(0.0, client.createCollisionShape(p.GEOM_BOX, halfExtents=[0.002, 1.0, 1.5]))
+    orientation = client.getQuaternionFromEuler([0.0, 0.0, direction])
+    lo, hi = 0.0, 1.0
+    while hi - lo > 1e-3:
+        mid = (lo + hi) / 2
+        client.resetBasePositionAndOrientation(wall, [mid * math.cos(direction), mid * math.sin(direction), 1.5], orientation)
+        lo, hi = (mid, hi) if client.getClosestPoints(world.robot.body, wall, 0.0) else (lo, mid)
+    client.removeBody(wall)
+    return hi
+
+
+@pytest.mark.parametrize("name", ["tiago", "tiago_pro"])
+def test_the_footprint_in_the_description_is_the_urdfs(two_rooms, name: str) -> None:
+    """The planning numbers come from the robot's body, not from another robot's (issue #17)."""
+    import math
+
+    with World(two_rooms, robot=name) as world:
+        world.robot.set_pose(world.robot.pose.__class__(0.0, 0.0, 0.0))
+        spec = world.robot.spec
+        measured = {
+            "front": _extent(world, 0.0),
+            "back": _extent(world, math.pi),
+            "half_width": max(_extent(world, math.pi / 2), _extent(world, -math.pi / 2)),
+        }
+        for key, value in measured.items():
+            assert value <= getattr(spec.footprint, key) <= value + 0.02, (key, value)
+        # the planning disk covers the width: the robot passes a gap lengthwise
+        assert spec.base_radius >= spec.footprint.half_width
