@@ -141,3 +141,16 @@ def test_every_shipped_tree_starts_and_runs_with_tiago_pro(worlds: WorldCache, t
     tree.run_episode(ctx)
     assert ctx.done
     assert tree.runtime.statistics.decisions
+
+
+def test_the_no_episode_error_names_the_file_and_the_check_that_refused() -> None:
+    """The old TIAGo Pro radius (0.36 m, its length) in an unseen home: the door leaves refused it, not container_areas."""
+    from himos_skills.sim.episode import EpisodeSamplingError
+
+    path = apartment_path("unseen_03")
+    with pytest.raises(EpisodeSamplingError) as err:
+        sample_episode(load_apartment(path), object_catalog(), 0, 0.36, mode="eval", num_objects=3)
+    message = str(err.value)
+    assert str(path) in message
+    assert "Mostly 'floor cut off by open door leaves'" in message
+    assert "clearance 0.405 m" in message
