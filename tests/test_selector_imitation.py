@@ -118,9 +118,10 @@ class SGoLAMHidingLocal(SGoLAM):
         return shown
 
 
-def test_with_teacher_mask_the_learner_is_shown_what_the_teacher_chose_among() -> None:
+def test_with_teacher_mask_the_learner_is_shown_what_the_teacher_chose_among(monkeypatch: pytest.MonkeyPatch) -> None:
     """imitation.teacher_mask: the recorded valid vector and mask are the teacher's considered
     actions (plus its choice); without it, the env's."""
+    monkeypatch.setenv("HIMOS_ALLOWED_MODULES", __name__)  # the teacher is this test module's class
     teacher = f"{__name__}:SGoLAMHidingLocal"
     env = {"scenes": ["seen_01"], "map_size": 64}
     shown = collect_selector_demonstrations(env, teacher, {}, decisions=20, workers=1, seed=0, teacher_mask=True)
