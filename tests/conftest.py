@@ -2,13 +2,38 @@
 
 from __future__ import annotations
 
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from himos_skills.sim.apartment import Apartment, load_apartment
 
 DATA = Path(__file__).parent / "data"
+
+
+class CaseTimeout(Exception):
+    """A hostile-input case ran past its time bound (raised from SIGALRM inside the load)."""
+
+
+@contextmanager
+def time_bound(seconds: float) -> Iterator[None]:
+    """Abort the block with :class:`CaseTimeout` after ``seconds`` (POSIX interval timer, main
+    thread): a hang in a hostile-input case fails that case instead of stalling the suite."""
+
+    def expire(signum: int, frame: Any) -> None:
+        raise CaseTimeout(f"over {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 @pytest.fixture(scope="session")

@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 
 from himos_skills.cli.evaluate import _splits
 from himos_skills.errors import HimosError
-from himos_skills.evaluation.episode import EpisodeSpec, apartment_digest, episode_layout_seed, resolve_scene
+from himos_skills.evaluation.episode import EpisodeSpec, episode_layout_seed, resolve_scene
 from himos_skills.evaluation.protocol import EvaluationPlan
 from himos_skills.paths import APARTMENTS_DIR, TREES_DIR
 from himos_skills.sim.apartment import load_apartment
@@ -77,7 +77,7 @@ def test_a_copy_of_a_shipped_apartment_is_that_apartment(tmp_path: Path) -> None
     scene = resolve_scene(str(copy))
     assert (scene.name, scene.split, scene.source) == ("seen_03", "seen", None)
     assert scene == resolve_scene("seen_03") == resolve_scene(str(APARTMENTS_DIR / "seen_03.yaml"))
-    assert scene.digest == apartment_digest(load_apartment(APARTMENTS_DIR / "seen_03.yaml"))
+    assert scene.digest == load_apartment(APARTMENTS_DIR / "seen_03.yaml").digest
 
 
 def test_an_apartment_file_is_planned_in_the_split_it_declares(tmp_path: Path) -> None:

@@ -14,16 +14,16 @@ import functools
 import json
 import math
 import re
-import signal
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import yaml
+
+from conftest import CaseTimeout, time_bound
 
 from himos_skills.errors import HimosError, InputFileError
 from himos_skills.paths import APARTMENTS_DIR
@@ -40,26 +40,6 @@ CASE_TIME_LIMIT = 3.0  # s per case; a sound load of the largest base takes ~0.0
 NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?(?![\w.])")
 HOSTILE_NUMBERS = [".nan", ".NaN", ".inf", "-.inf", "1.0e308", "1e5", "1.0e7", "-1.0e7", "300.0", "1000.5", "0", "0.0", "-0.5", "-1e-300", "1e-9", "99999999999999999999999"]
 WRONG_VALUES = ["abc", "[1, 2]", "[1, 2, 3, 4]", "{a: 1}", "true", "null", "[]", "''", "!!binary aGk=", "*nowhere", "&a [*a]"]
-
-
-class CaseTimeout(Exception):
-    """A case ran past CASE_TIME_LIMIT (raised from SIGALRM inside the load)."""
-
-
-@contextmanager
-def time_bound(seconds: float) -> Iterator[None]:
-    """Abort the block with CaseTimeout after ``seconds`` (POSIX interval timer, main thread)."""
-
-    def expire(signum: int, frame: Any) -> None:
-        raise CaseTimeout(f"over {seconds} s")
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 # --- mutations: each takes the file's text and a generator and returns bytes plus a label -----

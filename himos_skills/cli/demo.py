@@ -15,7 +15,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from himos_skills.errors import HimosError
+from himos_skills.io.output_folder import prepare_output_folder
 
 WANDER_BACK_STEPS = 4  # steps the wanderer backs off after bumping into something
 WANDER_TURN_STEPS = (6, 16)  # then it turns for a random number of steps in this range
@@ -57,12 +57,7 @@ def demo(
     from himos_skills.sim.episode import layout_overlay
     from himos_skills.sim.plan_drawing import draw_plan
 
-    if out.exists() and not out.is_dir():
-        raise HimosError(f"--out {out} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise HimosError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from exc
+    prepare_output_folder(out)
     env = InteractiveSearchEnv(scenes=scene, mode="eval", num_objects=3)
     obs, info = env.reset(seed=seed)
     assert env.layout is not None and env.world is not None

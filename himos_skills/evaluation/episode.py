@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -33,16 +32,6 @@ LAYOUT_SEED_BITS = 31  # layout seeds are non-negative 31-bit integers (numpy an
 
 
 # --------------------------------------------------------------------------- scenes
-def apartment_digest(apartment: Apartment) -> str:
-    """sha256 of an apartment's canonical parsed form (sorted-key JSON of the validated model).
-
-    Comments, key order, number formatting and defaults left out do not change it; any
-    change to what the simulator builds does.
-    """
-    canonical = json.dumps(apartment.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(canonical.encode()).hexdigest()
-
-
 @dataclass(frozen=True)
 class Scene:
     """An apartment as an evaluation names it: its declared name and split, its content digest,
@@ -50,7 +39,7 @@ class Scene:
 
     name: str  # the apartment's ``name:``; episode keys use it, so they read like seen_03
     split: str  # the apartment's ``split:``, or "custom" where it declares none
-    digest: str  # apartment_digest: what its layout seeds come from
+    digest: str  # Apartment.digest: what its layout seeds come from
     source: str | None = None  # the file (absolute), unless it is the shipped apartment ``name``
 
     @property
@@ -63,7 +52,7 @@ class Scene:
 def _scene_of_file(path: str, raw_sha256: str) -> Scene:
     """Cached by the file's path and bytes: planning an evaluation parses each apartment once."""
     apartment = load_apartment(Path(path))
-    digest = apartment_digest(apartment)
+    digest = apartment.digest
     shipped = APARTMENTS_DIR / f"{apartment.name}.yaml"
     is_shipped = shipped.is_file() and (shipped.resolve() == Path(path) or _file_digest(shipped) == digest)
     return Scene(apartment.name, apartment.split, digest, None if is_shipped else path)
@@ -97,11 +86,11 @@ def scene_split(scene: str) -> str:
 def episode_layout_seed(apartment: Apartment | str, num_objects: int, episode: int, seed: int) -> int:
     """The layout seed of episode ``episode`` of k = ``num_objects`` with ``seed`` in an apartment.
 
-    ``apartment`` is the apartment or its :func:`apartment_digest`. The only derivation of
+    ``apartment`` is the apartment or its :attr:`~Apartment.digest`. The only derivation of
     an episode's layout seed: evaluation, ``himos run`` and ``himos scenes show`` agree
     because they all call this.
     """
-    digest = apartment if isinstance(apartment, str) else apartment_digest(apartment)
+    digest = apartment if isinstance(apartment, str) else apartment.digest
     key = hashlib.sha256(f"{digest}|{num_objects}|{episode}|{seed}".encode()).digest()
     return int.from_bytes(key[:4], "little") & ((1 << LAYOUT_SEED_BITS) - 1)
 

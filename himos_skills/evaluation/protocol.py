@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import IO, Any, Literal
 
 from himos_skills.errors import HimosError
+from himos_skills.io.output_folder import prepare_output_folder
 from himos_skills.evaluation.episode import EpisodeSpec, Scene, WorldCache, resolve_scene, run_episode
 from himos_skills.evaluation.episode import scene_split as scene_split  # re-exported: where callers looked for it
 from himos_skills.evaluation.summary import EPISODES_FILE, PAPER_KS, SPLIT_ORDER, Summary, read_episodes, summarize
@@ -338,18 +339,6 @@ class EvaluationInterrupted(KeyboardInterrupt):
         super().__init__(f"interrupted: {kept} of {total} episodes kept in {out_dir}; run the same command again to resume")
 
 
-def _prepare_folder(out_dir: Path) -> None:
-    """The evaluation folder, created if needed; a path that cannot be one is an error naming it."""
-    if out_dir.exists() and not out_dir.is_dir():
-        raise HimosError(f"--out {out_dir} is a file, not a folder; name a folder (it is created if missing)")
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise HimosError(f"--out {out_dir}: cannot create the evaluation folder ({exc.strerror or exc}); name a folder you can write to") from exc
-    if not os.access(out_dir, os.W_OK | os.X_OK):
-        raise HimosError(f"--out {out_dir}: cannot write in this folder (permission denied); name a folder you can write to")
-
-
 @contextlib.contextmanager
 def _locked(out_dir: Path) -> Iterator[None]:
     """One evaluation per folder at a time: two writers would run the same episodes twice."""
@@ -480,7 +469,7 @@ def evaluate(
         _import_ray()  # fail before touching the folder
     if tree_factory is None and not Path(plan.tree).is_file():
         raise HimosError(f"tree file {plan.tree} does not exist")
-    _prepare_folder(out_dir)
+    prepare_output_folder(out_dir, "evaluation folder")
     specs = plan.specs()
     tree = Path(plan.tree).stem
     with _locked(out_dir):

@@ -10,6 +10,8 @@ counter-clockwise from +x.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from functools import cached_property
 from pathlib import Path
@@ -300,6 +302,15 @@ class Apartment(_Strict):
         for i, a in enumerate(self.container_areas):
             out += [(f"container_areas.{i}.start", a.start), (f"container_areas.{i}.end", a.end)]
         return out
+
+    @cached_property
+    def digest(self) -> str:
+        """sha256 of the apartment's canonical parsed form (sorted-key JSON of the model): its
+        identity. Comments, key order, number formatting and defaults left out do not change
+        it; any change to what the simulator builds does. Episode layouts are seeded from it,
+        and geometry checks are cached by it."""
+        canonical = json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(canonical.encode()).hexdigest()
 
     @cached_property
     def bounds(self) -> tuple[Point, Point]:

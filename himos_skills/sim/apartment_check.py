@@ -656,7 +656,7 @@ def check_apartment(apartment: Apartment, document: YamlDocument | None = None) 
     Results are cached by the apartment's content, so loading one home many times (every
     env, every test) checks it once.
     """
-    key = apartment.model_dump_json()
+    key = apartment.digest
     if key in _CACHE:
         _CACHE.move_to_end(key)
         found = _CACHE[key]

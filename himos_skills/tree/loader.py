@@ -191,11 +191,11 @@ def _type_name(annotation: Any) -> str:
     return str(annotation).replace("typing.", "")
 
 
-def _validate_model(doc: YamlDocument, prefix: str, model: type[BaseModel], data: dict[str, Any], what: str, load: _Load) -> bool:
-    """Check configuration keys against a pydantic model, one located problem per error."""
+def _validate_model(doc: YamlDocument, prefix: str, model: type[BaseModel], data: dict[str, Any], what: str, load: _Load) -> BaseModel | None:
+    """Check configuration keys against a pydantic model, one located problem per error; the
+    validated configuration, or None."""
     try:
-        model.model_validate(data)
-        return True
+        return model.model_validate(data)
     except ValidationError as exc:
         for error in exc.errors():
             loc = [str(p) for p in error["loc"]]
@@ -208,7 +208,7 @@ def _validate_model(doc: YamlDocument, prefix: str, model: type[BaseModel], data
             else:  # pydantic's message names the expected type or values
                 message = f"{error['msg'][0].lower()}{error['msg'][1:]}; got {error.get('input')!r}"
             load.add(doc, _join(prefix, ".".join(loc)), message)
-        return False
+        return None
 
 
 def _resolve_class(doc: YamlDocument, key: str, name: str, lookup: Callable[[str], type], base: type, load: _Load) -> type | None:
@@ -223,12 +223,12 @@ def _resolve_class(doc: YamlDocument, key: str, name: str, lookup: Callable[[str
     return cls
 
 
-def _construct(doc: YamlDocument, key: str, cls: type, config: dict[str, Any], load: _Load) -> Any:
+def _construct(doc: YamlDocument, key: str, cls: type, config: dict[str, Any], validated: BaseModel, load: _Load) -> Any:
     """Build a skill or backend (in a check: run its ``check`` on the validated configuration
     and give the class back, building nothing); a plug-in's own error becomes a problem."""
     try:
         if not load.instantiate:
-            cls.check(cls.Config.model_validate(config))
+            cls.check(validated)
             return cls
         return cls(**config)
     except HimosError as exc:
@@ -241,9 +241,10 @@ def _construct(doc: YamlDocument, key: str, cls: type, config: dict[str, Any], l
 
 def _make_skill(doc: YamlDocument, name_key: str, config_key: str, name: str, config: dict[str, Any], load: _Load) -> Skill | None:
     cls = _resolve_class(doc, name_key, name, registry.skill_class, Skill, load)
-    if cls is None or not _validate_model(doc, config_key, cls.Config, config, f"skill '{cls.name or name}'", load):
+    validated = None if cls is None else _validate_model(doc, config_key, cls.Config, config, f"skill '{cls.name or name}'", load)
+    if cls is None or validated is None:
         return None
-    return _construct(doc, config_key, cls, config, load)
+    return _construct(doc, config_key, cls, config, validated, load)
 
 
 def _bind(doc: YamlDocument, prefix: str, parameters: tuple[Parameter, ...], args: dict[str, Any], what: str, load: _Load) -> dict[str, Any] | None:
@@ -276,9 +277,9 @@ def _resolve_skill_leaf(node: _Node, load: _Load) -> None:
     if cls is None:
         return
     what = f"skill '{cls.name or values['skill']}'"
-    config_ok = _validate_model(doc, f"{key}.config", cls.Config, values["config"], what, load)
+    validated = _validate_model(doc, f"{key}.config", cls.Config, values["config"], what, load)
     args = _bind(doc, f"{key}.args", cls.contract.parameters, values["args"], what, load)  # checked even if the config is bad
-    skill = _construct(doc, f"{key}.config", cls, values["config"], load) if config_ok else None
+    skill = _construct(doc, f"{key}.config", cls, values["config"], validated, load) if validated is not None else None
     node.resolved = {"skill": skill, "args": args}
 
 
@@ -340,8 +341,9 @@ def _resolve_selector_node(node: _Node, load: _Load) -> None:
         name, config = load.backend, {}  # the file's keys belong to the backend it named
     cls = _resolve_class(node.doc, f"{node.key}.backend", name, registry.selector_class, SelectorBackend, load)
     backend = None
-    if cls is not None and _validate_model(node.doc, f"{node.key}.config", cls.Config, config, f"selector '{cls.name or name}'", load):
-        backend = _construct(node.doc, f"{node.key}.config", cls, config, load)
+    validated = None if cls is None else _validate_model(node.doc, f"{node.key}.config", cls.Config, config, f"selector '{cls.name or name}'", load)
+    if cls is not None and validated is not None:
+        backend = _construct(node.doc, f"{node.key}.config", cls, config, validated, load)
     node.resolved = {"backend": backend, "actions": _parse_actions(node.doc, f"{node.key}.actions", node.values["actions"], load)}
 
 
