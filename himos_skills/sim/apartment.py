@@ -26,6 +26,10 @@ from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.paths import APARTMENTS_DIR
 
 FORMAT = "himos-apartment/1"
+# Format 2 (the v2 homes, issue #18) adds furniture with legs (an open underside a target may
+# stand under) and leafless doorways (``openings``). A format-1 file reads as before.
+FORMAT_V2 = "himos-apartment/2"
+FORMATS = (FORMAT, FORMAT_V2)
 
 # --- limits of an apartment file (docs/apartment_format.md, "Limits") -------------------
 # Apartment files are untrusted input: a user's own home, or one passed around. Each number
@@ -57,6 +61,9 @@ MAX_WALLS = 1000
 MAX_DOORS = 200
 MAX_FURNITURE = 1000
 MAX_CONTAINER_AREAS = 500
+MAX_OPENINGS = 200
+# A leg thinner than this is no obstacle on a 5 cm grid; one wider than the item is a box.
+MIN_LEG_THICKNESS = 0.02  # m
 
 
 def _within_origin(value: float) -> float:
@@ -192,13 +199,67 @@ class Door(_Strict):
         return (-s * math.sin(self.yaw), s * math.cos(self.yaw))
 
 
+class Legs(_Strict):
+    """The open underside of a piece of furniture: a top resting on four corner legs.
+
+    Tables, desks, beds and chairs in the paper's iGibson homes are meshes with legs; a
+    target may stand under them, where the camera sees it only from low angles, and the
+    base cannot drive under them (the robot is taller than any top). ``clearance`` is the
+    height of the top's underside; ``thickness`` the side of each square leg.
+    """
+
+    clearance: Finite = Field(gt=0.0, description="height of the top's underside above the floor (m)")
+    thickness: Finite = Field(0.05, ge=MIN_LEG_THICKNESS, le=0.5, description="side of each square leg (m)")
+
+
 class Furniture(_Strict):
-    """A static box obstacle (sofa, bed, table, shelf): it blocks both paths and sight."""
+    """A static obstacle standing on the floor: a solid box (sofa, shelf, wardrobe) or, with
+    ``legs``, a top on four legs (table, desk, bed, chair). It blocks paths over its whole
+    footprint and sight where it has volume."""
 
     name: Name
     center: Point
     size: tuple[Finite, Finite, Finite] = Field(description="extent in x, y, z before yaw (metres)")
     yaw: Angle = 0.0
+    legs: Legs | None = None
+
+    @model_validator(mode="after")
+    def _legs_fit(self) -> "Furniture":
+        if self.legs is None:
+            return self
+        if self.legs.clearance > self.size[2] - MIN_LENGTH:
+            raise ValueError(f"legs.clearance {self.legs.clearance} must stay at least {MIN_LENGTH} m below the top (size z {self.size[2]})")
+        if 2 * self.legs.thickness > min(self.size[:2]):
+            raise ValueError(f"legs.thickness {self.legs.thickness} is more than half the item's smaller side {min(self.size[:2])}")
+        return self
+
+    def boxes(self) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
+        """The solid parts as (centre xyz, half extents) boxes in the item's frame rotated by ``yaw``
+        about its centre: one box, or the top and four legs. Centres are in world x, y."""
+        hx, hy, height = self.size[0] / 2, self.size[1] / 2, self.size[2]
+        if self.legs is None:
+            return [((self.center[0], self.center[1], height / 2), (hx, hy, height / 2))]
+        clearance, half_leg = self.legs.clearance, self.legs.thickness / 2
+        top = ((self.center[0], self.center[1], (clearance + height) / 2), (hx, hy, (height - clearance) / 2))
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        legs = []
+        for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            lx, ly = sx * (hx - half_leg), sy * (hy - half_leg)
+            legs.append(((self.center[0] + c * lx - s * ly, self.center[1] + s * lx + c * ly, clearance / 2), (half_leg, half_leg, clearance / 2)))
+        return [top, *legs]
+
+    def floor_footprints(self, below: float) -> list[np.ndarray]:
+        """Corners (4, 2) of what occupies the floor up to height ``below``: the whole footprint,
+        or only the legs where the top's underside is higher (a short target fits under it)."""
+        if self.legs is None or below >= self.legs.clearance:
+            return [self.corners()]
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        rotation = np.array([[c, s], [-s, c]])
+        out = []
+        for (x, y, _), (h, _, _) in self.boxes()[1:]:
+            local = np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
+            out.append(local @ rotation + np.array([x, y]))
+        return out
 
     @field_validator("size")
     @classmethod
@@ -217,6 +278,34 @@ class Furniture(_Strict):
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
         return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center)
+
+
+class Opening(_Strict):
+    """A doorway without a leaf: a gap in a wall from ``start`` to ``end`` (both on the wall's
+    centre line) that nothing ever closes. Homes have many (kitchens open to the hall, arches);
+    only some doorways hold a door (issue #18: 1 to 4 closed interior doors per iGibson home)."""
+
+    name: Name
+    start: Point
+    end: Point
+
+    @model_validator(mode="after")
+    def _width(self) -> "Opening":
+        if not MIN_DOOR_WIDTH <= self.width <= MAX_DOOR_WIDTH:
+            raise ValueError(f"an opening is {MIN_DOOR_WIDTH} to {MAX_DOOR_WIDTH} m wide (the shipped robots pass {MIN_DOOR_WIDTH} m); got {self.width:.3f} m")
+        return self
+
+    @property
+    def width(self) -> float:
+        return math.dist(self.start, self.end)
+
+    @property
+    def center(self) -> Point:
+        return ((self.start[0] + self.end[0]) / 2, (self.start[1] + self.end[1]) / 2)
+
+    @property
+    def yaw(self) -> float:
+        return math.atan2(self.end[1] - self.start[1], self.end[0] - self.start[0])
 
 
 class ContainerArea(_Strict):
@@ -242,9 +331,9 @@ class ContainerArea(_Strict):
 
 
 class Apartment(_Strict):
-    """One apartment file (format ``himos-apartment/1``)."""
+    """One apartment file (format ``himos-apartment/1`` or ``/2``)."""
 
-    format: Literal["himos-apartment/1"] = FORMAT
+    format: Literal["himos-apartment/1", "himos-apartment/2"] = FORMAT
     name: Name
     split: Literal["seen", "unseen", "validation", "custom"] = CUSTOM_SPLIT  # Split, or custom
     wall_height: Finite = Field(2.4, gt=WALL_HEIGHT_RANGE[0], le=WALL_HEIGHT_RANGE[1])
@@ -252,10 +341,11 @@ class Apartment(_Strict):
     rooms: list[Room] = Field(min_length=1, max_length=MAX_ROOMS)
     walls: list[Wall] = Field(min_length=3, max_length=MAX_WALLS)
     doors: list[Door] = Field(default_factory=list, max_length=MAX_DOORS)
+    openings: list[Opening] = Field(default_factory=list, max_length=MAX_OPENINGS)
     furniture: list[Furniture] = Field(default_factory=list, max_length=MAX_FURNITURE)
     container_areas: list[ContainerArea] = Field(min_length=1, max_length=MAX_CONTAINER_AREAS)
 
-    @field_validator("rooms", "doors", "furniture")
+    @field_validator("rooms", "doors", "openings", "furniture")
     @classmethod
     def _unique_names(cls, items: list, info: ValidationInfo) -> list:
         names = [item.name for item in items]
@@ -263,6 +353,19 @@ class Apartment(_Strict):
         if duplicates:
             raise ValueError(f"names must be unique within {info.field_name}; repeated: {', '.join(duplicates)}")
         return items
+
+    @model_validator(mode="after")
+    def _format_features(self) -> "Apartment":
+        """Format 1 has no legs and no openings: a file using them says it is format 2, so an
+        older reader refuses it by its format line rather than by an unknown key deep inside."""
+        if self.format == FORMAT_V2:
+            return self
+        used = ["openings"] * bool(self.openings) + [f"furniture.{i}.legs" for i, f in enumerate(self.furniture) if f.legs is not None]
+        if used:
+            error = PydanticCustomError("apartment_format", f"'{used[0]}' needs 'format: {FORMAT_V2}' (this file says {self.format})")
+            loc = tuple(int(p) if p.isdigit() else p for p in used[0].split("."))
+            raise ValidationError.from_exception_data(type(self).__name__, [InitErrorDetails(type=error, loc=loc, input=None)])
+        return self
 
     @model_validator(mode="after")
     def _compact(self) -> "Apartment":
@@ -297,6 +400,8 @@ class Apartment(_Strict):
             out += [(f"walls.{i}.start", w.start), (f"walls.{i}.end", w.end)]
         for i, d in enumerate(self.doors):
             out += [(f"doors.{i}.hinge", d.hinge), (f"doors.{i}", d.latch)]
+        for i, o in enumerate(self.openings):
+            out += [(f"openings.{i}.start", o.start), (f"openings.{i}.end", o.end)]
         for i, f in enumerate(self.furniture):
             out += [(f"furniture.{i}.center", f.center)] + [(f"furniture.{i}", tuple(c)) for c in f.corners().tolist()]
         for i, a in enumerate(self.container_areas):
@@ -309,7 +414,14 @@ class Apartment(_Strict):
         identity. Comments, key order, number formatting and defaults left out do not change
         it; any change to what the simulator builds does. Episode layouts are seeded from it,
         and geometry checks are cached by it."""
-        canonical = json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+        dump = self.model_dump(mode="json")
+        # keys format 2 added are left out at their defaults, so a format-1 home keeps its identity
+        if not dump["openings"]:
+            del dump["openings"]
+        for item in dump["furniture"]:
+            if item["legs"] is None:
+                del item["legs"]
+        canonical = json.dumps(dump, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(canonical.encode()).hexdigest()
 
     @cached_property

@@ -55,7 +55,7 @@ from himos_skills.sim.apartment import (
     Door,
 )
 from himos_skills.sim.apartment_generator import CHECK_RESOLUTION, CONTAINER_DEPTH, ROBOT_RADIUS
-from himos_skills.sim.occupancy import Grid, door_box, empty_grid, mark_polygon, rect_slices, room_mask, segment_box, traversable, wall_boxes
+from himos_skills.sim.occupancy import Grid, empty_grid, mark_polygon, rect_slices, room_mask, segment_box, traversable, wall_boxes
 
 # How far a point may be from where it should be (a hinge from a wall's centre line, a corner
 # of a piece of furniture outside its room) and how deep two shapes may overlap before it
@@ -108,9 +108,20 @@ class Geometry:
         return wall_boxes(self.apartment.walls, self.thickness)
 
     @cached_property
+    def passages(self) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
+        """Every doorway as (key, label, one end, other end): the doors (hinge to latch), then
+        the leafless openings (format 2). A doorway is a gap in a wall either way."""
+        out = [(f"doors.{i}", f"door '{d.name}' (doors.{i})", np.asarray(d.hinge, float), np.asarray(d.latch, float)) for i, d in enumerate(self.apartment.doors)]
+        out += [
+            (f"openings.{i}", f"opening '{o.name}' (openings.{i})", np.asarray(o.start, float), np.asarray(o.end, float))
+            for i, o in enumerate(self.apartment.openings)
+        ]
+        return out
+
+    @cached_property
     def doorways(self) -> list[np.ndarray]:
-        """The closed door's box of every door, locked or not."""
-        return [door_box(d, self.thickness) for d in self.apartment.doors]
+        """The box filling each doorway of :attr:`passages` (a closed door's, locked or not)."""
+        return [segment_box(a, b, self.thickness) for _, _, a, b in self.passages]
 
     @cached_property
     def interior(self) -> list[int]:
@@ -130,7 +141,8 @@ class Geometry:
     def walls_grid(self) -> Grid:
         """Walls and locked doors on the check raster (what blocks with every door open)."""
         grid = empty_grid(self.apartment, CHECK_RESOLUTION)
-        for corners in self.wall_boxes + [box for box, d in zip(self.doorways, self.apartment.doors, strict=True) if d.locked]:
+        locked = [box for box, d in zip(self.doorways, self.apartment.doors) if d.locked]  # doors come first in doorways
+        for corners in self.wall_boxes + locked:
             mark_box(grid, corners)
         return grid
 
@@ -320,21 +332,22 @@ def check_doors_on_walls(geo: Geometry) -> list[Problem]:
     problems = []
     starts, ends = geo.wall_ends
     half = geo.thickness / 2
-    doors = geo.apartment.doors
-    if not doors:
+    passages = geo.passages
+    if not passages:
         return []
-    ends_of_doors = np.array([p for d in doors for p in (d.hinge, d.latch)], dtype=float).reshape(-1, 2)
-    distances = point_segment_distance(ends_of_doors, starts, ends).reshape(len(doors), 2, -1)
-    for i, door in enumerate(doors):
-        hinge, latch = ends_of_doors[2 * i], ends_of_doors[2 * i + 1]
+    ends_of_doors = np.array([p for _, _, a, b in passages for p in (a, b)], dtype=float).reshape(-1, 2)
+    distances = point_segment_distance(ends_of_doors, starts, ends).reshape(len(passages), 2, -1)
+    for i, (key, label, hinge, latch) in enumerate(passages):
+        is_door = key.startswith("doors.")
+        first, second = ("hinge", "latch (hinge + width along yaw)") if is_door else ("start", "end")
         distance = distances[i]
         on_wall = distance <= POSITION_TOLERANCE
         if not on_wall[0].any():
             k = int(np.argmin(distance[0]))
             problems.append(
                 Problem(
-                    f"doors.{i}.hinge",
-                    f"door '{door.name}': the hinge {_fmt(hinge)} is not on a wall (nearest, walls.{k}, is {distance[0, k]:.2f} m away); "
+                    f"{key}.{'hinge' if is_door else 'start'}",
+                    f"{label}: the {first} {_fmt(hinge)} is not on a wall (nearest, walls.{k}, is {distance[0, k]:.2f} m away); "
                     "it must lie on a wall's centre line at one end of the doorway",
                 )
             )
@@ -342,34 +355,36 @@ def check_doors_on_walls(geo: Geometry) -> list[Problem]:
             k = int(np.argmin(distance[1]))
             problems.append(
                 Problem(
-                    f"doors.{i}",
-                    f"door '{door.name}': the latch {_fmt(latch)} (hinge + width along yaw) is not on a wall (nearest, walls.{k}, is "
-                    f"{distance[1, k]:.2f} m away); check yaw and width: the door must span its doorway from wall end to wall end",
+                    key if is_door else f"{key}.end",
+                    f"{label}: the {second} {_fmt(latch)} is not on a wall (nearest, walls.{k}, is "
+                    f"{distance[1, k]:.2f} m away); the doorway must span its gap from wall end to wall end"
+                    + ("; check yaw and width" if is_door else ""),
                 )
             )
         if not (on_wall[0].any() and on_wall[1].any()):
             continue
-        along = _unit(door.yaw)
+        along = (latch - hinge) / np.linalg.norm(latch - hinge)
         parallel = np.abs(_cross(geo.wall_directions, along)) < math.sin(ANGLE_TOLERANCE)
         if not ((on_wall[0] | on_wall[1]) & parallel).any():
+            yaw = math.atan2(along[1], along[0])
             problems.append(
                 Problem(
-                    f"doors.{i}.yaw",
-                    f"door '{door.name}': no wall it touches runs along it (yaw {door.yaw:.3f} rad); a door stands in a wall's line, "
-                    "yaw pointing along the wall from hinge to latch",
+                    f"{key}.yaw" if is_door else key,
+                    f"{label}: no wall it touches runs along it (yaw {yaw:.3f} rad); a doorway stands in a wall's line"
+                    + (", yaw pointing along the wall from hinge to latch" if is_door else ""),
                 )
             )
             continue
         # the doorway, less the wall thickness at each end (a perpendicular wall may end there)
         inset = half + POSITION_TOLERANCE
-        if door.width > 2 * inset:
+        if float(np.linalg.norm(latch - hinge)) > 2 * inset:
             through = segments_distance(hinge + inset * along, latch - inset * along, starts, ends) < half - POSITION_TOLERANCE
             for k in np.flatnonzero(through)[:1]:
                 problems.append(
                     Problem(
-                        f"doors.{i}",
-                        f"door '{door.name}': walls.{k} runs through its doorway from {_fmt(hinge)} to {_fmt(latch)}; a doorway is a gap "
-                        "between wall segments: end the wall at the hinge and start it again at the latch",
+                        key,
+                        f"{label}: walls.{k} runs through its doorway from {_fmt(hinge)} to {_fmt(latch)}; a doorway is a gap "
+                        "between wall segments: end the wall at one end of it and start it again at the other",
                     )
                 )
     return problems
@@ -401,7 +416,7 @@ def check_door_swings(geo: Geometry) -> list[Problem]:
             problems.append(
                 Problem(
                     f"doors.{interior[a]}",
-                    f"door '{doors[interior[a]].name}' swings into the doorway of door '{doors[k].name}' (doors.{k}); "
+                    f"door '{doors[interior[a]].name}' swings into the doorway of {geo.passages[k][1]}; "
                     "move one along its wall or make it open the other way",
                 )
             )
@@ -433,7 +448,7 @@ def check_furniture_placed(geo: Geometry) -> list[Problem]:
             )
         )
     for i, k, _ in overlapping_pairs(geo.furniture, geo.doorways):
-        problems.append(Problem(f"furniture.{i}", f"furniture '{furniture[i].name}' stands in the doorway of door '{doors[k].name}' (doors.{k})"))
+        problems.append(Problem(f"furniture.{i}", f"furniture '{furniture[i].name}' stands in the doorway of {geo.passages[k][1]}"))
     for i, k, _ in overlapping_pairs(geo.furniture, geo.swings):
         door = geo.interior[k]
         problems.append(
@@ -507,7 +522,7 @@ def check_container_areas(geo: Geometry) -> list[Problem]:
     for i, k, _ in overlapping_pairs(bands, geo.furniture):
         problems.append(Problem(f"container_areas.{i}", f"container area {i} runs under furniture '{apartment.furniture[k].name}' (furniture.{k})"))
     for i, k, _ in overlapping_pairs(bands, geo.doorways):
-        problems.append(Problem(f"container_areas.{i}", f"container area {i} runs through the doorway of door '{apartment.doors[k].name}' (doors.{k})"))
+        problems.append(Problem(f"container_areas.{i}", f"container area {i} runs through the doorway of {geo.passages[k][1]}"))
     return problems
 
 

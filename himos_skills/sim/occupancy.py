@@ -184,13 +184,17 @@ def rasterize(
     resolution: float = 0.05,
     doors: Literal["open", "closed"] = "open",
     extra_footprints: Sequence[np.ndarray] = (),
+    below: float | None = None,
 ) -> Grid:
     """Rasterise walls, doors, furniture and extra boxes into a boolean occupancy grid.
 
     ``doors="closed"`` blocks every doorway with its door; ``"open"`` leaves interior
     doorways free (the swung-open leaf is not drawn). Locked doors block either way, as
-    they never open. ``extra_footprints`` are (4, 2) corner arrays (e.g. the containers of
-    an episode).
+    they never open; leafless openings never block. ``extra_footprints`` are (4, 2) corner
+    arrays (e.g. the containers of an episode). Furniture blocks its whole footprint (what a
+    robot, taller than any table, meets) unless ``below`` is given: then only what stands
+    on the floor up to that height, i.e. the legs of a table whose top is higher (where a
+    target of that height may stand).
     """
     if not resolution > 0:  # NaN too
         raise ValueError(f"resolution must be positive; got {resolution}")
@@ -198,7 +202,10 @@ def rasterize(
     thickness = apartment.wall_thickness
     boxes = wall_boxes(apartment.walls, thickness)
     boxes += [door_box(d, thickness) for d in apartment.doors if d.locked or doors == "closed"]
-    boxes += [f.corners() for f in apartment.furniture]
+    if below is None:
+        boxes += [f.corners() for f in apartment.furniture]
+    else:
+        boxes += [corners for f in apartment.furniture for corners in f.floor_footprints(below)]
     boxes += [np.asarray(c, dtype=float) for c in extra_footprints]
     for corners in boxes:
         mark_polygon(grid, corners)

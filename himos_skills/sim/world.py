@@ -98,7 +98,8 @@ class World:
         self.semantics = SemanticTable()
         self.floor = self._build_floor()
         self.walls = self._build_boxes(self._wall_boxes(), WALL_RGBA, SemanticClass.WALL)
-        furniture = [((f.center[0], f.center[1], f.size[2] / 2), (f.size[0] / 2, f.size[1] / 2, f.size[2] / 2), f.yaw) for f in apartment.furniture]
+        # a legged item is its top and four legs (format 2): a target fits under it, sight passes below
+        furniture = [(centre, half, f.yaw) for f in apartment.furniture for centre, half in f.boxes()]
         self.furniture = self._build_boxes(furniture, FURNITURE_RGBA, SemanticClass.OBSTACLE) if furniture else []
         self.doors: list[DoorBody] = [spawn_door(self.client, d, self.catalog) for d in apartment.doors]
         self.container_pool: list[ContainerBody] = [
