@@ -106,15 +106,15 @@ def test_module_class_only_in_allowed_modules(tmp_path: Path, monkeypatch) -> No
     monkeypatch.syspath_prepend(str(tmp_path))
     tree = tmp_path / "mine.yaml"
     shipped = (TREES_DIR / "greedy.yaml").read_text()
-    tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: nearest}", '{skill: "my_lab_skills:MyFrontier"}'))
+    tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: largest}", '{skill: "my_lab_skills:MyFrontier"}'))
     refused = runner.invoke(app, ["tree", "check", str(tree)])
     assert isinstance(refused.exception, InputFileError) and "module 'my_lab_skills' is not allowed" in str(refused.exception)
     assert not marker.exists(), "a module nobody allowed was imported"
     for name in ("this:Zen", "..:X", "himos_skills.cli.main:main"):
-        tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: nearest}", f'{{skill: "{name}"}}'))
+        tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: largest}", f'{{skill: "{name}"}}'))
         result = runner.invoke(app, ["tree", "check", str(tree)])
         assert isinstance(result.exception, InputFileError), (name, result.output)
-    tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: nearest}", '{skill: "my_lab_skills:MyFrontier"}'))
+    tree.write_text(shipped.replace("{skill: frontier_exploration, strategy: largest}", '{skill: "my_lab_skills:MyFrontier"}'))
     allowed = runner.invoke(app, ["--allow-module", "my_lab_skills", "tree", "check", str(tree)])
     assert allowed.exit_code == 0 and "my_frontier" in allowed.output, allowed.output
     assert marker.exists()

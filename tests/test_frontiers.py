@@ -1,5 +1,6 @@
 """Frontiers: one cluster along a room's open side, dilation drops cells next to walls,
-nearest and geometric utility disagree where they should, projection onto the circle."""
+largest (the default, the authors'), nearest and geometric utility disagree where they
+should, largest goes to the medoid, projection onto the circle."""
 
 from __future__ import annotations
 
@@ -7,14 +8,17 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial.distance import cdist
 
 from himos_skills.mapping.frontiers import (
     COARSE_HALF_EXTENT,
+    MEDOID_BLOCK,
     PROJECTION_MARGIN,
     cell_to_world,
     choose_frontier,
     frontier_clusters,
     frontier_mask,
+    goal_cell,
     project_to_circle,
     world_to_cell,
 )
@@ -106,6 +110,61 @@ def test_nearest_and_geometric_utility_pick_different_clusters() -> None:
     utility = choose_frontier(clusters, robot, "geometric_utility", resolution=RESOLUTION)
     assert nearest is not None and nearest.size == 8
     assert utility is not None and utility.size == rows
+
+
+def test_largest_is_the_default_and_nearest_still_restores_the_old_choice() -> None:
+    """The authors' code takes the cluster with the most cells, however far: the long edge
+    5 m away, not the 8-cell pocket 2 m away that ``nearest`` (our default until #18) takes."""
+    rows, cols, edge_col = 100, 60, 56
+    occupied = np.zeros((rows, cols), dtype=bool)
+    unknown = np.zeros_like(occupied)
+    unknown[50, 25] = True
+    unknown[:, edge_col:] = True
+    free = ~occupied & ~unknown
+    clusters = frontier_clusters(free, occupied, unknown)
+    robot = (50, 5)
+    default = choose_frontier(clusters, robot, resolution=RESOLUTION)
+    assert default is not None and default.size == rows
+    assert choose_frontier(clusters, robot, "largest", resolution=RESOLUTION) is default
+    nearest = choose_frontier(clusters, robot, "nearest", resolution=RESOLUTION)
+    assert nearest is not None and nearest.size == 8
+    # an unreachable largest cluster is passed over for the next largest
+    field = np.full((rows, cols), 1.0)
+    field[default.cells[:, 0], default.cells[:, 1]] = np.inf
+    assert choose_frontier(clusters, robot, distance_field=field) is nearest
+
+
+def brute_force_medoid(cells: np.ndarray) -> tuple[int, int]:
+    """All pairwise distances at once (the authors' way), the first least sum winning."""
+    totals = cdist(cells, cells).sum(axis=1)
+    row, col = cells[int(np.argmin(totals))]
+    return int(row), int(col)
+
+
+def test_largest_goes_to_the_medoid_the_others_to_the_cell_nearest_the_centroid() -> None:
+    """An L-shaped frontier (51 cells along a row, 20 down a column): the medoid, where the
+    authors' code goes, lies elsewhere than the cell nearest to the centroid."""
+    occupied = np.zeros((60, 60), dtype=bool)
+    unknown = np.zeros_like(occupied)
+    unknown[40:, 10:] = True
+    free = ~occupied & ~unknown
+    (cluster,) = frontier_clusters(free, occupied, unknown)
+    assert cluster.size == 71
+    assert cluster.medoid_cell == brute_force_medoid(cluster.cells)
+    assert cluster.medoid_cell != cluster.point_cell
+    assert goal_cell(cluster) == goal_cell(cluster, "largest") == cluster.medoid_cell
+    assert goal_cell(cluster, "nearest") == goal_cell(cluster, "geometric_utility") == cluster.point_cell
+
+
+def test_the_medoid_of_a_cluster_larger_than_one_block_is_exact() -> None:
+    occupied = np.zeros((3 * MEDOID_BLOCK, 8), dtype=bool)
+    unknown = np.zeros_like(occupied)
+    unknown[:, 4:] = True
+    unknown[: MEDOID_BLOCK // 2, 3] = True  # a step in the edge, so the medoid is off the middle row
+    free = ~occupied & ~unknown
+    (cluster,) = frontier_clusters(free, occupied, unknown)
+    assert cluster.size > MEDOID_BLOCK
+    assert cluster.medoid_cell == brute_force_medoid(cluster.cells)
 
 
 def test_geodesic_distances_and_nearby_clusters() -> None:

@@ -13,8 +13,9 @@ import pytest
 from py_trees.common import Status
 
 from himos_skills.errors import InputFileError
-from himos_skills.paths import TREES_DIR
+from himos_skills.paths import DATA_ROOT, TREES_DIR
 from himos_skills.selectors.greedy import Greedy
+from himos_skills.selectors.learned import LearnedSelector
 from himos_skills.selectors.sgolam import SGoLAM
 from himos_skills.tree.behaviours import ConditionLeaf, EpisodeDone, SelectorNode, SkillLeaf
 from himos_skills.tree.decorators import StepTimeout
@@ -76,6 +77,25 @@ def test_shipped_trees_are_the_baselines_and_ablations() -> None:
     geometric = load_tree(TREES_DIR / "greedy_geometric.yaml").root
     assert geometric.actions.frontier_exploration.config.strategy == "geometric_utility"
     assert isinstance(load_tree(TREES_DIR / "sgolam.yaml").root.backend, SGoLAM)
+
+
+def test_shipped_frontier_strategies_are_the_authors_unless_a_selector_was_trained_otherwise() -> None:
+    """Baselines explore as the authors' code does (largest cluster, issue #18); a learned
+    selector gets the strategy it was trained with, which its policy card records."""
+    checked = 0
+    for path in sorted(TREES_DIR.glob("*.yaml")):  # the shipped trees; examples/ shows variations
+        root = load_tree(path).root
+        assert isinstance(root, SelectorNode), path.name
+        frontier = root.actions.frontier_exploration
+        if frontier is None or path.stem == "greedy_geometric":  # the ablation's own strategy
+            continue
+        if isinstance(root.backend, LearnedSelector):
+            card = json.loads((DATA_ROOT / root.backend.config.policy).with_name("card.json").read_text())
+            assert frontier.config.strategy == card["config"]["env"]["frontier_strategy"], path.name
+        else:
+            assert frontier.config.strategy == "largest", path.name
+        checked += 1
+    assert checked >= 4
 
 
 @pytest.mark.parametrize("name", ["greedy", "himos"])
@@ -246,7 +266,7 @@ def test_skill_config_keys_unknown_mistyped_and_missing(tmp_path: Path) -> None:
     )
     path = write(tmp_path, "bad.yaml", text)
     error = load_error(path)
-    assert_reported(error, path, 8, "root.selector_node.actions.frontier_exploration.strategy", "'nearest' or 'geometric_utility'", "farthest")
+    assert_reported(error, path, 8, "root.selector_node.actions.frontier_exploration.strategy", "'largest', 'nearest' or 'geometric_utility'", "farthest")
     assert_reported(error, path, 8, "root.selector_node.actions.frontier_exploration.max_step", "not a configuration key", "max_steps")
     assert_reported(error, path, 10, "root.selector_node.actions.open.steps", "valid integer", "many")
     leaf = write(tmp_path, "leaf.yaml", "tree: t\nroot:\n  skill:\n    skill: navigate_to_instance\n    config:\n      mode: fly\n    args: {slot: 1}\n")

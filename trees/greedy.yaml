@@ -10,6 +10,6 @@ root:
     config: {retries: 2}       # the backend's keys (himos selectors list)
     actions:                   # leave a line out for the ablation (see greedy_no_frontier.yaml)
       local_exploration: {skill: local_exploration, steps_eval: 20}
-      frontier_exploration: {skill: frontier_exploration, strategy: nearest}
+      frontier_exploration: {skill: frontier_exploration, strategy: largest}
       navigate: {skill: navigate_to_instance, mode: teleport}   # mode: drive follows the path physically
       open: {skill: open_instance, opening: magic}              # magic: fails with p = 0.15

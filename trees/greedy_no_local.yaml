@@ -9,6 +9,6 @@ root:
     config: {retries: 2}
     actions:
       # local_exploration: left out = the ablation
-      frontier_exploration: {skill: frontier_exploration, strategy: nearest}
+      frontier_exploration: {skill: frontier_exploration, strategy: largest}
       navigate: {skill: navigate_to_instance, mode: teleport}
       open: {skill: open_instance, opening: magic}

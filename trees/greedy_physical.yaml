@@ -13,6 +13,6 @@ root:
     config: {retries: 2}
     actions:
       local_exploration: {skill: local_exploration, steps_eval: 20}
-      frontier_exploration: {skill: frontier_exploration, strategy: nearest, mode: drive}
+      frontier_exploration: {skill: frontier_exploration, strategy: largest, mode: drive}
       navigate: {skill: navigate_to_instance, mode: drive}
       open: {skill: open_instance, opening: physical, navigation: drive}

@@ -10,6 +10,6 @@ root:
     config: {door_radius: 2.5, retries: 2}   # a closed door within 2.5 m counts as on the way
     actions:
       local_exploration: {skill: local_exploration, steps_eval: 20}
-      frontier_exploration: {skill: frontier_exploration, strategy: nearest}
+      frontier_exploration: {skill: frontier_exploration, strategy: largest}
       navigate: {skill: navigate_to_instance, mode: teleport}
       open: {skill: open_instance, opening: magic}

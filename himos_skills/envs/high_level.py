@@ -23,6 +23,7 @@ from gymnasium import spaces
 
 from himos_skills.envs.high_level_observation import HISTORY, NUM_CATEGORIES, ROBOT_STATE_SIZE, HighLevelObservation  # noqa: F401 - the constants stay importable from here
 from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
 from himos_skills.sim.apartment import Split, resolve_scenes
 from himos_skills.sim.episode import sample_episode
@@ -38,7 +39,7 @@ def default_actions(
     mode: str,
     no_frontier: bool = False,
     no_local: bool = False,
-    frontier_strategy: str = "nearest",
+    frontier_strategy: Strategy = DEFAULT_STRATEGY,
     local_policy: str = DEFAULT_LOCAL_POLICY,
     local_steps: int | None = None,
 ) -> ActionSet:
@@ -72,7 +73,7 @@ class HighLevelEnv(gym.Env):
         map_size: int = MapConfig().coarse_size,
         no_frontier: bool = False,
         no_local: bool = False,
-        frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest",
+        frontier_strategy: Strategy = DEFAULT_STRATEGY,
         local_policy: str = DEFAULT_LOCAL_POLICY,
         local_steps: int | None = None,
         instance_features: bool = False,

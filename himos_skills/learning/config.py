@@ -19,6 +19,7 @@ from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.learning.adaptive_discount import GAMMA, default_discount_n
 from himos_skills.learning.encoders import DEFAULT_FEATURES, EncoderName
 from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy
 from himos_skills.skills.builtin.local_exploration import DEFAULT_POLICY as DEFAULT_LOCAL_POLICY
 
 CLIP_RANGE = 0.1  # Supp. Table "Hyperparameters": clip param
@@ -50,7 +51,8 @@ class EnvOptions(_Strict):
     mode: Literal["train", "eval"] = "train"  # Sec. IV-D: teleporting navigation, magic opening
     num_objects: int | None = Field(None, ge=1, description="targets per episode; default: drawn per episode")
     map_size: int = Field(MapConfig().coarse_size, ge=MIN_MAP_SIZE, description="coarse map side in pixels")
-    frontier_strategy: Literal["nearest", "geometric_utility"] = "nearest"
+    # the authors' code's (largest); the shipped selectors were trained with nearest (their cards)
+    frontier_strategy: Strategy = DEFAULT_STRATEGY
     local_policy: str = Field(DEFAULT_LOCAL_POLICY, description="the frozen local exploration policy: module:Name or a policy .zip")
     local_steps: int | None = Field(None, ge=1, description="steps per local exploration call; default: 4 in training mode, 20 in eval (paper)")
     instance_features: bool = Field(

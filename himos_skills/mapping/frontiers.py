@@ -4,9 +4,15 @@ Paper, supplementary: the semantic map is converted to an occupancy map, which i
 with a 5x5 kernel for a single iteration; frontiers are the free cells bordering unknown
 space, clustered, and one cluster's point is the goal. The chosen point is drawn on the
 map; a point outside the coarse egocentric map is projected onto a circle around the robot
-and drawn in another colour (design.md section 3). The geometric-utility variant (cluster
-size over geodesic distance, after Chen et al. 2023) is the ablation of supplementary
-Sec. G.
+and drawn in another colour (design.md section 3).
+
+Which cluster (:data:`Strategy`, one per source, :func:`choose_frontier` says more):
+
+- ``largest`` (the default): the authors' released code, the cluster with the most cells,
+  going to its medoid;
+- ``nearest``: what the paper's text suggests, and our default until issue #18;
+- ``geometric_utility``: cluster size over geodesic distance (after Chen et al. 2023), the
+  ablation of supplementary Sec. G.
 
 Maps are indexed ``[row, col]``, rows growing with world y and columns with world x, as in
 :mod:`himos_skills.sim.occupancy`; a frame with ``origin`` (world xy of cell (0, 0)'s
@@ -17,7 +23,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from functools import cached_property
+from typing import Literal, Protocol, get_args
 
 import numpy as np
 from scipy import ndimage
@@ -38,7 +45,13 @@ MIN_CLUSTER_CELLS = 8
 # Ours: a frontier this close to the robot is where it already stands; exploring it gains nothing.
 MIN_FRONTIER_DISTANCE = 0.5  # m
 
-Strategy = Literal["nearest", "geometric_utility"]
+# Ours: cells per block when summing a medoid's distances, so a long frontier's pairwise
+# distances never sit in memory at once (512 x 5000 float64 = 20 MB).
+MEDOID_BLOCK = 512
+
+Strategy = Literal["largest", "nearest", "geometric_utility"]
+STRATEGIES: tuple[str, ...] = get_args(Strategy)
+DEFAULT_STRATEGY: Strategy = "largest"  # the authors' released code (issue #18)
 Cell = tuple[int, int]
 
 # 8-connectivity for adjacency to unknown space and for clustering.
@@ -57,13 +70,29 @@ class FrontierCluster:
     """One connected group of frontier cells.
 
     ``point_cell`` is the cluster's own cell nearest to its centroid: the centroid of a
-    curved frontier can lie in free or unknown space off the frontier.
+    curved frontier can lie in free or unknown space off the frontier. ``medoid_cell`` is
+    the cell whose summed distance to all the others is least (computed when asked: it costs
+    N^2 distances); the authors' code goes there. Both lie on the frontier; they differ on
+    a bent or uneven one, where the medoid sits where most of the cells are.
     """
 
     cells: np.ndarray  # (N, 2) int rows, cols
     size: int
     centroid_cell: tuple[float, float]  # mean row, col
     point_cell: Cell
+
+    @cached_property
+    def medoid_cell(self) -> Cell:
+        """The cell with the least summed Euclidean distance to the cluster's cells; ties go
+        to the first in row-major order, as in the authors' ``get_cluster_medoid``."""
+        cells = self.cells.astype(np.float64)
+        totals = np.empty(len(cells))
+        for start in range(0, len(cells), MEDOID_BLOCK):
+            block = cells[start : start + MEDOID_BLOCK]
+            rows, cols = block[:, 0, None] - cells[None, :, 0], block[:, 1, None] - cells[None, :, 1]
+            totals[start : start + len(block)] = np.hypot(rows, cols).sum(axis=1)
+        row, col = self.cells[int(np.argmin(totals))]
+        return int(row), int(col)
 
 
 def exclusive_masks(free: np.ndarray, occupied: np.ndarray, unknown: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -141,30 +170,56 @@ def cluster_distance(cluster: FrontierCluster, robot_cell: Cell, distance_field:
 def choose_frontier(
     clusters: list[FrontierCluster],
     robot_cell: Cell,
-    strategy: Strategy = "nearest",
+    strategy: Strategy = DEFAULT_STRATEGY,
     distance_field: np.ndarray | None = None,
     resolution: float = MAP_RESOLUTION,
     min_distance: float = MIN_FRONTIER_DISTANCE,
 ) -> FrontierCluster | None:
     """The cluster to explore, or None if none is reachable and far enough.
 
-    ``"nearest"`` (the paper's skill) takes the cluster whose point is nearest to the robot;
-    ``"geometric_utility"`` (the ablation) the one with the largest size over distance.
+    - ``"largest"`` (the default; the authors' released code, ``explore`` in
+      ``src/utils/utils.py`` with ``frontier_selection: fabian`` in both of their configs)
+      takes the cluster with the most cells, whatever its distance; its goal is the
+      cluster's medoid (:func:`goal_cell`). Ties go to the cluster whose first cell comes
+      first in row-major order, as the authors' label order does.
+    - ``"nearest"`` (what the paper's text suggests, and our default until issue #18) takes
+      the cluster whose point is nearest to the robot.
+    - ``"geometric_utility"`` (the supplementary's ablation) takes the largest size over
+      distance.
+
     Distances are geodesic over ``distance_field`` (metres to every cell) when given, else
-    Euclidean in cells times ``resolution``. Clusters within ``min_distance`` are skipped:
-    the robot is already there.
+    Euclidean in cells times ``resolution``; for every strategy a cluster must be reachable
+    (a finite distance) and at least ``min_distance`` away (closer, the robot is already
+    there). Where ``largest`` departs from the authors: their frontier keeps the cells
+    connected to the robot's open space and takes the largest of those, ours the largest
+    cluster with a reachable cell on the navigation grid; our clusters also drop fragments
+    under ``MIN_CLUSTER_CELLS`` and the robot's own spot (``min_distance``), which theirs
+    keep.
     """
-    if strategy not in ("nearest", "geometric_utility"):
-        raise ValueError(f"strategy must be 'nearest' or 'geometric_utility'; got {strategy!r}")
+    if strategy not in STRATEGIES:
+        raise ValueError(f"strategy must be one of {', '.join(map(repr, STRATEGIES))}; got {strategy!r}")
     scored = []
     for cluster in clusters:
         distance = cluster_distance(cluster, robot_cell, distance_field, resolution)
         if math.isfinite(distance) and distance >= min_distance:
-            score = -distance if strategy == "nearest" else cluster.size / distance
+            if strategy == "largest":
+                score = float(cluster.size)
+            elif strategy == "nearest":
+                score = -distance
+            else:
+                score = cluster.size / distance
             scored.append((score, cluster))
     if not scored:
         return None
-    return max(scored, key=lambda item: item[0])[1]
+    return max(scored, key=lambda item: item[0])[1]  # the first of equal scores: clusters come largest first
+
+
+def goal_cell(cluster: FrontierCluster, strategy: Strategy = DEFAULT_STRATEGY) -> Cell:
+    """Where the robot goes in a chosen cluster: its medoid for ``largest`` (the authors'
+    ``get_cluster_medoid``), else its cell nearest to the centroid (``point_cell``, ours, what
+    ``nearest`` and ``geometric_utility`` always went to; the authors' geometric utility also
+    used the medoid)."""
+    return cluster.medoid_cell if strategy == "largest" else cluster.point_cell
 
 
 def cell_to_world(frame: MapFrame, cell: Cell) -> tuple[float, float]:

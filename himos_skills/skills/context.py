@@ -21,7 +21,7 @@ from skimage.draw import disk
 
 from himos_skills.mapping.config import MapConfig
 from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb
-from himos_skills.mapping.frontiers import choose_frontier, frontier_clusters, project_to_circle
+from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy, choose_frontier, frontier_clusters, goal_cell, project_to_circle
 from himos_skills.mapping.instances import InstanceRegistry, MappedInstance
 from himos_skills.mapping.semantic_map import SemanticMap
 from himos_skills.planning.grid_planner import disk_minimum, distance_field
@@ -35,7 +35,7 @@ from himos_skills.task.config import TaskConfig
 from himos_skills.task.search_task import SearchTask
 
 Mode = Literal["train", "eval"]
-FrontierStrategy = Literal["nearest", "geometric_utility"]
+FrontierStrategy = Strategy  # largest (the authors' code), nearest (the paper's text), geometric_utility (the ablation)
 StepMethod = Literal["drive", "teleport", "wait"]  # the three ways a low-level step is made
 COARSE_HALF_EXTENT = MapConfig().coarse_size * MapConfig().coarse_resolution / 2  # 7.4 m
 FRONTIER_CIRCLE_MARGIN = 0.3  # m inside the coarse map's edge where far frontiers are drawn
@@ -77,7 +77,7 @@ class SkillContext:
     rng: np.random.Generator
     mode: Mode = "train"
     map_config: MapConfig = MapConfig()
-    frontier_strategy: FrontierStrategy = "nearest"
+    frontier_strategy: FrontierStrategy = DEFAULT_STRATEGY
     on_step: list[Callable[["SkillContext"], None]] = field(default_factory=list)
     frontier: Frontier | None = None
     last_action: np.ndarray = field(default_factory=lambda: np.zeros(2, dtype=np.float32))
@@ -100,7 +100,7 @@ class SkillContext:
         seed: int = 0,
         task_config: TaskConfig = TaskConfig(),
         map_config: MapConfig = MapConfig(),
-        frontier_strategy: FrontierStrategy = "nearest",
+        frontier_strategy: FrontierStrategy = DEFAULT_STRATEGY,
         doors_open: bool = False,
     ) -> "SkillContext":
         """Apply a layout to the world and take the first observation.
@@ -268,7 +268,7 @@ class SkillContext:
         if chosen is None:
             self.frontier = None
             return None
-        point = chosen.point_cell
+        point = goal_cell(chosen, self.frontier_strategy)
         if not np.isfinite(reach[point]):  # go to the cluster's nearest reachable cell instead
             distances = reach[chosen.cells[:, 0], chosen.cells[:, 1]]
             point = tuple(int(v) for v in chosen.cells[int(np.argmin(distances))])

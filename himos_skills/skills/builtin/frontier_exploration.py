@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import Field
 
+from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy
 from himos_skills.skills import conditions as C
 from himos_skills.skills.context import FRONTIER_STANDOFF, SkillContext
 from himos_skills.skills.contract import Contract
@@ -20,13 +21,18 @@ class FrontierExploration(Skill):
     The frontier comes from the semantic map's occupancy, dilated once with a 5x5 kernel; the
     point is chosen by the context before each decision and drawn on the map (far points are
     projected onto a circle around the robot in another colour), so the selector sees where
-    this skill would go. ``strategy: geometric_utility`` picks the cluster with the largest
-    size over distance instead of the nearest (the supplementary's ablation).
+    this skill would go. Which cluster, by ``strategy``:
+
+    - ``largest`` (default): the cluster with the most cells, at its medoid, as the authors'
+      released code does (``frontier_selection: fabian``);
+    - ``nearest``: the nearest cluster, as the paper's text suggests (our default until
+      issue #18; the shipped learned selectors were trained with it);
+    - ``geometric_utility``: the largest size over distance, the supplementary's ablation.
 
     In a tree::
 
         - skill: frontier_exploration
-          strategy: nearest       # nearest or geometric_utility
+          strategy: largest       # largest, nearest or geometric_utility
           mode: teleport          # teleport (training) or drive (physical)
     """
 
@@ -38,7 +44,7 @@ class FrontierExploration(Skill):
     )
 
     class Config(SkillConfig):
-        strategy: Literal["nearest", "geometric_utility"] = Field("nearest", description="how the frontier cluster is chosen")
+        strategy: Strategy = Field(DEFAULT_STRATEGY, description="how the frontier cluster is chosen: largest (the authors' code), nearest (the paper's text) or geometric_utility (the ablation)")
         mode: NavigationMode = Field("teleport", description="teleport along waypoints (training) or drive them (physical)")
         max_steps: int = Field(300, ge=1, description="waypoints (teleport) or steps (drive) before a TIMEOUT")
 
