@@ -1,4 +1,5 @@
-"""The found rule: seen AND within 1.3 m, in any order; success when all are found."""
+"""The found rule: seen AND within 1.3 m, in any order; success when all are found; seen
+from the semantic map as the authors count it (more than 20 cells), or from 4 cells in a container."""
 
 import numpy as np
 import pytest
@@ -52,3 +53,50 @@ def test_step_limits() -> None:
 
     cfg = TaskConfig()
     assert (cfg.max_steps, cfg.train_max_steps, cfg.found_distance) == (1000, 500, 1.3)
+
+
+# ----------------------------------------------------------------- seen from the semantic map
+def _context_with_cells(world, targets, containers, map_config, cells: int):
+    """A context whose map holds ``cells`` cells of the first target, painted where the camera
+    does not look (the robot faces the left room's west wall), then one step observed."""
+    import math
+
+    from himos_skills.sim.episode import EpisodeLayout
+    from himos_skills.skills.context import SkillContext
+
+    layout = EpisodeLayout("two_rooms", 0, list(containers), list(targets), (1.5, 2.0, np.pi), shortest_path=math.inf)
+    ctx = SkillContext.start(world, layout, mode="eval", map_config=map_config)
+    label = ctx.task.targets[0].label
+    row, col = ctx.semantic_map.world_to_cell(7.0, 3.0)  # in the right room, behind the closed door
+    rows, cols = np.unravel_index(np.arange(cells), (5, 10))
+    ctx.semantic_map.label[int(row) + rows, int(col) + cols] = label
+    ctx.wait()
+    return ctx
+
+
+@pytest.mark.parametrize("cells, seen", [(20, False), (21, True)])
+def test_a_free_target_is_seen_from_more_than_20_mapped_cells_as_the_authors_count(two_rooms_world, cells: int, seen: bool) -> None:
+    from himos_skills.mapping.config import MapConfig
+
+    ctx = _context_with_cells(two_rooms_world, [TargetPlacement("vase", 7.3, 3.3)], [], MapConfig(), cells)
+    assert ctx.task.targets[0].seen is seen
+
+
+def test_the_previous_four_cell_rule_is_an_option(two_rooms_world) -> None:
+    from himos_skills.mapping.config import PREVIOUS_TARGET_SEEN_MIN_CELLS, MapConfig
+
+    old = MapConfig(target_seen_min_cells=PREVIOUS_TARGET_SEEN_MIN_CELLS)
+    assert _context_with_cells(two_rooms_world, [TargetPlacement("vase", 7.3, 3.3)], [], old, 4).task.targets[0].seen
+    assert not _context_with_cells(two_rooms_world, [TargetPlacement("vase", 7.3, 3.3)], [], old, 3).task.targets[0].seen
+
+
+def test_a_target_in_a_container_is_seen_from_four_cells(two_rooms_world) -> None:
+    """The hidden categories are too small for the authors' count (a mug fills at most about
+    13 cells): in a container the four-cell rule stays (the authors find them by opening)."""
+    from himos_skills.mapping.config import MapConfig
+    from himos_skills.sim.episode import ContainerPlacement
+
+    drawer = ContainerPlacement("drawer", 2.0, 0.31, np.pi / 2)
+    mug = TargetPlacement("mug", 2.0, 0.31, container=0)
+    assert _context_with_cells(two_rooms_world, [mug], [drawer], MapConfig(), 4).task.targets[0].seen
+    assert not _context_with_cells(two_rooms_world, [mug], [drawer], MapConfig(), 3).task.targets[0].seen

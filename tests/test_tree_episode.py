@@ -131,3 +131,28 @@ def test_an_invalid_choice_is_a_bug_for_a_backend_that_may_not_make_one() -> Non
     spec = EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0)
     with pytest.raises(HimosError, match="which is not valid now"):
         run_episode(spec, tree=tree)
+
+
+def test_the_trees_map_settings_reach_its_episodes(tmp_path) -> None:
+    """himos eval and himos run build every episode's context with the tree's ``map:`` key;
+    without one, the authors' seen rule (more than 20 cells)."""
+
+    class Started(Exception):
+        """Raised once the context exists: the episode itself is not needed."""
+
+    def capture(into: list) -> object:
+        def hook(ctx: SkillContext) -> None:
+            into.append(ctx.map_config)
+            raise Started
+
+        return hook
+
+    spec = EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0)
+    shipped, previous = [], []
+    with pytest.raises(Started):
+        run_episode(spec, tree=load_tree(TREES_DIR / "greedy.yaml"), on_context=capture(shipped))
+    path = tmp_path / "previous_seen_rule.yaml"
+    path.write_text((TREES_DIR / "greedy.yaml").read_text() + "map: {target_seen_min_cells: 4}\n")
+    with pytest.raises(Started):
+        run_episode(spec, tree=load_tree(path), on_context=capture(previous))
+    assert shipped[0].target_seen_min_cells == 21 and previous[0].target_seen_min_cells == 4

@@ -260,6 +260,30 @@ def test_unknown_skill_and_selector_list_the_known_ones(tmp_path: Path) -> None:
     assert_reported(load_error(not_a_skill), not_a_skill, 4, "root.skill.skill", "not a Skill subclass")
 
 
+def test_the_map_key_sets_the_seen_rule_and_the_default_is_the_authors(tmp_path: Path) -> None:
+    from himos_skills.mapping.config import AUTHORS_TARGET_SEEN_MIN_CELLS, PREVIOUS_TARGET_SEEN_MIN_CELLS
+
+    assert load_tree(write(tmp_path, "plain.yaml", SELECTOR_NODE)).map_config.target_seen_min_cells == AUTHORS_TARGET_SEEN_MIN_CELLS == 21
+    old = load_tree(write(tmp_path, "old.yaml", SELECTOR_NODE + "map: {target_seen_min_cells: 4}\n"))
+    assert old.map_config.target_seen_min_cells == PREVIOUS_TARGET_SEEN_MIN_CELLS
+    assert old.map_config.contained_target_seen_min_cells == PREVIOUS_TARGET_SEEN_MIN_CELLS  # untouched keys keep their defaults
+    # an included file's settings apply, the including file's win key by key
+    write(tmp_path, "inner.yaml", SELECTOR_NODE + "map: {target_seen_min_cells: 8, contained_target_seen_min_cells: 2}\n")
+    outer = load_tree(write(tmp_path, "outer.yaml", "tree: o\nmap:\n  target_seen_min_cells: 30\nroot:\n  include: inner.yaml\n"))
+    assert (outer.map_config.target_seen_min_cells, outer.map_config.contained_target_seen_min_cells) == (30, 2)
+
+
+def test_bad_map_settings_are_reported_at_their_line(tmp_path: Path) -> None:
+    zero = write(tmp_path, "zero.yaml", "tree: t\nmap:\n  target_seen_min_cells: 0\n" + SELECTOR_NODE.split("\n", 1)[1])
+    assert_reported(load_error(zero), zero, 3, "map.target_seen_min_cells", "greater than or equal to 1", "0")
+    typo = write(tmp_path, "typo.yaml", "tree: t\nmap:\n  seen_cells: 4\n" + SELECTOR_NODE.split("\n", 1)[1])
+    assert_reported(load_error(typo), typo, 3, "map.seen_cells", "not a configuration key", "target_seen_min_cells")
+    words = write(tmp_path, "words.yaml", "tree: t\nmap:\n  target_seen_min_cells: many\n" + SELECTOR_NODE.split("\n", 1)[1])
+    assert_reported(load_error(words), words, 3, "map.target_seen_min_cells", "valid integer", "many")
+    scalar = write(tmp_path, "scalar.yaml", "tree: t\nmap: 4\n" + SELECTOR_NODE.split("\n", 1)[1])
+    assert_reported(load_error(scalar), scalar, 2, "map", "must be a mapping")
+
+
 def test_skill_config_keys_unknown_mistyped_and_missing(tmp_path: Path) -> None:
     text = SELECTOR_NODE.replace("{skill: frontier_exploration}", "{skill: frontier_exploration, strategy: farthest, max_step: 3}").replace(
         "{skill: open_instance}", "{skill: open_instance, steps: many}"

@@ -61,6 +61,8 @@ def test_schema_rejects_what_the_loader_rejects(validator) -> None:
         lambda d: d.update(root={"skill": {"skill": "navigate_to_instance", "args": {"slot": 12}}}),
         lambda d: d.update(root={"condition": {"condition": "instance_open"}}),
         lambda d: d.update(root={"retry": {"num_failures": 1}}),
+        lambda d: d.update(map={"target_seen_min_cells": 0}),
+        lambda d: d.update(map={"seen_cells": 4}),
     ):
         data = copy.deepcopy(good)
         mutate(data)
@@ -70,3 +72,6 @@ def test_schema_rejects_what_the_loader_rejects(validator) -> None:
     plugin["root"]["selector_node"]["backend"] = "my_package.selectors:Mine"  # module:Class is allowed
     plugin["root"]["selector_node"]["config"] = {"anything": 1}
     assert errors(validator, plugin) == []
+    previous_rule = copy.deepcopy(good)
+    previous_rule["map"] = {"target_seen_min_cells": 4}
+    assert errors(validator, previous_rule) == []

@@ -20,6 +20,7 @@ from typing import Any
 
 from himos_skills.errors import HimosError
 from himos_skills.manipulation.arm_planner import seed_planner
+from himos_skills.mapping.config import MapConfig
 from himos_skills.paths import APARTMENTS_DIR
 from himos_skills.sim.apartment import Apartment, apartment_path, load_apartment
 from himos_skills.sim.episode import EpisodeLayout, sample_episode
@@ -164,12 +165,13 @@ class EpisodeResult:
         return asdict(self)
 
 
-def start_episode(spec: EpisodeSpec, worlds: WorldCache, mode: str = "eval") -> SkillContext:
+def start_episode(spec: EpisodeSpec, worlds: WorldCache, mode: str = "eval", map_config: MapConfig = MapConfig()) -> SkillContext:
     """The episode's world with its layout applied; the layout seed comes from the apartment
-    the world was built from (what runs is what is seeded)."""
+    the world was built from (what runs is what is seeded). ``map_config``: the tree's map
+    settings (its ``map:`` key)."""
     world = worlds.get(spec.location, spec.robot)
     layout = episode_layout(world.apartment, world.catalog, world.robot.spec.base_radius, spec.num_objects, spec.episode, spec.seed)
-    return SkillContext.start(world, layout, mode=mode, seed=layout.seed)  # type: ignore[arg-type]
+    return SkillContext.start(world, layout, mode=mode, seed=layout.seed, map_config=map_config)  # type: ignore[arg-type]
 
 
 def run_episode(
@@ -190,7 +192,7 @@ def run_episode(
         world = worlds.get(spec.location, spec.robot)
         # the arm planner's random stream: a process's first episode fixes it (himos run replays)
         seed_planner(episode_layout_seed(world.apartment, spec.num_objects, spec.episode, spec.seed))
-        ctx = start_episode(spec, worlds, mode=tree.mode)
+        ctx = start_episode(spec, worlds, mode=tree.mode, map_config=tree.map_config)
         if on_context is not None:
             on_context(ctx)
         tree.run_episode(ctx)

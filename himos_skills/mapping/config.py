@@ -4,6 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+# Authors' code (src/igibson/reward_functions/point_goal_REW.py, PointGoalReward.get_reward):
+# a free target counts as seen once more than 20 cells of it are in the global map, i.e. 21
+# or more. Their targets in containers need no count: opening the container finds them
+# (src/igibson/envrionments/env.py, cabinet_action).
+AUTHORS_TARGET_SEEN_MIN_CELLS = 21
+# Ours until issue #18, for every target: 4 cells, what an instance needs for a slot. It stays
+# the rule for targets in containers: the hidden categories are small (a mug, 5 cm in radius,
+# never fills more than 13 cells; a bowl or book in an opened container fewer than 21), so
+# the authors' count would never see them.
+PREVIOUS_TARGET_SEEN_MIN_CELLS = 4
+
 
 @dataclass(frozen=True)
 class MapConfig:
@@ -21,8 +32,16 @@ class MapConfig:
     floor_height: float = 0.05
     # Ours: radius of the agent trace drawn into the map
     trace_radius: float = 0.1
-    # Ours: mapped cells an instance needs before it counts as mapped (gets a slot) / a target as seen
+    # Ours: mapped cells an instance needs before it counts as mapped (gets a slot)
     instance_min_cells: int = 4
-    target_seen_min_cells: int = 4
+    # Authors' code: mapped cells a free target needs before it counts as seen; ours: those a
+    # target in a container needs once it is open (see above; a tree sets both under map:)
+    target_seen_min_cells: int = AUTHORS_TARGET_SEEN_MIN_CELLS
+    contained_target_seen_min_cells: int = PREVIOUS_TARGET_SEEN_MIN_CELLS
     # Sec. IV-C: at most ten instances are addressable by the high-level policy
     max_instances: int = 10
+
+    def seen_min_cells(self, in_container: bool) -> int:
+        """Mapped cells that make a target seen: a free target's count is the authors', one in
+        a container keeps ours (see ``PREVIOUS_TARGET_SEEN_MIN_CELLS`` for why)."""
+        return self.contained_target_seen_min_cells if in_container else self.target_seen_min_cells

@@ -228,8 +228,8 @@ class SkillContext:
         self.semantic_map.add_trace(pose.x, pose.y, self.world.robot.spec.base_radius)
         counts = self.semantic_map.label_counts()  # once per step: the registry and the seen rule share it
         self.registry.update(self.semantic_map, self.task.steps, counts)
-        for t in self.task.targets:
-            if counts[t.label] >= self.map_config.target_seen_min_cells:
+        for t, body in zip(self.task.targets, self.world.targets):
+            if counts[t.label] >= self.map_config.seen_min_cells(in_container=body.container is not None):
                 t.seen = True
 
     def mark_searched(self, mapped: MappedInstance) -> None:

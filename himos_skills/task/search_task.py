@@ -1,9 +1,11 @@
 """Bookkeeping of one search episode: which targets are seen, found, and when it ends.
 
 A target is found when it has been seen and the robot's base came within 1.3 m of it
-(design.md section 2); the order does not matter, both must have happened. Until the mapping
-module decides "seen" from the semantic map, a target counts as seen once a frame shows at
-least ``seen_min_pixels`` of it.
+(design.md section 2); the order does not matter, both must have happened. Who decides
+"seen": in the skill context (trees, ``himos/HighLevel-v0``, the local-search env) the
+semantic map does, from mapped cells (``MapConfig.target_seen_min_cells``, the authors'
+count); the low-level ``himos/InteractiveSearch-v0``, which builds no map, calls
+:meth:`SearchTask.observe` with each frame and counts ``TaskConfig.seen_min_pixels`` pixels.
 """
 
 from __future__ import annotations
@@ -61,7 +63,8 @@ class SearchTask:
                 t.seen = True
 
     def observe(self, semantic: np.ndarray) -> None:
-        """Mark targets seen from one semantic frame."""
+        """Mark targets seen from one semantic frame: the rule of ``himos/InteractiveSearch-v0``,
+        which has no semantic map (the skill context marks them from its map instead)."""
         counts = np.bincount(semantic.ravel(), minlength=256)
         for t in self.targets:
             if counts[t.label] >= self.config.seen_min_pixels:

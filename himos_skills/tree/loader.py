@@ -41,7 +41,7 @@ from himos_skills.tree import registry
 from himos_skills.tree.behaviours import ConditionLeaf, EpisodeDone, SelectorNode, SkillLeaf, TreeRuntime
 from himos_skills.tree.decorators import StepTimeout
 from himos_skills.tree.skill_tree import SkillTree
-from himos_skills.tree.spec import ACTION_ARGUMENTS, ACTION_KINDS, NODE_KINDS, TOP_LEVEL, Key
+from himos_skills.tree.spec import ACTION_ARGUMENTS, ACTION_KINDS, NODE_KINDS, TOP_LEVEL, Key, MapSettings
 
 # the arguments a condition may take, by the placeholder its description uses ("{slot}")
 CONDITION_PARAMETERS: dict[str, Parameter] = {SLOT.name: SLOT}
@@ -118,6 +118,7 @@ class _File:
     mode: str
     blackboard: dict[str, Any]
     root: _Node | None
+    map: dict[str, Any] = field(default_factory=dict)  # its map settings, checked against MapSettings
 
 
 @dataclass
@@ -128,6 +129,7 @@ class _Load:
     instantiate: bool = True  # False for `himos tree check`: classes are checked, never built
     problems: list[tuple[str, Problem]] = field(default_factory=list)
     blackboards: list[dict[str, Any]] = field(default_factory=list)  # of included files
+    maps: list[dict[str, Any]] = field(default_factory=list)  # map settings of included files
     includes: int = 0
     depth: int = 0
 
@@ -442,6 +444,7 @@ def _parse_include(doc: YamlDocument, key: str, body: Any, chain: list[Path], lo
     if top.root is not None and values.get("name") is not None:
         top.root.name, top.root.name_at = values["name"], (doc, f"{key}.name")
     load.blackboards.append(top.blackboard)
+    load.maps.append(top.map)
     return top.root
 
 
@@ -450,8 +453,11 @@ def _parse_file(doc: YamlDocument, chain: list[Path], load: _Load) -> _File:
         load.add(doc, "", f"a tree file is a mapping with the keys {', '.join(k.name for k in TOP_LEVEL)}")
         return _File(None, "eval", {}, None)
     values = _check_keys(doc, "", doc.data, TOP_LEVEL, "a tree file", load)
+    settings = values.get("map", {})
+    if _validate_model(doc, "map", MapSettings, settings, "a tree's map settings", load) is None:
+        settings = {}  # reported; the rest of the file is still checked
     root = _parse_node(doc, "root", values["root"], chain, load) if "root" in values else None
-    return _File(values.get("tree"), values.get("mode", "eval"), values.get("blackboard", {}), root)
+    return _File(values.get("tree"), values.get("mode", "eval"), values.get("blackboard", {}), root, settings)
 
 
 def _assign_names(root: _Node, load: _Load) -> None:
@@ -598,6 +604,10 @@ def load_tree(path: str | Path, overrides: dict[str, Any] | None = None, *, back
     blackboard: dict[str, Any] = {}
     for layer in [*load.blackboards, top.blackboard]:  # the including file wins
         blackboard.update(layer)
+    settings: dict[str, Any] = {}
+    for layer in [*load.maps, top.map]:  # as the blackboard: key by key, the including file wins
+        settings.update(layer)
     runtime = TreeRuntime(top.name)
     root = _build(top.root, runtime, itertools.count())
-    return SkillTree(name=top.name, root=root, runtime=runtime, source=path, blackboard=blackboard, mode=top.mode)
+    map_config = MapSettings.model_validate(settings).map_config()
+    return SkillTree(name=top.name, root=root, runtime=runtime, source=path, blackboard=blackboard, mode=top.mode, map_config=map_config)

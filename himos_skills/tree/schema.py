@@ -20,7 +20,7 @@ from pydantic import BaseModel
 from himos_skills.skills.contract import Parameter
 from himos_skills.tree import registry
 from himos_skills.tree.loader import condition_parameters, known_conditions
-from himos_skills.tree.spec import ACTION_KINDS, NODE_KINDS, TOP_LEVEL, Key
+from himos_skills.tree.spec import ACTION_KINDS, NODE_KINDS, TOP_LEVEL, Key, MapSettings
 
 SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 MODULE_CLASS = r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$"  # a plug-in named by module:Class
@@ -152,6 +152,7 @@ def tree_json_schema() -> dict[str, Any]:
         ],
     }
     top = _object(TOP_LEVEL)
+    top["properties"]["map"] = {**_model_schema(MapSettings, "map", defs), "description": top["properties"]["map"]["description"]}
     return {"$schema": SCHEMA_DIALECT, "$id": "https://himos-skills/tree.schema.json", "title": "himos-skills tree file", **top, "$defs": defs}
 
 

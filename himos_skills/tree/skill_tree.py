@@ -9,6 +9,7 @@ from typing import Any
 import py_trees
 from py_trees.common import Status as TreeStatus
 
+from himos_skills.mapping.config import MapConfig
 from himos_skills.skills.context import SkillContext
 from himos_skills.tree.behaviours import TreeRuntime
 
@@ -23,6 +24,7 @@ class SkillTree:
     source: Path | None = None
     blackboard: dict[str, Any] = field(default_factory=dict)
     mode: str = "eval"  # the skill context mode the tree is meant for
+    map_config: MapConfig = MapConfig()  # its episodes' mapping numbers (the file's map: key)
 
     def begin_episode(self, ctx: SkillContext) -> None:
         """Attach an episode: resets every node, the statistics and the blackboard."""

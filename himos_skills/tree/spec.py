@@ -18,6 +18,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal, get_args
 
+from pydantic import BaseModel, ConfigDict, Field
+
+from himos_skills.mapping.config import MapConfig
 from himos_skills.selectors.actions import ActionSet
 from himos_skills.skills.context import Mode
 
@@ -137,9 +140,34 @@ NODE_KINDS: dict[str, NodeKind] = {
     )
 }
 
+class MapSettings(BaseModel):
+    """The ``map:`` key of a tree file: the mapping numbers its episodes run with.
+
+    Only what decides the task's outcome and may differ between studies is here; the map's
+    geometry (resolutions, crop sizes) is the paper's and what the learned selectors were
+    trained on, so it is not a tree's to change. Defaults are :class:`MapConfig`'s::
+
+        map:
+          target_seen_min_cells: 4   # ours until issue #18; default 21, the authors' (> 20)
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    target_seen_min_cells: int = Field(
+        MapConfig().target_seen_min_cells, ge=1, description="mapped cells that make a free target seen (authors' code: more than 20; ours until issue #18: 4)"
+    )
+    contained_target_seen_min_cells: int = Field(
+        MapConfig().contained_target_seen_min_cells, ge=1, description="mapped cells that make a target in an opened container seen (ours: 4)"
+    )
+
+    def map_config(self) -> MapConfig:
+        return dataclasses.replace(MapConfig(), **self.model_dump())
+
+
 TOP_LEVEL: tuple[Key, ...] = (
     Key("tree", "string", "the tree's name"),
     Key("mode", "choice", "eval (20 local steps per invocation, physical-ready) or train (4 local steps)", "eval", MODES),
     Key("blackboard", "mapping", "initial blackboard keys, in the tree's own namespace", {}),
+    Key("map", "mapping", "the episodes' map settings: target_seen_min_cells, contained_target_seen_min_cells (docs/mapping.md)", {}),
     Key("root", "node", "the root node (exactly one)"),
 )
