@@ -27,7 +27,7 @@ from himos_skills.skills.traversability import TraversabilityCache
 TWO_ROOMS = Path(__file__).parent / "data" / "two_rooms.yaml"
 START = BasePose(1.0, 1.0, 0.0)
 GOAL = (7.0, 3.0)
-MAX_STEPS = 400  # the route is about 6.5 m at 0.06 m per step: ~110 steps
+MAX_STEPS = 400  # the route is about 6.5 m at 0.1 m per step (the paper's 1.0 m/s): ~65 steps
 ALLOWED_COLLISIONS = 3
 RESOLUTION = 0.05
 
@@ -47,6 +47,7 @@ def test_both_robots_follow_a_plan_through_the_open_door(world: World) -> None:
     path = waypoints(plan.points)
     assert world.teleport_base(START)
     follower = PathFollower.for_robot(world.robot.spec)
+    assert (follower.max_linear, follower.max_angular) == (1.0, 2.0)  # normalised by the speed the world drives at
     steps: list[BaseStep] = []
     result = follower.follow(world, path, MAX_STEPS, on_step=steps.append)
     assert result.reached and result.reason == "reached"

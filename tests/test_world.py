@@ -1,12 +1,15 @@
-"""The PyBullet world: independent clients, collisions, doors, locked doors, containers."""
+"""The PyBullet world: independent clients, collisions, the base speed (the paper's by default),
+doors, locked doors, containers."""
 
 import numpy as np
 import pytest
 
+from himos_skills.sim.base_speed import BaseSpeed
 from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout, TargetPlacement
 from himos_skills.sim.robot import BasePose
+from himos_skills.sim.robots import robot_spec
 from himos_skills.sim.semantics import SemanticClass
-from himos_skills.sim.world import World
+from himos_skills.sim.world import World, WorldConfig
 
 
 @pytest.fixture()
@@ -52,6 +55,45 @@ def test_free_driving_moves_the_base_by_velocity_times_dt(world) -> None:
     assert not result.collided
     assert result.moved == pytest.approx(expected)
     assert world.robot.pose.x == pytest.approx(2.0 + expected)
+
+
+def _full_speed_step(world: World) -> tuple[float, float]:
+    """Metres and radians of one step at full forward, then one at full turn."""
+    world.apply_layout(layout([], [], start=(2.0, 1.5, 0.0)))
+    n = world.robot.spec.action_dim
+    forward, turn = np.zeros(n), np.zeros(n)
+    forward[0], turn[-1] = 1.0, 1.0
+    moved = world.move_base(forward).moved
+    before = world.robot.pose.yaw
+    world.move_base(turn)
+    return moved, world.robot.pose.yaw - before
+
+
+@pytest.mark.parametrize("robot", ["tiago", "tiago_pro"])
+def test_every_robot_drives_at_the_papers_base_speed_by_default(two_rooms, robot: str) -> None:
+    """1.0 m/s and 2.0 rad/s, the authors' setting for Fetch, whatever the robot's own limits."""
+    with World(two_rooms, robot=robot) as world:
+        moved, turned = _full_speed_step(world)
+        assert moved == pytest.approx(1.0 * world.config.control_dt)
+        assert turned == pytest.approx(2.0 * world.config.control_dt)
+        assert (world.robot.spec.max_linear_velocity, world.robot.spec.max_angular_velocity) == (1.0, 2.0)
+        assert world.robot.description == robot_spec(robot)  # the robot's file is left as written
+
+
+@pytest.mark.parametrize("robot", ["tiago", "tiago_pro"])
+def test_the_robot_descriptions_own_limits_are_an_option(two_rooms, robot: str) -> None:
+    own = robot_spec(robot)
+    assert (own.max_linear_velocity, own.max_angular_velocity) == (0.6, 1.2)  # sim/robots/*.yaml
+    with World(two_rooms, robot=robot, config=WorldConfig(base_speed=BaseSpeed.named("robot"))) as world:
+        moved, turned = _full_speed_step(world)
+        assert moved == pytest.approx(own.max_linear_velocity * world.config.control_dt)
+        assert turned == pytest.approx(own.max_angular_velocity * world.config.control_dt)
+    with World(two_rooms, robot=robot, config=WorldConfig(base_speed=BaseSpeed(linear_velocity=0.8, angular_velocity=None))) as world:
+        assert (world.robot.spec.max_linear_velocity, world.robot.spec.max_angular_velocity) == (0.8, own.max_angular_velocity)
+    with pytest.raises(ValueError, match="must be positive"):
+        BaseSpeed(linear_velocity=0.0)
+    with pytest.raises(ValueError, match="paper, robot"):
+        BaseSpeed.named("fast")  # type: ignore[arg-type]
 
 
 def test_a_closed_door_blocks_the_doorway_until_opened(world) -> None:

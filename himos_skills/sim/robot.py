@@ -1,8 +1,9 @@
 """A mobile manipulator in one PyBullet client: kinematic base, tucked arm, head camera.
 
 The base is moved kinematically from velocity commands (differential: v, w; omnidirectional:
-vx, vy, w), and a move that would bring any robot link into contact with the world is not
-taken and counted as a collision. This is what the paper's training does in spirit
+vx, vy, w), scaled from [-1, 1] by the base speed (:mod:`himos_skills.sim.base_speed`: the
+paper's 1.0 m/s and 2.0 rad/s unless told otherwise), and a move that would bring any robot
+link into contact with the world is not taken and counted as a collision. This is what the paper's training does in spirit
 (high-level decisions over many steps), and it keeps an env step cheap and deterministic;
 the arm joints are real PyBullet joints that the physical-opening skill drives.
 """
@@ -16,6 +17,7 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
+from himos_skills.sim.base_speed import PAPER_BASE_SPEED, BaseSpeed
 from himos_skills.sim.camera import camera_rotation
 from himos_skills.sim.quiet import quiet_stdout
 from himos_skills.sim.robots import RobotSpec, resolved_urdf
@@ -40,11 +42,17 @@ class BasePose:
 
 
 class Robot:
-    """The robot's body in a client, loaded from its spec."""
+    """The robot's body in a client, loaded from its spec.
 
-    def __init__(self, client: BulletClient, spec: RobotSpec) -> None:
+    ``description`` is the robot's file as written; ``spec`` is the same with the velocity
+    limits of ``base_speed`` (the paper's by default), the one everything that drives or
+    plans a drive reads (``integrate``, the path follower), so they always agree.
+    """
+
+    def __init__(self, client: BulletClient, spec: RobotSpec, base_speed: BaseSpeed = PAPER_BASE_SPEED) -> None:
         self.client = client
-        self.spec = spec
+        self.description = spec
+        self.spec = base_speed.applied_to(spec)
         with quiet_stdout():
             self.body = client.loadURDF(str(resolved_urdf(spec)), [0, 0, 0], useFixedBase=True)
         self.joints: dict[str, int] = {}
@@ -129,7 +137,8 @@ class Robot:
         self.client.resetBasePositionAndOrientation(self.body, [pose.x, pose.y, 0.0], orientation)
 
     def integrate(self, command: np.ndarray, dt: float) -> BasePose:
-        """The pose after ``dt`` seconds of a normalised command in [-1, 1] (not applied)."""
+        """The pose after ``dt`` seconds of a normalised command in [-1, 1] (not applied),
+        scaled by the base speed's limits in ``spec``."""
         spec = self.spec
         command = np.clip(np.asarray(command, dtype=np.float64), -1.0, 1.0)
         if spec.drive == "differential":

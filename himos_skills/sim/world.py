@@ -18,6 +18,7 @@ import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
 from himos_skills.sim.apartment import Apartment
+from himos_skills.sim.base_speed import PAPER_BASE_SPEED, BaseSpeed
 from himos_skills.sim.camera import Camera, CameraConfig, Frame
 from himos_skills.sim.objects import (
     Articulated,
@@ -58,11 +59,14 @@ THIRD_PERSON_FOV = 70.0  # PyBullet's MAX_COMPOUND_COLLISION_SHAPES  # m: a robo
 
 @dataclass(frozen=True)
 class WorldConfig:
-    """Simulation settings. ``control_dt`` is one low-level step of the task."""
+    """Simulation settings. ``control_dt`` is one low-level step of the task; ``base_speed``
+    scales a base command in [-1, 1] (the paper's 1.0 m/s and 2.0 rad/s; ``ROBOT_BASE_SPEED``
+    for the robot description's own limits, :mod:`himos_skills.sim.base_speed`)."""
 
     control_dt: float = 0.1  # s per low-level step (10 Hz, as iGibson's navigation tasks)
     physics_substeps: int = 4  # physics steps per control step, for the physical openings
     gravity: float = -9.81
+    base_speed: BaseSpeed = PAPER_BASE_SPEED
 
 
 @dataclass(frozen=True)
@@ -106,7 +110,7 @@ class World:
             spawn_container(self.client, kind, self.catalog) for kind in self.catalog.containers for _ in range(CONTAINERS_PER_KIND)
         ]
         self.target_pool: dict[str, TargetBody] = {m.category: spawn_target(self.client, m) for m in self.catalog.targets}
-        self.robot = Robot(self.client, spec)
+        self.robot = Robot(self.client, spec, config.base_speed)
         self.camera = Camera(self.client, camera)
         self.containers: list[ContainerBody] = []
         self.targets: list[TargetBody] = []

@@ -16,6 +16,8 @@ approach:
   containers:          # from the front face; lateral + towards the hinge side
     cabinet: {distance: 0.8, lateral: -0.2}   # towards the handle, clear of the door leaf's 0.6 m swing
     drawer: {distance: 0.75, lateral: 0.0}    # clear of the drawer's 0.44 m travel, handle included
+# TIAGo's own base limits: driven with only under BaseSpeed.named("robot"); by default every
+# robot drives at the paper's 1.0 m/s and 2.0 rad/s (himos_skills/sim/base_speed.py)
 max_linear_velocity: 0.6     # m/s
 max_angular_velocity: 1.2    # rad/s
 camera_link: xtion_rgb_optical_frame

@@ -27,8 +27,10 @@ approach:
     # short of the point (at 0.9 the swing met the robot 0.1 m closer, and it had to back off)
     cabinet: {distance: 1.0, lateral: -0.3}
     drawer: {distance: 0.85, lateral: 0.0}    # the drawer's 0.44 m travel + the 0.37 m front + 0.04
-max_linear_velocity: 0.6
-max_angular_velocity: 1.2
+# TIAGo Pro's own base limits: driven with only under BaseSpeed.named("robot"); by default every
+# robot drives at the paper's 1.0 m/s and 2.0 rad/s (himos_skills/sim/base_speed.py)
+max_linear_velocity: 0.6     # m/s
+max_angular_velocity: 1.2    # rad/s
 camera_link: head_front_camera_link
 camera_link_is_optical: false   # x forward, z up (not the optical z-forward convention)
 end_effector_link: arm_right_tool_link
