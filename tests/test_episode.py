@@ -1,6 +1,7 @@
 """Per-episode sampling: seeded, and every placement rule of the paper holds."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,27 +38,118 @@ def test_evaluation_draws_exactly_k(k: int) -> None:
     assert len(draw_categories(rng, CATALOG.categories, "eval", k)) == k
 
 
+def _free_target_checks(apartment, layout, task: TaskConfig = TaskConfig()) -> None:
+    """The free-target rules (issue #18) on one layout: 2 m apart, 1.4 m from doors and leafless
+    openings, more than 3 m geodesic from the start (on the robot's floor to the nearest cell
+    it can stand on, then straight), and a goal point the robot can stand on and reach within
+    the found distance less the margin, once the free targets are obstacles too."""
+    from himos_skills.sim.episode import FOUND_MARGIN, container_footprints
+    from himos_skills.sim.objects import target_footprint
+
+    free = [(t, g) for t, g in zip(layout.targets, layout.goal_points) if t.container is None]
+    passages = [d.center for d in apartment.doors] + [o.center for o in apartment.openings]
+    boxes = container_footprints(layout.containers, CATALOG)
+    grid = rasterize(apartment, task.geodesic_resolution, "open", boxes)
+    before = GeodesicMap(traversable(grid, RADIUS + task.standing_margin), grid)
+    from_start = before.distances_from(layout.start[:2])
+    boxes += [target_footprint(CATALOG.target(t.category), t.x, t.y) for t, _ in free]
+    after = rasterize(apartment, task.geodesic_resolution, "open", boxes)
+    standable = traversable(after, RADIUS + task.standing_margin)
+    reachable = np.isfinite(GeodesicMap(standable, after).distances_from(layout.start[:2]))
+    for i, (t, goal) in enumerate(free):
+        assert all(math.dist((t.x, t.y), (u.x, u.y)) >= task.target_min_separation for u, _ in free[i + 1 :])
+        assert min(math.dist((t.x, t.y), d) for d in passages) >= task.target_min_door_distance
+        nearest = before.snap((t.x, t.y))
+        assert from_start[nearest] + math.dist(grid.cell_to_world(*nearest), (t.x, t.y)) > task.target_min_start_geodesic
+        assert math.dist(goal, (t.x, t.y)) <= task.found_distance - FOUND_MARGIN  # findable from where it is reached
+        assert reachable[after.world_to_cell(*goal)], f"{t}: the robot cannot stand at its goal point {goal}"
+
+
 def test_placement_rules(two_rooms) -> None:
     task = TaskConfig()
-    doors = [d.center for d in two_rooms.doors]
+    assert task.target_min_separation == 2.0  # the authors' object_distance (hrl_task.py)
     for seed in range(15):
         layout = sample_episode(two_rooms, CATALOG, seed, RADIUS, mode="eval", num_objects=4)
         assert len(layout.containers) == task.containers_per_episode
         for i, a in enumerate(layout.containers):
             for b in layout.containers[i + 1 :]:
                 assert math.dist((a.x, a.y), (b.x, b.y)) >= task.container_min_separation
-        grid = rasterize(two_rooms, 0.05, doors="open")
-        geo = GeodesicMap(traversable(grid, RADIUS + task.standing_margin), grid)
         for t in layout.targets:
             hidden = CATALOG.target(t.category).hidden
             assert (t.container is not None) == hidden  # hidden categories always in a container
-            if not hidden:
-                assert min(math.dist((t.x, t.y), d) for d in doors) >= task.target_min_door_distance
-                assert geo.distance(layout.start[:2], (t.x, t.y)) > task.target_min_start_geodesic
+        _free_target_checks(two_rooms, layout, task)
         assert len({t.container for t in layout.targets if t.container is not None}) == sum(
             t.container is not None for t in layout.targets
         )
         assert math.isfinite(layout.shortest_path) and layout.shortest_path > 0
+
+
+def _legged_home(tmp_path: Path, two_rooms_path: Path) -> Path:
+    """The two-room test apartment in format 2: a large table on legs (underside at 0.7 m,
+    higher than every free target) in the left room, a solid 0.9 m box in the right one, and
+    a leafless opening where the door was."""
+    import yaml
+
+    data = yaml.safe_load(two_rooms_path.read_text())
+    data["format"], data["name"] = "himos-apartment/2", "legged"
+    data["doors"], data["openings"] = [], [{"name": "arch", "start": [4.0, 1.55], "end": [4.0, 2.45]}]
+    data["furniture"] = [
+        {"name": "table", "center": [2.0, 2.5], "size": [2.2, 1.4, 0.75], "legs": {"clearance": 0.7, "thickness": 0.05}},
+        {"name": "chest", "center": [6.5, 1.1], "size": [1.2, 0.9, 0.9]},
+    ]
+    path = tmp_path / "legged.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_a_free_target_may_stand_under_a_legged_table_never_inside_a_solid_box(tmp_path: Path, two_rooms_path: Path) -> None:
+    from himos_skills.sim.apartment import load_apartment
+    from himos_skills.sim.objects import box_corners, target_footprint
+    from himos_skills.sim.occupancy import empty_grid, mark_polygon
+
+    apartment = load_apartment(_legged_home(tmp_path, two_rooms_path))
+    table, chest = apartment.furniture
+    assert all(CATALOG.target(c).height < table.legs.clearance for c in ("plant", "vase", "teddy"))
+    under = 0
+    for seed in range(20):
+        layout = sample_episode(apartment, CATALOG, seed, RADIUS, mode="eval", num_objects=6)
+        _free_target_checks(apartment, layout)
+        for t, goal in zip(layout.targets, layout.goal_points):
+            if t.container is not None:
+                continue
+            grid = empty_grid(apartment, 0.01)
+            mark_polygon(grid, target_footprint(CATALOG.target(t.category), t.x, t.y))
+            solid = empty_grid(apartment, 0.01)
+            for corners in [chest.corners(), *table.floor_footprints(CATALOG.target(t.category).height)]:
+                mark_polygon(solid, corners)
+            assert not (grid.occupied & solid.occupied).any(), f"seed {seed}: {t} stands in the chest or a table leg"
+            inside = abs(t.x - table.center[0]) < table.size[0] / 2 and abs(t.y - table.center[1]) < table.size[1] / 2
+            under += inside
+            if inside:  # found from beside the table: the robot is taller than its top
+                top = box_corners(*table.center, 0.0, table.size[0], table.size[1])
+                assert not (top.min(axis=0) < goal).all() or not (goal < top.max(axis=0)).all()
+    assert under >= 1, "no free target stood under the table in 20 episodes"
+
+
+def test_the_target_floor_is_rasterised_once_per_apartment_and_size(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Episodes are drawn per reset: the floor a target may stand on (a raster each of the
+    three free sizes) is built once, not per draw."""
+    from himos_skills.sim import episode
+
+    calls = []
+    real = episode.rasterize
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("below"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(episode, "rasterize", counting)
+    sample_episode(two_rooms, CATALOG, 0, RADIUS, mode="eval", num_objects=6)
+    assert sum(b is not None for b in calls) <= 3
+    calls.clear()
+    for seed in range(1, 4):
+        sample_episode(two_rooms, CATALOG, seed, RADIUS, mode="eval", num_objects=6)
+    assert not any(b is not None for b in calls)
 
 
 def test_the_robot_never_starts_in_a_doorway() -> None:

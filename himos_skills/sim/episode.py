@@ -3,28 +3,30 @@
 Everything is drawn from one seeded ``numpy`` generator, so a seed fixes the episode. The
 rules are the paper's and the authors' code's: three containers along walls, at least 2 m
 apart, never in a doorway, rejected on collision; hidden categories always inside a
-container; free targets at least 1.4 m from doors and more than 3 m geodesic from the start;
-training draws six categories with replacement (duplicates leave a slot empty), evaluation
-exactly k.
+container; free targets on any collision-free floor point (beside, behind or under
+furniture where they fit), at least 2 m from each other, 1.4 m from doors and more than 3 m
+geodesic from the start, each with floor the robot can stand on within reach; training
+draws six categories with replacement (duplicates leave a slot empty), evaluation exactly k.
 """
 
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import Counter, OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from scipy import ndimage
-from skimage.draw import polygon
+from scipy.spatial import ConvexHull
+from skimage.draw import line, polygon
 
 from himos_skills.errors import HimosError
 from himos_skills.paths import APARTMENTS_DIR
-from himos_skills.sim.apartment import Apartment
-from himos_skills.sim.objects import ContainerKind, ObjectCatalog, box_corners, grow_box, open_part_footprint, target_footprint
-from himos_skills.sim.occupancy import Grid, door_leaf_box, rasterize, traversable
+from himos_skills.sim.apartment import Apartment, Door
+from himos_skills.sim.objects import ContainerKind, ObjectCatalog, TargetModel, box_corners, grow_box, open_part_footprint, target_footprint
+from himos_skills.sim.occupancy import Grid, door_box, door_leaf_box, mark_polygon, rasterize, traversable
 from himos_skills.task.config import TaskConfig
 from himos_skills.task.geodesic import GeodesicMap
 from himos_skills.task.spl import shortest_visiting_length
@@ -35,6 +37,9 @@ POCKET_AREA = 0.5  # m²: floor an open container may cut off without harm (a co
 OPENING_SAMPLES = 5  # positions of the moving part checked between closed and open
 APPROACH_SNAP = 0.3  # m: a container's approach point must be this close to a reachable cell
 FOUND_MARGIN = 0.3  # m inside the found distance where the robot must be able to stand
+SWEEP_STEPS = 9  # positions of a door leaf or container door whose hull is the floor it sweeps
+SIGHT_CHECKS = 32  # nearest standing cells tried for a clear line to a free target
+TARGET_FLOOR_CACHE = 48  # target floors kept (a home needs one to three: one per height that passes under other tables)
 
 
 @dataclass(frozen=True)
@@ -83,9 +88,17 @@ REJECTIONS: dict[str, str] = {
     f"{APPROACH_SNAP} m of floor the robot can reach: container_areas need more free floor in front of them",
     "no free floor": "the robot fits nowhere: the rooms are smaller than the robot's clearance",
     "no start clear of closed doors": "nowhere to start with every door closed",
-    "free target placement": "no spot for a free target more than 3 m (geodesic) from the start and 1.4 m from doors",
+    "free target placement": "no floor where a free target's footprint is clear of walls, doorways, door swings, "
+    "furniture (at the target's height), the containers and their opening doors and drawers, 1.4 m from every door and "
+    "leafless opening and 2 m from the other free targets: the rooms need more open floor away from their doorways",
+    "free target out of reach": "the free spots for a target had no floor the robot can stand on (and reach from the "
+    "start) within the found distance less the margin and in sight at floor level: targets squeezed between furniture "
+    "and walls need the robot's floor nearer",
+    "free target near the start": "every free spot for a target lies within 3 m geodesic of the start: the apartment "
+    "is too small for its free targets",
     "start blocked by targets": "the start is inside a free target's footprint",
-    "target out of reach": "a free target cannot be reached within the found distance",
+    "target out of reach": "a free target's standing cell (its goal point) is no longer reachable once the episode's "
+    "free targets are obstacles",
     "floor cut off by open door leaves": "an open door leaf (at its magic-open angle) leaves a gap narrower than the robot's "
     "clearance, cutting a part of the floor off: the doorways, or the gaps beside the open leaves, are too narrow for this robot",
     "floor cut off by open containers": "an open container door or drawer cuts a part of the floor off: container_areas "
@@ -177,14 +190,224 @@ def container_approach_point(c: ContainerPlacement, catalog: ObjectCatalog) -> t
     return catalog.containers[c.kind].approach_point(c.x, c.y, c.yaw)
 
 
+@dataclass(frozen=True)
+class _TargetFloor:
+    """Where a free target of one size and height may stand in an apartment before the
+    episode's containers come in: built once per apartment and size (:func:`_target_floor`),
+    read-only."""
+
+    sight: np.ndarray  # bool (rows, cols): what blocks a straight line on the floor up to the target's height, doors open
+    candidates: np.ndarray  # (n, 2) int32 (row, col): cells where the footprint is clear, 1.4 m from doors and openings
+
+
+_TARGET_FLOORS: OrderedDict[tuple[object, ...], _TargetFloor] = OrderedDict()
+
+
+def _target_floor(ctx: _Context, model: TargetModel) -> _TargetFloor:
+    """The floor a free target of this model may stand on, cached by the apartment's digest and
+    everything else it depends on (the rasters are the costly part; episodes are drawn per reset)."""
+    half = float(np.max(np.abs(target_footprint(model, 0.0, 0.0))))
+    # what the floor depends on: sizes that cover the same cells and heights that pass under
+    # the same tables share one (in a home without legs all three free categories do)
+    under = tuple(f.legs is not None and model.height < f.legs.clearance for f in ctx.apartment.furniture)
+    cells = int(math.ceil(half / ctx.task.geodesic_resolution - 1e-9))
+    key = (ctx.apartment.digest, ctx.task.geodesic_resolution, under, cells, ctx.catalog.doors.magic_open_position, ctx.task.target_min_door_distance)
+    floor = _TARGET_FLOORS.pop(key, None)  # taken out and put back last: least recently used first out
+    if floor is None:
+        floor = _build_target_floor(ctx, model.height, cells)
+    _TARGET_FLOORS[key] = floor
+    while len(_TARGET_FLOORS) > TARGET_FLOOR_CACHE:
+        _TARGET_FLOORS.popitem(last=False)
+    return floor
+
+
+def _build_target_floor(ctx: _Context, height: float, cells: int) -> _TargetFloor:
+    """Cells where a target ``height`` tall, whose square footprint covers cell centres up to
+    ``cells`` cells from its own, stands clear (issue #18).
+
+    Furniture counts only where it occupies the floor up to the target's height (a table's
+    legs, where its underside is higher), so a target may stand beside, behind or under it.
+    Every doorway counts as closed (a target never stands in one) and every door leaf's swing
+    up to its magic-open angle is kept clear, so no door ever opens into a target. The
+    authors' code draws the point from iGibson's floor map without objects and rejects it on
+    a physics collision test (``hrl_task.py``, ``reset_cracker_objects``); this is that test on
+    the plan, with the footprint's square dilated over the grid.
+    """
+    grid = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="open", below=height)
+    sight = grid.occupied.copy()
+    place = Grid(grid.occupied.copy(), grid.origin, grid.resolution)
+    for door in ctx.apartment.doors:
+        mark_polygon(place, door_box(door, ctx.apartment.wall_thickness))
+        if not door.locked:
+            mark_polygon(place, _leaf_sweep(door, ctx.catalog.doors.magic_open_position))
+    square = np.ones((2 * cells + 1, 2 * cells + 1), dtype=bool)
+    clear = ~ndimage.binary_dilation(place.occupied, structure=square)
+    if grid.rooms is not None:
+        clear &= grid.rooms
+    rows, cols = np.nonzero(clear)
+    x, y = grid.cell_to_world(rows, cols)
+    keep = np.ones(len(rows), dtype=bool)
+    # Authors' code: 1.4 m from every door. Ours: from every leafless opening too (a doorway
+    # without a leaf, format 2), so a target never stands in or just beside a passage either.
+    for cx, cy in [d.center for d in ctx.apartment.doors] + [o.center for o in ctx.apartment.openings]:
+        keep &= np.hypot(x - cx, y - cy) >= ctx.task.target_min_door_distance
+    candidates = np.stack([rows[keep], cols[keep]], axis=1).astype(np.int32)
+    sight.flags.writeable = False
+    candidates.flags.writeable = False
+    return _TargetFloor(sight=sight, candidates=candidates)
+
+
+def _leaf_sweep(door: Door, angle: float) -> np.ndarray:
+    """The floor a door's leaf sweeps from closed to ``angle`` open: the hull of its positions."""
+    corners = np.concatenate([door_leaf_box(door, float(q)) for q in np.linspace(0.0, angle, SWEEP_STEPS)])
+    return corners[ConvexHull(corners).vertices]
+
+
+@dataclass(frozen=True)
+class _KeepOut:
+    """A container and the floor its door or drawer sweeps as it opens: no free target there."""
+
+    polygon: np.ndarray  # convex, (n, 2)
+    centre: np.ndarray
+    radius: float
+
+
+def _container_keep_outs(ctx: _Context, containers: list[ContainerPlacement]) -> list[_KeepOut]:
+    out = []
+    for c in containers:
+        model = ctx.catalog.containers[c.kind]
+        parts = [box_corners(c.x, c.y, c.yaw, model.depth, model.width)]
+        parts += [open_part_footprint(c.kind, model, c.x, c.y, c.yaw, float(q)) for q in np.linspace(0.0, model.magic_open_position, SWEEP_STEPS)]
+        corners = np.concatenate(parts)
+        hull = corners[ConvexHull(corners).vertices]
+        centre = hull.mean(axis=0)
+        out.append(_KeepOut(hull, centre, float(np.max(np.hypot(*(hull - centre).T)))))
+    return out
+
+
+def _convex_overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two convex polygons overlap (separating axis test on both polygons' edge normals)."""
+    edges = np.concatenate([np.roll(a, -1, axis=0) - a, np.roll(b, -1, axis=0) - b])
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+    pa, pb = a @ normals.T, b @ normals.T
+    return not bool(np.any((pa.max(axis=0) < pb.min(axis=0)) | (pb.max(axis=0) < pa.min(axis=0))))
+
+
+def _standing_cells(
+    ctx: _Context,
+    grid: Grid,
+    reachable: np.ndarray,
+    from_start: np.ndarray,
+    blocks_sight: tuple[np.ndarray, ...],
+    x: float,
+    y: float,
+    half: float,
+) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    """Where the robot can stand to find a free target: (nearest cell, goal cell), or None.
+
+    Both are cells of ``reachable`` within the found distance less ``FOUND_MARGIN`` with a
+    clear straight line to the target on the floor (none of ``blocks_sight``), so neither is
+    ever the other side of a wall. The nearest is measured with the target not yet there (as
+    the authors' map has it: a target in the open is its own nearest cell); the goal cell is
+    the nearest where the robot still stands once the target is an obstacle, ties broken
+    towards the start: it is the target's goal point for L* (the robot never stands on it).
+    """
+    reach = ctx.task.found_distance - FOUND_MARGIN
+    window = int(math.ceil(reach / grid.resolution))
+    r0, c0 = grid.world_to_cell(x, y)
+    rows, cols = grid.shape
+    top, left = max(r0 - window, 0), max(c0 - window, 0)
+    sub_r, sub_c = np.nonzero(reachable[top : min(r0 + window + 1, rows), left : min(c0 + window + 1, cols)])
+    sub_r, sub_c = sub_r + top, sub_c + left
+    cx, cy = grid.cell_to_world(sub_r, sub_c)
+    dx, dy = np.abs(cx - x), np.abs(cy - y)
+    distance = np.hypot(dx, dy)
+    within = distance <= reach
+    gap = np.hypot(np.maximum(dx - half, 0.0), np.maximum(dy - half, 0.0))  # to the target's footprint
+    clear = within & (gap > ctx.clearance + grid.resolution / 2)
+    rounded = np.round(distance / grid.resolution, 6)  # equal distances tie exactly
+
+    def first_in_sight(order: np.ndarray) -> tuple[int, int] | None:
+        for i in order[:SIGHT_CHECKS]:
+            rr, cc = line(int(sub_r[i]), int(sub_c[i]), r0, c0)
+            if not any(blocked[rr, cc].any() for blocked in blocks_sight):
+                return int(sub_r[i]), int(sub_c[i])
+        return None
+
+    clear_idx = np.flatnonzero(clear)
+    goal = first_in_sight(clear_idx[np.lexsort((from_start[sub_r[clear_idx], sub_c[clear_idx]], rounded[clear_idx]))])
+    if goal is None:
+        return None
+    within_idx = np.flatnonzero(within)
+    nearest = first_in_sight(within_idx[np.argsort(distance[within_idx], kind="stable")])
+    return (nearest if nearest is not None else goal), goal
+
+
+def _place_free_target(
+    ctx: _Context,
+    model: TargetModel,
+    grid: Grid,
+    reachable: np.ndarray,
+    from_start: np.ndarray,
+    containers: tuple[np.ndarray, list[_KeepOut]],
+    targets: list[TargetPlacement],
+) -> tuple[TargetPlacement, tuple[float, float]] | None:
+    """Draw a free target's spot and its goal point (``MAX_TRIES`` draws), or count why not.
+
+    The authors' code (``hrl_task.py``, ``reset_cracker_objects``): up to 200 random floor
+    points, each kept 2.0 m from the other free targets (``object_distance``), 1.4 m from
+    every door, collision-free, and farther than ``target_dist_min`` (3.0 m in their
+    configs) along iGibson's shortest path from the start, which runs to the graph node
+    nearest the point and then straight on. Here that path runs on the robot's floor to the
+    nearest cell it can stand on in sight of the target (:func:`_standing_cells`), then
+    straight to the target.
+    """
+    floor = _target_floor(ctx, model)
+    if len(floor.candidates) == 0:
+        ctx.reject("free target placement")
+        return None
+    container_cells, keep_outs = containers
+    half = float(np.max(np.abs(target_footprint(model, 0.0, 0.0))))
+    refused: Counter[str] = Counter()
+    for _ in range(MAX_TRIES):
+        r, c = floor.candidates[int(ctx.rng.integers(len(floor.candidates)))]
+        x, y = grid.cell_to_world(int(r), int(c))
+        if any(t.container is None and math.dist((x, y), (t.x, t.y)) < ctx.task.target_min_separation for t in targets):
+            refused["free target placement"] += 1
+            continue
+        footprint = target_footprint(model, x, y)
+        near = [k for k in keep_outs if math.dist((x, y), k.centre) <= k.radius + half * math.sqrt(2)]
+        if any(_convex_overlap(footprint, k.polygon) for k in near):
+            refused["free target placement"] += 1
+            continue
+        standing = _standing_cells(ctx, grid, reachable, from_start, (floor.sight, container_cells), x, y, half)
+        if standing is None:
+            refused["free target out of reach"] += 1
+            continue
+        nearest, goal = standing
+        if from_start[nearest] + math.dist(grid.cell_to_world(*nearest), (x, y)) <= ctx.task.target_min_start_geodesic:
+            refused["free target near the start"] += 1
+            continue
+        gx, gy = grid.cell_to_world(*goal)
+        return TargetPlacement(model.category, float(x), float(y)), (float(gx), float(gy))
+    ctx.reject(refused.most_common(1)[0][0])
+    return None
+
+
 def _solvable_geodesic(
-    ctx: _Context, containers: list[ContainerPlacement], targets: list[TargetPlacement], start: tuple[float, float, float], approach: list[tuple[float, float]]
+    ctx: _Context,
+    containers: list[ContainerPlacement],
+    targets: list[TargetPlacement],
+    start: tuple[float, float, float],
+    approach: list[tuple[float, float]],
+    goal_points: list[tuple[float, float]],
 ) -> GeodesicMap | None:
     """The geodesic map with every obstacle of the episode, if the episode is solvable on it.
 
     Free targets are obstacles too: one in a narrow corridor could cut the apartment in two.
-    Every free target must then be reachable within the found distance (less a margin) and
-    every container's approach point at all, from the start, with the doors open.
+    Every free target's goal point (the cell within the found distance, less a margin, where
+    the robot stands to find it) must then stay reachable, and every container's approach
+    point within ``APPROACH_SNAP``, from the start, with the doors open.
     """
     footprints = container_footprints(containers, ctx.catalog)
     footprints += [target_footprint(ctx.catalog.target(t.category), t.x, t.y) for t in targets if t.container is None]
@@ -204,8 +427,8 @@ def _solvable_geodesic(
     if refusal is not None:
         ctx.reject(refusal)
         return None
-    reach = ctx.task.found_distance - FOUND_MARGIN
-    if any(geodesic.snap_distance((t.x, t.y)) > reach for t in targets if t.container is None):
+    # a goal point is a cell centre: it snaps onto itself while the robot can still stand there
+    if any(geodesic.snap_distance(goal) > ctx.task.geodesic_resolution / 2 for t, goal in zip(targets, goal_points) if t.container is None):
         ctx.reject("target out of reach")
         return None
     return geodesic
@@ -353,10 +576,10 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
 
     categories = draw_categories(ctx.rng, ctx.catalog.categories, mode, num_objects)
     hidden_slots = list(ctx.rng.permutation(len(containers)))
-    doors = np.array([d.center for d in ctx.apartment.doors]) if ctx.apartment.doors else np.zeros((0, 2))
     targets: list[TargetPlacement] = []
     goal_points: list[tuple[float, float]] = []
-    far_cells = cells[from_start[cells[:, 0], cells[:, 1]] > ctx.task.target_min_start_geodesic]
+    # the containers' own cells (they block a line of sight on the floor) and the floor they open over
+    keep_clear = (grid.occupied & ~base.occupied, _container_keep_outs(ctx, containers))
     for category in categories:
         model = ctx.catalog.target(category)
         if model.hidden:
@@ -368,23 +591,12 @@ def _try_episode(ctx: _Context, base: Grid, seed: int, mode: Literal["train", "e
             targets.append(TargetPlacement(category, box.x, box.y, container=index))
             goal_points.append(approach[index])
             continue
-        for _ in range(MAX_TRIES):
-            if len(far_cells) == 0:
-                ctx.reject("free target placement")
-                return None
-            r, c = far_cells[int(ctx.rng.integers(len(far_cells)))]
-            x, y = grid.cell_to_world(int(r), int(c))
-            if len(doors) and np.min(np.hypot(*(doors - [x, y]).T)) < ctx.task.target_min_door_distance:
-                continue
-            if any(t.container is None and math.dist((x, y), (t.x, t.y)) < ctx.task.target_min_separation for t in targets):
-                continue
-            targets.append(TargetPlacement(category, float(x), float(y)))
-            goal_points.append((float(x), float(y)))
-            break
-        else:
-            ctx.reject("free target placement")
+        placed = _place_free_target(ctx, model, grid, reachable, from_start, keep_clear, targets)
+        if placed is None:
             return None
-    final = _solvable_geodesic(ctx, containers, targets, start, approach)
+        targets.append(placed[0])
+        goal_points.append(placed[1])
+    final = _solvable_geodesic(ctx, containers, targets, start, approach, goal_points)
     if final is None:
         return None
     shortest = shortest_visiting_length(final.pairwise([start[:2], *goal_points]))

@@ -18,8 +18,9 @@ class TaskConfig:
     # Authors' code: free targets at least 1.4 m from doors, > 3 m geodesic from the start.
     target_min_door_distance: float = 1.4
     target_min_start_geodesic: float = 3.0
-    # Ours: free targets keep this far from each other, so two never overlap.
-    target_min_separation: float = 0.6
+    # Authors' code (hrl_task.py, HRLTask.__init__, object_distance): free targets at least
+    # 2.0 m from each other (0.85 m only in two of their homes, Rs_int and Benevolence_0_int).
+    target_min_separation: float = 2.0
     # Ours: a container keeps its footprint this far from a doorway's centre, so it never
     # stands in a doorway or in the swing of a door.
     container_min_door_distance: float = 1.2
