@@ -13,9 +13,8 @@ import pytest
 from py_trees.common import Status
 
 from himos_skills.errors import InputFileError
-from himos_skills.paths import DATA_ROOT, TREES_DIR
+from himos_skills.paths import TREES_DIR
 from himos_skills.selectors.greedy import Greedy
-from himos_skills.selectors.learned import LearnedSelector
 from himos_skills.selectors.sgolam import SGoLAM
 from himos_skills.tree.behaviours import ConditionLeaf, EpisodeDone, SelectorNode, SkillLeaf
 from himos_skills.tree.decorators import StepTimeout
@@ -79,26 +78,20 @@ def test_shipped_trees_are_the_baselines_and_ablations() -> None:
     assert isinstance(load_tree(TREES_DIR / "sgolam.yaml").root.backend, SGoLAM)
 
 
-def test_shipped_frontier_strategies_are_the_authors_unless_a_selector_was_trained_otherwise() -> None:
-    """Baselines explore as the authors' code does (largest cluster, issue #18); a learned
-    selector gets the strategy it was trained with, which its policy card records."""
+def test_every_shipped_tree_explores_frontiers_as_the_authors_code_does() -> None:
+    """The largest cluster (issue #18), in the baselines and the learned selector's trees
+    alike, so they compare with the same skills; only the ablation chooses otherwise."""
     checked = 0
     for path in sorted(TREES_DIR.glob("*.yaml")):  # the shipped trees; examples/ shows variations
-        root = load_tree(path).root
-        assert isinstance(root, SelectorNode), path.name
-        frontier = root.actions.frontier_exploration
-        if frontier is None or path.stem == "greedy_geometric":  # the ablation's own strategy
+        frontier = load_tree(path).root.actions.frontier_exploration
+        if frontier is None:  # the no-frontier ablations
             continue
-        if isinstance(root.backend, LearnedSelector):
-            card = json.loads((DATA_ROOT / root.backend.config.policy).with_name("card.json").read_text())
-            assert frontier.config.strategy == card["config"]["env"]["frontier_strategy"], path.name
-        else:
-            assert frontier.config.strategy == "largest", path.name
+        expected = "geometric_utility" if path.stem == "greedy_geometric" else "largest"
+        assert frontier.config.strategy == expected, path.name
         checked += 1
-    assert checked >= 4
+    assert checked >= 10
 
 
-@pytest.mark.parametrize("name", ["greedy", "himos"])
 def test_a_physical_tree_is_its_magic_tree_with_every_motion_physical(name: str) -> None:
     """trees/X_physical.yaml: the same selector; the base drives every path, the arm opens."""
     magic, physical = load_tree(TREES_DIR / f"{name}.yaml").root, load_tree(TREES_DIR / f"{name}_physical.yaml").root

@@ -10,6 +10,6 @@ root:
     config: {policy: policies/himos_selector_no_local/policy.zip}
     actions:
       # local_exploration: left out = the ablation
-      frontier_exploration: {skill: frontier_exploration, strategy: nearest}   # what the selector was trained with (its card.json); the default is largest
+      frontier_exploration: {skill: frontier_exploration, strategy: largest}
       navigate: {skill: navigate_to_instance, mode: teleport}
       open: {skill: open_instance, opening: magic}

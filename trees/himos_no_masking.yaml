@@ -13,6 +13,6 @@ root:
     config: {policy: policies/himos_selector_no_masking/policy.zip, masking: false, deterministic: false}
     actions:
       local_exploration: {skill: local_exploration, steps_eval: 20}
-      frontier_exploration: {skill: frontier_exploration, strategy: nearest}   # what the selector was trained with (its card.json); the default is largest
+      frontier_exploration: {skill: frontier_exploration, strategy: largest}
       navigate: {skill: navigate_to_instance, mode: teleport}
       open: {skill: open_instance, opening: magic}

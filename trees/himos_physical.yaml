@@ -16,6 +16,6 @@ root:
     config: {policy: policies/himos_selector_dagger/policy.zip}
     actions:
       local_exploration: {skill: local_exploration, steps_eval: 20}
-      frontier_exploration: {skill: frontier_exploration, strategy: nearest, mode: drive}   # what the selector was trained with (its card.json); the default is largest
+      frontier_exploration: {skill: frontier_exploration, strategy: largest, mode: drive}
       navigate: {skill: navigate_to_instance, mode: drive}
       open: {skill: open_instance, opening: physical, navigation: drive}

@@ -26,7 +26,7 @@ class FrontierExploration(Skill):
     - ``largest`` (default): the cluster with the most cells, at its medoid, as the authors'
       released code does (``frontier_selection: fabian``);
     - ``nearest``: the nearest cluster, as the paper's text suggests (our default until
-      issue #18; the shipped learned selectors were trained with it);
+      issue #18, which the shipped learned selectors were trained with);
     - ``geometric_utility``: the largest size over distance, the supplementary's ablation.
 
     In a tree::
