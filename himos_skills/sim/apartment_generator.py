@@ -32,7 +32,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -272,10 +272,12 @@ def _footprint(rng: np.random.Generator, area: float) -> Rect:
     return Rect(0.0, 0.0, width, _snap(area / width))
 
 
-def _corridor_layout(rng: np.random.Generator, count: int, area: float) -> list[_Space]:
+def _corridor_layout(
+    rng: np.random.Generator, count: int, area: float, corridor_width: tuple[float, float] = CORRIDOR_WIDTH
+) -> list[_Space]:
     """A corridor along the footprint's long side, rooms on one or both sides, maybe one at its head."""
     outer = _footprint(rng, area)
-    corridor_w = _snap(rng.uniform(*CORRIDOR_WIDTH))
+    corridor_w = _snap(rng.uniform(*corridor_width))
     head = count >= 4 and rng.random() < 0.6
     spaces: list[_Space] = []
     x_start = 0.0
@@ -495,9 +497,9 @@ def _exterior_edges(rects: list[Rect], index: int) -> list[tuple[_Edge, tuple[fl
     return out
 
 
-def _door_on_edge(edge: _Edge, gap_lo: float, into: tuple[float, float], name: str, locked: bool) -> Door:
+def _door_on_edge(edge: _Edge, gap_lo: float, into: tuple[float, float], name: str, locked: bool, width: float = DOOR_WIDTH) -> Door:
     """A door filling the gap [gap_lo, gap_lo + width] of ``edge``, hinged at the end nearer a wall."""
-    gap_hi = gap_lo + DOOR_WIDTH
+    gap_hi = gap_lo + width
     hinge_low = (gap_lo - edge.lo) <= (edge.hi - gap_hi)  # hinge beside the nearer perpendicular wall
     along = gap_lo if hinge_low else gap_hi
     if edge.line == "h":
@@ -508,12 +510,12 @@ def _door_on_edge(edge: _Edge, gap_lo: float, into: tuple[float, float], name: s
         yaw = math.pi / 2 if hinge_low else -math.pi / 2
     left_normal = (-math.sin(yaw), math.cos(yaw))
     opens = "left" if left_normal[0] * into[0] + left_normal[1] * into[1] > 0 else "right"
-    return Door(name=name, hinge=hinge, yaw=round(yaw, YAW_DECIMALS), width=DOOR_WIDTH, opens=opens, locked=locked)
+    return Door(name=name, hinge=hinge, yaw=round(yaw, YAW_DECIMALS), width=width, opens=opens, locked=locked)
 
 
-def _gap_positions(edge: _Edge, rng: np.random.Generator) -> list[float]:
+def _gap_positions(edge: _Edge, rng: np.random.Generator, width: float = DOOR_WIDTH) -> list[float]:
     """Candidate starts of a doorway gap on ``edge``, most near one of its ends."""
-    lo, hi = edge.lo + DOOR_JAMB, edge.hi - DOOR_JAMB - DOOR_WIDTH
+    lo, hi = edge.lo + DOOR_JAMB, edge.hi - DOOR_JAMB - width
     if hi < lo - 1e-9:
         return []
     hi = max(hi, lo)  # an edge just long enough leaves exactly one position
@@ -528,13 +530,24 @@ def _gap_positions(edge: _Edge, rng: np.random.Generator) -> list[float]:
     return out
 
 
-def _place_door(plan: _Plan, edge: _Edge, into: tuple[float, float], name: str, locked: bool, rng: np.random.Generator) -> bool:
-    """Put a door on ``edge`` away from the other doors; False when no position fits."""
-    for start in _gap_positions(edge, rng):
-        door = _door_on_edge(edge, start, into, name, locked)
-        if all(_doors_compatible(door, d) for d in plan.doors):
+def _place_door(
+    plan: _Plan,
+    edge: _Edge,
+    into: tuple[float, float],
+    name: str,
+    locked: bool,
+    rng: np.random.Generator,
+    width: float = DOOR_WIDTH,
+    compatible: Callable[[Door], bool] | None = None,
+) -> bool:
+    """Put a door on ``edge`` away from the other doors; False when no position fits.
+
+    ``compatible``: a further test of a candidate (the v2 generator's leafless openings)."""
+    for start in _gap_positions(edge, rng, width):
+        door = _door_on_edge(edge, start, into, name, locked, width)
+        if all(_doors_compatible(door, d) for d in plan.doors) and (compatible is None or compatible(door)):
             plan.doors.append(door)
-            plan.gaps.append((_Edge(edge.line, edge.const, _r(start), _r(start + DOOR_WIDTH)), door))
+            plan.gaps.append((_Edge(edge.line, edge.const, _r(start), _r(start + width)), door))
             return True
     return False
 
@@ -859,14 +872,14 @@ def _container_areas(plan: _Plan) -> list[ContainerArea]:
     return areas
 
 
-def _strips_on_edge(edge: _Edge, normal: tuple[float, float], obstacles: list[Rect]) -> list[ContainerArea]:
+def _strips_on_edge(edge: _Edge, normal: tuple[float, float], obstacles: list[Rect], clearance: float = CONTAINER_CLEARANCE) -> list[ContainerArea]:
     offset = WALL_THICKNESS / 2 + CONTAINER_DEPTH / 2
     margin = WALL_THICKNESS / 2 + CONTAINER_HALF_WIDTH
     along = np.arange(edge.lo + margin, edge.hi - margin + 1e-9, CONTAINER_SAMPLE_STEP)
     if along.size < 2:
         return []
     line = edge.const + offset * (normal[0] if edge.line == "v" else normal[1])
-    ok = np.array([_band_clear(edge.line, line, s, obstacles) for s in along])
+    ok = np.array([_band_clear(edge.line, line, s, obstacles, clearance) for s in along])
     facing = round(math.atan2(normal[1], normal[0]), YAW_DECIMALS)
     strips = []
     for lo, hi in _runs(ok):
@@ -880,14 +893,14 @@ def _strips_on_edge(edge: _Edge, normal: tuple[float, float], obstacles: list[Re
     return strips
 
 
-def _band_clear(line_kind: str, line: float, s: float, obstacles: list[Rect]) -> bool:
+def _band_clear(line_kind: str, line: float, s: float, obstacles: list[Rect], clearance: float = CONTAINER_CLEARANCE) -> bool:
     """Whether a container centred at ``s`` on the strip (back to front) is far enough from all obstacles."""
     half = CONTAINER_DEPTH / 2
     if line_kind == "h":
         band = Rect(s, line - half, s, line + half)
     else:
         band = Rect(line - half, s, line + half, s)
-    return all(box_distance(band, o) >= CONTAINER_CLEARANCE for o in obstacles)
+    return all(box_distance(band, o) >= clearance for o in obstacles)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -970,7 +983,7 @@ def generate_apartment(name: str, split: Split, seed: int) -> Apartment:
 
 HEADER = (
     "# Generated by himos_skills.sim.apartment_generator from seed {seed}; do not edit by hand.\n"
-    "# Regenerate with: python -m himos_skills.sim.apartment_generator --out sim/apartments\n"
+    "# Regenerate with: python -m himos_skills.sim.apartment_generator --out sim/apartments/v1\n"
     "# Format reference: docs/apartment_format.md\n"
 )
 SEED_PATTERN = re.compile(r"^# Generated by .* from seed (-?\d+)", re.MULTILINE)
@@ -985,13 +998,20 @@ def _scalar(value: Any) -> str:
 def _value(value: Any) -> str:
     if isinstance(value, (tuple, list)):
         return "[" + ", ".join(_scalar(v) for v in value) + "]"
+    if hasattr(type(value), "model_fields"):  # a nested model (furniture legs)
+        return _mapping(value)
     return _scalar(value)
 
 
+def _mapping(model: Any) -> str:
+    """{key: value, ...} in the schema's key order; optional keys left unset (None) are left out."""
+    pairs = [f"{key}: {_value(getattr(model, key))}" for key in type(model).model_fields if getattr(model, key) is not None]
+    return "{" + ", ".join(pairs) + "}"
+
+
 def _item(model: Any) -> str:
-    """A list item in flow style on one line: {key: value, ...} in the schema's key order."""
-    pairs = [f"{key}: {_value(getattr(model, key))}" for key in type(model).model_fields]
-    return "  - {" + ", ".join(pairs) + "}\n"
+    """A list item in flow style on one line."""
+    return "  - " + _mapping(model) + "\n"
 
 
 def dump_apartment(apartment: Apartment, seed: int | None = None) -> str:
@@ -999,7 +1019,8 @@ def dump_apartment(apartment: Apartment, seed: int | None = None) -> str:
     out = [HEADER.format(seed=seed) if seed is not None else "# Apartment file; format: docs/apartment_format.md\n"]
     for key in ("format", "name", "split", "wall_height", "wall_thickness"):
         out.append(f"{key}: {_scalar(getattr(apartment, key))}\n")
-    for key in ("rooms", "walls", "doors", "furniture", "container_areas"):
+    lists = ("rooms", "walls", "doors", "openings", "furniture", "container_areas")
+    for key in lists if apartment.format != FORMAT else [k for k in lists if k != "openings"]:  # format 1 has no openings
         items = getattr(apartment, key)
         out.append(f"{key}:{' []' if not items else ''}\n")
         out += [_item(item) for item in items]

@@ -34,14 +34,17 @@ ROOM_COLOURS = {
     "bathroom": "#d6f0f0",
     "corridor": "#eeeeee",
     "office": "#f1e1f0",
+    "closet": "#efe6da",
 }
 DEFAULT_ROOM_COLOUR = "#f5f5e8"
 WALL_COLOUR = "#262626"
 WALL_LINE_WIDTH = 3.0  # points; thick, as walls on architects' plans
 DOOR_COLOUR = "#3a5f8a"
+OPENING_COLOUR = "#7a9cc6"  # a leafless doorway: its span drawn thin and dashed
 LOCKED_COLOUR = "#c62828"
 FURNITURE_FACE, FURNITURE_EDGE = "#b0b0b0", "#707070"
 TALL_FURNITURE_FACE = "#8c8c8c"  # items that block the camera's view are darker
+LEGGED_FURNITURE_FACE = "#dcdcdc"
 TALL_FURNITURE_HEIGHT = 1.5  # m; above the shipped robots' camera height, so they block sight
 CONTAINER_AREA_COLOUR = "#8d6e63"
 CONTAINER_FACE, CONTAINER_EDGE = "#a1724e", "#5d4037"
@@ -121,7 +124,12 @@ def _draw_furniture(apartment: Apartment, ax: Axes) -> None:
     room_names = [r.name for r in apartment.rooms]
     for item in apartment.furniture:
         face = TALL_FURNITURE_FACE if item.size[2] >= TALL_FURNITURE_HEIGHT else FURNITURE_FACE
-        ax.add_patch(Polygon(item.corners(), closed=True, facecolor=face, edgecolor=FURNITURE_EDGE, linewidth=0.8, zorder=3))
+        if item.legs is not None:  # an open underside: drawn light and hatched, its legs dark
+            ax.add_patch(Polygon(item.corners(), closed=True, facecolor=LEGGED_FURNITURE_FACE, edgecolor=FURNITURE_EDGE, hatch="///", linewidth=0.8, zorder=3))
+            for leg in item.floor_footprints(0.0):
+                ax.add_patch(Polygon(leg, closed=True, facecolor=FURNITURE_EDGE, edgecolor="none", zorder=3))
+        else:
+            ax.add_patch(Polygon(item.corners(), closed=True, facecolor=face, edgecolor=FURNITURE_EDGE, linewidth=0.8, zorder=3))
         label = _short_name(item.name, room_names)
         ax.text(*item.center, label, ha="center", va="center", fontsize=5, color="#333333", zorder=4, parse_math=False)
 
@@ -167,6 +175,10 @@ def _legend_handles(apartment: Apartment) -> list[Any]:
         Patch(facecolor=TALL_FURNITURE_FACE, edgecolor=FURNITURE_EDGE, label=f"furniture ≥ {TALL_FURNITURE_HEIGHT} m (blocks sight)"),
         Line2D([], [], color=CONTAINER_AREA_COLOUR, linestyle="--", label="container area"),
     ]
+    if apartment.openings:
+        handles.insert(2, Line2D([], [], color=OPENING_COLOUR, linestyle=(0, (2, 2)), label="opening (no door)"))
+    if any(f.legs is not None for f in apartment.furniture):
+        handles.insert(-1, Patch(facecolor=LEGGED_FURNITURE_FACE, edgecolor=FURNITURE_EDGE, hatch="///", label="furniture on legs (open below)"))
     if any(d.locked for d in apartment.doors):
         handles.insert(2, Line2D([], [], color=LOCKED_COLOUR, linewidth=WALL_LINE_WIDTH * 0.8, marker="X", label="locked exterior door"))
     return handles
@@ -180,6 +192,8 @@ def draw_plan(apartment: Apartment, ax: Axes, overlay: Any = None) -> None:
     _draw_walls(apartment, ax)
     for door in apartment.doors:
         _draw_door(door, ax)
+    for opening in apartment.openings:
+        ax.plot(*zip(opening.start, opening.end, strict=True), color=OPENING_COLOUR, linewidth=1.0, linestyle=(0, (2, 2)), zorder=6)
     handles = _legend_handles(apartment)
     if overlay is not None:
         handles += _draw_overlay(overlay, ax)
