@@ -23,7 +23,7 @@ from himos_skills.sim.apartment_generator import (
 )
 
 SEEDS = [0, 1, 2, 3, 5, 8, 13, 21]
-SHIPPED = sorted(APARTMENTS_DIR.glob("*.yaml"))
+SHIPPED = sorted((APARTMENTS_DIR / "v1").glob("*.yaml"))  # the v1 homes (issue #18 moved them)
 
 
 @pytest.fixture(scope="module")
