@@ -160,6 +160,10 @@ class EpisodeResult:
     stalled: bool
     wall_time: float
     skills: dict[str, Any] = field(default_factory=dict)
+    # targets seen (in the map by the seen rule), found or not: a failed episode whose unfound
+    # targets were never seen lost them to exploration, one that saw them to reaching them.
+    # Optional: records written before issue #18 lack it.
+    seen: int | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -215,6 +219,7 @@ def run_episode(
             stalled=tree.runtime.stalled,
             wall_time=round(time.perf_counter() - started, 3),
             skills=tree.runtime.statistics.to_dict(),
+            seen=sum(bool(t.seen) for t in ctx.task.targets),
         )
     finally:
         if own_worlds:

@@ -40,6 +40,8 @@ EPISODE_KEYS: tuple[str, ...] = (
     "key", "split", "scene", "num_objects", "episode", "seed", "robot", "success", "spl", "steps",
     "path_length", "shortest_path", "collisions", "found", "stalled", "wall_time", "skills",
 )
+# Keys later versions added: a record may lack them (older folders still resume and tabulate).
+OPTIONAL_EPISODE_KEYS: tuple[str, ...] = ("seen",)
 SKILL_KEYS: tuple[str, ...] = ("calls", "successes", "steps", "path_length", "reward", "failures")
 _INTEGER_KEYS = ("num_objects", "episode", "seed", "steps", "collisions", "found")
 _NUMBER_KEYS = ("spl", "path_length", "shortest_path", "wall_time")
@@ -64,6 +66,7 @@ def _record_problem(record: Any) -> str | None:
     wrong = [key for key in _INTEGER_KEYS if not isinstance(record[key], int) or isinstance(record[key], bool)]
     wrong += [key for key in _NUMBER_KEYS if not isinstance(record[key], (int, float)) or isinstance(record[key], bool)]
     wrong += [key for key in ("success", "stalled") if not isinstance(record[key], bool)]
+    wrong += [key for key in OPTIONAL_EPISODE_KEYS if record.get(key) is not None and (not isinstance(record[key], int) or isinstance(record[key], bool))]
     wrong += [key for key in ("key", "split", "scene", "robot") if not isinstance(record[key], str)]
     if wrong:
         return f"episode record {record['key']}: wrong type of {', '.join(wrong)}"
