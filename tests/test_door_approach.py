@@ -17,12 +17,17 @@ import math
 import numpy as np
 
 from himos_skills.evaluation.episode import EpisodeSpec, start_episode
+from himos_skills.paths import APARTMENTS_DIR
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.builtin import OpenInstance
 from himos_skills.skills.motion import instance_goal
 from himos_skills.skills.context import SkillContext
+
+
+# The cases were found in the v1 homes (issue #18 kept them in sim/apartments/v1).
+V1 = APARTMENTS_DIR / "v1"
 
 
 def _map_door(ctx: SkillContext, door_index: int) -> MappedInstance:
@@ -38,7 +43,7 @@ def test_a_door_with_furniture_on_its_approach_point_is_still_opened() -> None:
     worlds = WorldCache()
     try:
         # seed 1: a layout with a cabinet on the door's approach point (layouts are seeded from the apartment's content; the assert below checks the case)
-        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_05", 2, 0, 1), worlds, mode="eval")
+        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_05", 2, 0, 1, source=str(V1 / "unseen_05.yaml")), worlds, mode="eval")
         world = ctx.world
         door_index = next(i for i, d in enumerate(world.doors) if math.dist(d.spec.center, (6.15, 5.65)) < 0.05)
         door = world.doors[door_index]
@@ -60,7 +65,7 @@ def test_a_door_with_furniture_on_its_approach_point_is_still_opened() -> None:
 def test_a_door_is_approached_from_the_side_the_robot_can_reach() -> None:
     worlds = WorldCache()
     try:
-        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_03", 2, 0, 0), worlds, mode="eval")
+        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_03", 2, 0, 0, source=str(V1 / "unseen_03.yaml")), worlds, mode="eval")
         world = ctx.world
         by_name = {d.spec.name: i for i, d in enumerate(world.doors)}
         bedroom, bathroom = world.doors[by_name["door_bedroom_corridor"]], world.doors[by_name["door_bathroom_corridor"]]

@@ -173,18 +173,23 @@ def test_opening_every_container_leaves_the_floor_in_one_piece(scene: str) -> No
     from himos_skills.sim.episode import POCKET_AREA, container_footprints
     from himos_skills.sim.objects import grow_box, open_part_footprint, target_footprint
 
+    from himos_skills.sim.robots import robot_spec
+
     apartment = load_apartment(apartment_path(scene))
     task = TaskConfig()
+    # the shipped robot's disk: the v2 homes are generated for the shipped robots (a smaller disk
+    # reaches the corner behind an open leaf, which the sampler counts as cut off)
+    radius = robot_spec("tiago").base_radius
     for seed in range(8):
-        layout = sample_episode(apartment, CATALOG, seed, RADIUS, mode="eval", num_objects=6)
+        layout = sample_episode(apartment, CATALOG, seed, radius, mode="eval", num_objects=6)
         parts = [
             grow_box(open_part_footprint(c.kind, CATALOG.containers[c.kind], c.x, c.y, c.yaw, CATALOG.containers[c.kind].magic_open_position), task.geodesic_resolution / 2)
             for c in layout.containers
         ]
         boxes = container_footprints(layout.containers, CATALOG)  # and free targets: obstacles too
         boxes += [target_footprint(CATALOG.target(t.category), t.x, t.y) for t in layout.targets if t.container is None]
-        closed = traversable(rasterize(apartment, task.geodesic_resolution, "open", boxes), RADIUS + task.standing_margin)
-        opened = traversable(rasterize(apartment, task.geodesic_resolution, "open", boxes + parts), RADIUS + task.standing_margin)
+        closed = traversable(rasterize(apartment, task.geodesic_resolution, "open", boxes), radius + task.standing_margin)
+        opened = traversable(rasterize(apartment, task.geodesic_resolution, "open", boxes + parts), radius + task.standing_margin)
         labels, _ = ndimage.label(closed, structure=np.ones((3, 3)))
         start = rasterize(apartment, task.geodesic_resolution).world_to_cell(*layout.start[:2])
         pieces, count = ndimage.label(opened & (labels == labels[start]), structure=np.ones((3, 3)))
