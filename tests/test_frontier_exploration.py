@@ -125,8 +125,13 @@ def test_frontier_exploration_with_doors_closed_stays_in_the_start_rooms(episode
     xs, ys = np.array(result.poses).T
     r, c = closed.world_to_cell(xs, ys)
     assert inside[r, c].all(), f"left the start rooms at {np.array(result.poses)[~inside[r, c]][:3]}"
-    # and what it mapped of the floor beyond the closed doors is nothing: the view is blocked too
+    # and what it mapped of the floor beyond the closed doors is nothing: the view is blocked too.
+    # "Beyond" is past every closed door, not past what the base can reach: the v2 homes have
+    # floor the robot sees but cannot drive to (behind a table, an alcove behind a chair)
     everywhere = reachable_floor(rasterize(world.apartment, 0.05, "open"), (ctx.layout.start[0], ctx.layout.start[1]))
-    beyond = everywhere & ~ndimage.binary_dilation(rooms, iterations=int(round(1.0 / 0.05)))
+    air, _ = ndimage.label(~closed.occupied & closed.rooms)
+    r0, c0 = closed.world_to_cell(ctx.layout.start[0], ctx.layout.start[1])
+    behind_doors = air != air[r0, c0]
+    beyond = everywhere & behind_doors & ~ndimage.binary_dilation(rooms, iterations=int(round(1.0 / 0.05)))
     if beyond.any():
         assert coverage(ctx, beyond, closed) < 0.02
