@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from himos_skills.paths import TREES_DIR
+from himos_skills.paths import APARTMENTS_DIR, TREES_DIR
 from himos_skills.sim.apartment import SPLITS, apartment_path, list_apartments, load_apartment
 from himos_skills.sim.episode import sample_episode
 from himos_skills.sim.objects import object_catalog
@@ -147,9 +147,9 @@ def test_the_no_episode_error_names_the_file_and_the_check_that_refused() -> Non
     """The old TIAGo Pro radius (0.36 m, its length) in an unseen home: the door leaves refused it, not container_areas."""
     from himos_skills.sim.episode import EpisodeSamplingError
 
-    path = apartment_path("unseen_03")
+    path = APARTMENTS_DIR / "v1" / "unseen_03.yaml"  # the v1 home the case was found in (issue #17)
     with pytest.raises(EpisodeSamplingError) as err:
-        sample_episode(load_apartment(path), object_catalog(), 0, 0.36, mode="eval", num_objects=3)
+        sample_episode(load_apartment(path), object_catalog(), 0, 0.36, mode="eval", num_objects=3, source=path)
     message = str(err.value)
     assert str(path) in message
     assert "Mostly 'floor cut off by open door leaves'" in message

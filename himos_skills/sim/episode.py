@@ -529,7 +529,13 @@ def apartment_file(apartment: Apartment, source: Path | str | None = None) -> st
     if source is not None:
         return str(source)
     shipped = APARTMENTS_DIR / f"{apartment.name}.yaml"
-    return str(shipped) if shipped.exists() else f"apartment '{apartment.name}' (file unknown)"
+    # a v1 home (sim/apartments/v1) has a shipped v2 home's name: name the file only if it is this one
+    if shipped.exists():
+        from himos_skills.sim.apartment import load_apartment
+
+        if load_apartment(shipped, check=False).digest == apartment.digest:
+            return str(shipped)
+    return f"apartment '{apartment.name}' (file unknown)"
 
 
 def _no_episode_message(ctx: _Context, seed: int, robot_radius: float, source: Path | str | None) -> str:
