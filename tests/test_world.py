@@ -145,10 +145,11 @@ def test_semantic_labels_distinguish_each_instance(world) -> None:
 
 def test_every_wall_of_a_large_apartment_collides() -> None:
     """PyBullet drops compound shapes past 16: each wall box must still stop the robot."""
-    from himos_skills.sim.apartment import apartment_path, load_apartment
+    from himos_skills.sim.apartment import apartment_path, list_apartments, load_apartment
     from himos_skills.sim.occupancy import wall_boxes
 
-    apartment = load_apartment(apartment_path("seen_05"))
+    # the shipped home with the most walls (a home's walls change when the set is regenerated)
+    apartment = max((load_apartment(apartment_path(n)) for n in list_apartments()), key=lambda a: len(a.walls))
     assert len(apartment.walls) > 16
     with World(apartment) as world:
         shapes = sum(len(world.client.getCollisionShapeData(body, -1)) for body in world.walls)
