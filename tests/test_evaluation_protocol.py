@@ -210,7 +210,7 @@ def test_ctrl_c_keeps_the_finished_episodes_says_so_and_exits_130(reference: Pat
         deadline = time.monotonic() + 120
         while not running_episodes() and time.monotonic() < deadline:
             time.sleep(0.005)
-        time.sleep(0.2)  # into the episode
+        time.sleep(0.01)  # into the episode (a v2 episode may end within 0.2 s)
         _thread.interrupt_main()
 
     args = ["himos", "eval", str(GREEDY), "--out", str(out), "--split", "seen", "--objects", "1,2", "--episodes", "1", "--seeds", "1", "--scenes", "seen_01", "--quiet"]

@@ -42,8 +42,9 @@ def test_navigation_reaches_every_mapped_reachable_instance(scene: str, seed: in
                 tried += 1
                 assert outcome.status == Status.SUCCESS, f"{mapped.name}: {outcome.message}"
                 assert math.dist((ctx.pose.x, ctx.pose.y), goal.point) <= ctx.navigation_goal[1] + 1e-6
-            else:
-                assert outcome.reason == FailureReason.PLANNING
+            else:  # no plan to the nominal goal: a planning failure, or the skill's fallback goal
+                # (a door's approach moves to the nearest cell the robot can reach) got it there
+                assert outcome.status == Status.SUCCESS or outcome.reason == FailureReason.PLANNING, outcome.message
         assert tried >= 2
 
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from himos_skills.paths import APARTMENTS_DIR
 from himos_skills.manipulation.kinematics import ArmKinematics
 from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
 from himos_skills.skills.check import check_skill, default_context_factory
@@ -16,6 +17,14 @@ from himos_example_plugin.drive_forward import DriveForward
 @pytest.fixture(scope="module")
 def make():
     factory = default_context_factory(scene="seen_01", num_objects=1)
+    yield factory
+    factory.world.close()
+
+
+@pytest.fixture(scope="module")
+def make_v1():
+    """The v1 home the distances below were measured in (issue #18 kept it in sim/apartments/v1)."""
+    factory = default_context_factory(scene=str(APARTMENTS_DIR / "v1" / "seen_01.yaml"), num_objects=1)
     yield factory
     factory.world.close()
 
@@ -37,8 +46,8 @@ def test_tuck_before_moving_returns_a_success_without_a_step_when_the_arm_is_tuc
     assert ctx.steps == steps
 
 
-def test_an_arm_left_out_is_tucked_before_the_base_drives(make) -> None:
-    ctx = make(0)
+def test_an_arm_left_out_is_tucked_before_the_base_drives(make_v1) -> None:
+    ctx = make_v1(0)
     kinematics = ArmKinematics(ctx.world.robot)
     raised = np.array(kinematics.rest, dtype=float)
     raised[0] += 0.2  # the torso lifted 0.2 m, as an opening could leave it
@@ -50,11 +59,11 @@ def test_an_arm_left_out_is_tucked_before_the_base_drives(make) -> None:
     assert outcome.succeeded and arm_is_tucked(ctx.world.robot)
     tucking = [w for w in watched if not w[0]]
     assert tucking and all((x, y) == start for _, x, y in tucking)  # the tuck's steps did not move the base
-    assert outcome.duration == len(watched) > 9  # 9 steps drive 0.5 m; the tuck took its own
+    assert outcome.duration == len(watched) > 5  # 5 steps drive 0.5 m at 1.0 m/s; the tuck took its own
 
 
-def test_drive_returns_what_the_step_did_and_a_collision_stops_the_skill(make) -> None:
-    ctx = make(0)
+def test_drive_returns_what_the_step_did_and_a_collision_stops_the_skill(make_v1) -> None:
+    ctx = make_v1(0)
     outcome = DriveForward(distance=3.0).run(ctx)
     assert outcome.status == Status.FAILURE and outcome.reason == FailureReason.EXECUTION
     assert outcome.message.startswith("blocked after 1.6")

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import pytest
 
+from himos_skills.paths import APARTMENTS_DIR
 from himos_skills.errors import InputFileError
 from himos_skills.evaluation.episode import EpisodeSpec, run_episode
 from himos_skills.skills.check import default_context_factory
@@ -20,7 +21,7 @@ TREE = Path(__file__).parents[1] / "trees" / "plugin_condition.yaml"
 
 @pytest.fixture(scope="module")
 def make():
-    factory = default_context_factory(scene="seen_01", num_objects=1)
+    factory = default_context_factory(scene=str(APARTMENTS_DIR / "v1" / "seen_01.yaml"), num_objects=1)  # the v1 home these cases were written in
     yield factory
     factory.world.close()
 
