@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from himos_skills.paths import APARTMENTS_DIR
-from himos_skills.sim.apartment import FORMAT_V2, load_apartment, split_of_name
+from himos_skills.sim.apartment import FORMAT_V2, load_apartment
 from himos_skills.sim.apartment_generator import read_generation_seed
 from himos_skills.sim.apartment_generator_v2 import (
     CHECK_RADIUS,
@@ -19,10 +19,10 @@ from himos_skills.sim.apartment_generator_v2 import (
     SHIPPED_SEEDS,
     _open_leaves_cut,
     dump_apartment_v2,
-    generate_apartment,
     rooms_connected,
 )
 from himos_skills.sim.occupancy import rasterize
+from himos_skills.sim.shipped_apartments import shipped_generator, write_shipped_set
 
 SHIPPED = sorted(APARTMENTS_DIR.glob("*.yaml"))
 # Regenerating all 22 homes takes minutes (some seeds need a thousand draws); these two are
@@ -43,11 +43,12 @@ def test_the_shipped_set_is_v2_with_every_split(shipped: dict) -> None:
 
 
 @pytest.mark.parametrize("name", REGENERATED)
-def test_shipped_file_is_what_the_generator_makes(name: str) -> None:
+def test_shipped_file_is_what_the_generator_makes(name: str, tmp_path: Path) -> None:
     path = APARTMENTS_DIR / f"{name}.yaml"
-    apartment = generate_apartment(name, split_of_name(name), SHIPPED_SEEDS[name])
-    assert load_apartment(path) == apartment
-    assert path.read_text() == dump_apartment_v2(apartment, SHIPPED_SEEDS[name])
+    (written,) = write_shipped_set(shipped_generator(2), tmp_path, only=[name], echo=lambda line: None)
+    assert written.read_bytes() == path.read_bytes()
+    # and what the file holds is written back to the same text
+    assert path.read_text() == dump_apartment_v2(load_apartment(path), SHIPPED_SEEDS[name])
 
 
 def test_doorways_doors_and_openings(shipped: dict) -> None:

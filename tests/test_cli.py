@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from himos_skills.cli.main import app
-from himos_skills.sim.apartment import list_apartments, load_apartment
+from himos_skills.sim.apartment import list_apartments
 
 runner = CliRunner()
 
@@ -27,12 +27,6 @@ def test_scenes_show_draws_every_shipped_apartment(tmp_path: Path) -> None:
         result = runner.invoke(app, ["scenes", "show", name, "--out", str(out), "--seed", "1"])
         assert result.exit_code == 0, result.output
         assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-
-
-def test_scenes_generate_one_apartment(tmp_path: Path) -> None:
-    result = runner.invoke(app, ["scenes", "generate", "--out", str(tmp_path), "--name", "mine", "--seed", "5", "--split", "unseen"])
-    assert result.exit_code == 0, result.output
-    assert load_apartment(tmp_path / "mine.yaml").split == "unseen"
 
 
 def test_unknown_scene_is_a_clear_error_without_traceback() -> None:

@@ -80,23 +80,27 @@ def show(
 
 @app.command("generate")
 def generate(
-    out: Annotated[Path, typer.Option(help="folder to write the apartment files to")] = APARTMENTS_DIR,
+    out: Annotated[Optional[Path], typer.Option(help="folder to write the apartment files to (default: the shipped set's folder)")] = None,
     name: Annotated[Optional[str], typer.Option(help="generate one apartment of this name (with --seed and --split)")] = None,
     seed: Annotated[int, typer.Option(help="seed of the one apartment")] = 0,
     split: Annotated[str, typer.Option(help="split of the one apartment: seen, unseen or validation")] = "seen",
+    file_format: Annotated[int, typer.Option("--format", help="generator: 2 (the shipped homes, sim/apartments) or 1 (the v1 homes, sim/apartments/v1)")] = 2,
 ) -> None:
-    """Regenerate the shipped set (8 seen, 7 unseen, 7 validation) or write one new apartment."""
-    from himos_skills.sim.apartment import SPLITS, split_of_name
-    from himos_skills.sim.apartment_generator import SHIPPED_SEEDS, generate_apartment, save_apartment
+    """Regenerate a shipped set (8 seen, 7 unseen, 7 validation) or write one new apartment."""
+    from himos_skills.sim.apartment import SPLITS
+    from himos_skills.sim.shipped_apartments import GENERATOR_FORMATS, describe, shipped_generator, write_shipped_set
 
     if split not in SPLITS:
         raise typer.BadParameter(f"--split must be one of {', '.join(SPLITS)}; got '{split}'")
-    out.mkdir(parents=True, exist_ok=True)
-    jobs = [(name, split, seed)] if name is not None else [(n, split_of_name(n), s) for n, s in SHIPPED_SEEDS.items()]
-    for apt_name, apt_split, apt_seed in jobs:
-        apt = generate_apartment(apt_name, apt_split, apt_seed)  # type: ignore[arg-type]
-        path = save_apartment(apt, out / f"{apt_name}.yaml", apt_seed)
-        typer.echo(f"wrote {path}: {len(apt.rooms)} rooms, {apt.floor_area:.1f} m2, {len(apt.doors)} doors")
+    if file_format not in GENERATOR_FORMATS:
+        raise typer.BadParameter(f"--format must be one of {', '.join(map(str, GENERATOR_FORMATS))}; got {file_format}")
+    generator = shipped_generator(file_format)
+    if name is None:
+        write_shipped_set(generator, out if out is not None else generator.folder, echo=typer.echo)
+        return
+    apartment = generator.generate(name, split, seed)  # type: ignore[arg-type]
+    path = generator.save(apartment, (out if out is not None else APARTMENTS_DIR) / f"{name}.yaml", seed)
+    typer.echo(f"wrote {path}: {describe(apartment)}")
 
 
 @app.command("check")

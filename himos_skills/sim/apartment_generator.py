@@ -29,7 +29,6 @@ shipped set (:data:`SHIPPED_SEEDS`).
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
 from collections.abc import Callable, Iterable, Sequence
@@ -42,7 +41,7 @@ import yaml
 from scipy import ndimage
 
 from himos_skills.errors import HimosError
-from himos_skills.sim.apartment import FORMAT, Apartment, ContainerArea, Door, Furniture, Room, Split, Wall, split_of_name
+from himos_skills.sim.apartment import FORMAT, Apartment, ContainerArea, Door, Furniture, Room, Split, Wall
 from himos_skills.sim.occupancy import Grid, clearance_map, mark_polygon, rasterize, rect_slices, traversable
 
 # --- the home's size -------------------------------------------------------------------
@@ -1014,9 +1013,13 @@ def _item(model: Any) -> str:
     return "  - " + _mapping(model) + "\n"
 
 
-def dump_apartment(apartment: Apartment, seed: int | None = None) -> str:
-    """The YAML text of an apartment: scalars first, then one line per room, wall, door, ..."""
-    out = [HEADER.format(seed=seed) if seed is not None else "# Apartment file; format: docs/apartment_format.md\n"]
+def dump_apartment(apartment: Apartment, seed: int | None = None, header: str = HEADER) -> str:
+    """The YAML text of an apartment: scalars first, then one line per room, wall, door, ...
+
+    ``header`` (formatted with ``seed``) heads a generated file; without a seed the file gets
+    a one-line pointer to the format instead.
+    """
+    out = [header.format(seed=seed) if seed is not None else "# Apartment file; format: docs/apartment_format.md\n"]
     for key in ("format", "name", "split", "wall_height", "wall_thickness"):
         out.append(f"{key}: {_scalar(getattr(apartment, key))}\n")
     lists = ("rooms", "walls", "doors", "openings", "furniture", "container_areas")
@@ -1027,11 +1030,11 @@ def dump_apartment(apartment: Apartment, seed: int | None = None) -> str:
     return "".join(out)
 
 
-def save_apartment(apartment: Apartment, path: Path | str, seed: int | None = None) -> Path:
+def save_apartment(apartment: Apartment, path: Path | str, seed: int | None = None, header: str = HEADER) -> Path:
     """Write an apartment file that :func:`~himos_skills.sim.apartment.load_apartment` reads back equal."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(dump_apartment(apartment, seed))
+    path.write_text(dump_apartment(apartment, seed, header))
     return path
 
 
@@ -1042,20 +1045,10 @@ def read_generation_seed(path: Path | str) -> int | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Write the shipped set (and optionally a plan PNG of each) into ``--out``."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="folder for the apartment files")
-    parser.add_argument("--plans", type=Path, default=None, help="also draw each plan as a PNG into this folder")
-    args = parser.parse_args(argv)
-    for name, seed in SHIPPED_SEEDS.items():
-        apartment = generate_apartment(name, split_of_name(name), seed)
-        path = save_apartment(apartment, args.out / f"{name}.yaml", seed)
-        print(f"{path}: {len(apartment.rooms)} rooms, {apartment.floor_area:.1f} m2, {len(apartment.doors)} doors")
-        if args.plans is not None:
-            from himos_skills.sim.plan_drawing import save_plan_png
+    """Write the shipped v1 set (and optionally a plan PNG of each) into ``--out``."""
+    from himos_skills.sim.shipped_apartments import main_for
 
-            save_plan_png(apartment, args.plans / f"{name}.png", title=f"{name} (seed {seed})")
-    return 0
+    return main_for(1, __doc__.splitlines()[0], argv)
 
 
 if __name__ == "__main__":

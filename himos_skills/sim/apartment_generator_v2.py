@@ -34,7 +34,7 @@ the shipped set (:data:`SHIPPED_SEEDS`).
 
 from __future__ import annotations
 
-import argparse
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -46,13 +46,11 @@ from scipy import ndimage
 
 from himos_skills.errors import HimosError
 from himos_skills.sim import apartment_generator as v1
-from himos_skills.sim.apartment import FORMAT_V2, Apartment, ContainerArea, Door, Furniture, Legs, Opening, Room, Split, Wall, split_of_name
+from himos_skills.sim.apartment import FORMAT_V2, Apartment, ContainerArea, Door, Furniture, Legs, Opening, Room, Split, Wall
 from himos_skills.sim.apartment_generator import (
     DOOR_JAMB,
-    SNAP,
     WALL_HEIGHT,
     WALL_THICKNESS,
-    YAW_DECIMALS,
     Rect,
     _close,
     _Edge,
@@ -385,19 +383,25 @@ def _exterior_doors(plan: _PlanV2, rng: np.random.Generator) -> None:
             raise _Reject("exterior door beside an opening")
 
 
+def _same_room_spans(plan: _PlanV2, index: int, edge: _Edge) -> list[tuple[float, float]]:
+    """The spans of rectangle ``index``'s ``edge`` that it shares with another rectangle of
+    the same room (an alcove's open side): no wall stands there."""
+    spans = []
+    for j, other in enumerate(plan.rects):
+        if j != index and plan.groups[j] == plan.groups[index]:
+            shared = _shared_edge(plan.rects[index], other)
+            if shared is not None and shared.line == edge.line and _close(shared.const, edge.const):
+                spans.append((shared.lo, shared.hi))
+    return spans
+
+
 def _walls(plan: _PlanV2) -> list[Wall]:
     """Wall centre lines: room edges on each line, less those between rectangles of one room
     and less the doorway gaps."""
     lines: dict[tuple[str, float], list[tuple[float, float]]] = {}
     for i, rect in enumerate(plan.rects):
         for edge, _ in _room_edges(rect):
-            holes = []
-            for j, other in enumerate(plan.rects):
-                if j != i and plan.groups[j] == plan.groups[i]:
-                    shared = _shared_edge(rect, other)
-                    if shared is not None and shared.line == edge.line and _close(shared.const, edge.const):
-                        holes.append((shared.lo, shared.hi))
-            for lo, hi in _subtract(edge.lo, edge.hi, holes):
+            for lo, hi in _subtract(edge.lo, edge.hi, _same_room_spans(plan, i, edge)):
                 lines.setdefault((edge.line, edge.const), []).append((lo, hi))
     # a piece shared by two rectangles of one room is removed from one side only: drop it from both
     inner: dict[tuple[str, float], list[tuple[float, float]]] = {}
@@ -630,6 +634,17 @@ def _spaced(parts: list[tuple[str, Rect, float, float | None]], placed: list[tup
 # ======================================================================================
 
 
+@functools.cache
+def _container_models() -> list[Any]:
+    """Every robot's model of every container kind, with that robot's approach offsets (read
+    once: the robot and object files do not change while a set is generated)."""
+    from himos_skills.sim.objects import object_catalog
+    from himos_skills.sim.robots import known_robots, robot_spec
+
+    catalog = object_catalog()
+    return [m for robot in known_robots() for m in catalog.with_approach(robot_spec(robot).approach.containers).containers.values()]
+
+
 @dataclass(frozen=True)
 class _Fronts:
     """Where a robot can stand in front of a container: the floor the largest shipped planning
@@ -641,17 +656,12 @@ class _Fronts:
 
     @classmethod
     def of(cls, apartment: Apartment) -> "_Fronts":
-        from himos_skills.sim.objects import object_catalog
-        from himos_skills.sim.robots import known_robots, robot_spec
-
         grid = rasterize(apartment, CHECK_RESOLUTION, "open")
         labels, count = ndimage.label(traversable(grid, CHECK_RADIUS), structure=np.ones((3, 3)))
         sizes = np.bincount(labels.ravel(), minlength=count + 1)
         sizes[0] = 0
         reachable = labels == int(np.argmax(sizes)) if count else np.zeros_like(labels, dtype=bool)
-        catalog = object_catalog()
-        models = [m for robot in known_robots() for m in catalog.with_approach(robot_spec(robot).approach.containers).containers.values()]
-        return cls(ndimage.binary_dilation(reachable, iterations=int(round(APPROACH_SNAP / CHECK_RESOLUTION))), grid, models)
+        return cls(ndimage.binary_dilation(reachable, iterations=int(round(APPROACH_SNAP / CHECK_RESOLUTION))), grid, _container_models())
 
     def reachable_at(self, x: float, y: float, facing: float) -> bool:
         """Whether every robot can stand at its approach point of every kind of container here."""
@@ -719,13 +729,7 @@ def _container_areas(plan: _PlanV2) -> list[ContainerArea]:
         if plan.kinds[i] == "corridor":
             continue
         for edge, normal in _room_edges(rect):
-            holes = []
-            for j, other in enumerate(plan.rects):
-                if j != i:
-                    shared = _shared_edge(rect, other)
-                    if shared is not None and shared.line == edge.line and _close(shared.const, edge.const) and plan.groups[j] == plan.groups[i]:
-                        holes.append((shared.lo, shared.hi))
-            if holes:
+            if _same_room_spans(plan, i, edge):
                 continue  # an alcove's edge: part of it has no wall; a strip along it might run into the open side
             areas += v1._strips_on_edge(edge, normal, obstacles, CONTAINER_CLEARANCE)
     return areas
@@ -798,36 +802,19 @@ HEADER_V2 = (
 
 def dump_apartment_v2(apartment: Apartment, seed: int) -> str:
     """The file text of a generated v2 home: v1's layout of the text, v2's header."""
-    body = dump_apartment(apartment, None).split("\n", 1)[1]
-    return HEADER_V2.format(seed=seed) + body
+    return dump_apartment(apartment, seed, HEADER_V2)
 
 
 def save_apartment(apartment: Apartment, path: Path | str, seed: int) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(dump_apartment_v2(apartment, seed))
-    return path
+    """Write a generated v2 home (v1's writer with v2's header)."""
+    return v1.save_apartment(apartment, path, seed, HEADER_V2)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Write the shipped v2 set (and optionally a plan PNG of each) into ``--out``."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="folder for the apartment files")
-    parser.add_argument("--plans", type=Path, default=None, help="also draw each plan as a PNG into this folder")
-    parser.add_argument("--only", nargs="*", default=None, help="names of the shipped homes to write (default: all)")
-    args = parser.parse_args(argv)
-    for name, seed in SHIPPED_SEEDS.items():
-        if args.only and name not in args.only:
-            continue
-        apartment = generate_apartment(name, split_of_name(name), seed)
-        path = save_apartment(apartment, args.out / f"{name}.yaml", seed)
-        doors = len(apartment.interior_doors)
-        print(f"{path}: {len(apartment.rooms)} rooms, {apartment.floor_area:.1f} m2, {doors} interior doors, {len(apartment.openings)} openings")
-        if args.plans is not None:
-            from himos_skills.sim.plan_drawing import save_plan_png
+    from himos_skills.sim.shipped_apartments import main_for
 
-            save_plan_png(apartment, args.plans / f"{name}.png", title=f"{name} (seed {seed})")
-    return 0
+    return main_for(2, __doc__.splitlines()[0], argv)
 
 
 if __name__ == "__main__":
