@@ -1,6 +1,7 @@
 """Instance navigation: reaches every mapped instance that is reachable, in both modes."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -8,7 +9,9 @@ from conftest import make_context
 
 from himos_skills.planning.grid_planner import plan_path
 from himos_skills.sim.apartment import apartment_path, load_apartment
-from himos_skills.sim.episode import ContainerPlacement, TargetPlacement, sample_episode
+from himos_skills.mapping.config import MapConfig
+from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout, TargetPlacement, sample_episode
+from himos_skills.sim.robot import BasePose
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.world import World
 from himos_skills.skills.builtin import FrontierExploration, NavigateToInstance
@@ -79,3 +82,54 @@ def test_teleport_mode_charges_each_waypoint_and_observes_from_it(two_rooms_worl
     waypoints = round(-outcome.rewards[RewardComponent.WAYPOINT] / 0.05)
     assert waypoints >= 6 and outcome.duration in (waypoints, waypoints + 1)  # + one turn to face it
     assert ctx.semantic_map.explored.sum() > explored_before  # it mapped on the way
+
+
+def _unseeable_plant_context(world: World) -> SkillContext:
+    """A plant in the right room under a seen rule no target can meet, the door open."""
+    layout = EpisodeLayout("two_rooms", 0, [], [TargetPlacement("plant", 6.5, 2.0)], (2.6, 2.0, 0.0), shortest_path=math.inf)
+    ctx = SkillContext.start(world, layout, mode="eval", seed=0, map_config=MapConfig(target_seen_min_cells=100_000))
+    world.set_open(world.doors[0])
+    ctx.traversability.invalidate()
+    ctx.wait()
+    return ctx
+
+
+def test_a_target_reached_but_not_seen_fails_and_is_given_up_until_it_is_seen(two_rooms) -> None:
+    """The v2 stall: SGoLAM+ went back to a target under furniture, 0 steps a visit, until the
+    tree declared the episode stalled. Each visit that leaves it unseen is a failure now."""
+    with World(two_rooms) as world:
+        ctx = _unseeable_plant_context(world)
+        plant = next(iter(ctx.registry.mapped(SemanticClass.TARGET)))
+        navigate = NavigateToInstance(give_up_after=2)
+        first = navigate.run(ctx, slot=plant.slot)
+        assert first.reason == FailureReason.EXECUTION and "not seen" in first.message and "visit 1" in first.message, first.message
+        assert math.dist(ctx.pose.xy, (6.5, 2.0)) <= ctx.task.config.found_distance
+        assert not plant.given_up
+        second = navigate.run(ctx, slot=plant.slot)
+        assert second.reason == FailureReason.EXECUTION and "given up" in second.message
+        ctx.prepare_decision()
+        assert plant.released and ctx.instance(plant.slot) is None  # no selector is offered it
+        # seen from afar after all: offered again, as a new instance, and navigation finds it
+        assert ctx.teleport(BasePose(2.6, 2.0, 0.0))
+        ctx.map_config = MapConfig()
+        ctx.wait()
+        ctx.wait()
+        again = ctx.registry.by_label[plant.label]
+        assert again is not plant and not again.given_up and ctx.instance(again.slot) is again
+        assert navigate.run(ctx, slot=again.slot).succeeded
+        assert ctx.task.success
+
+
+def test_sgolam_gives_an_unseeable_target_up_instead_of_stalling(two_rooms) -> None:
+    from himos_skills.paths import TREES_DIR
+    from himos_skills.tree.loader import load_tree
+
+    tree = load_tree(TREES_DIR / "sgolam.yaml")
+    with World(two_rooms) as world:
+        ctx = _unseeable_plant_context(world)
+        ctx.task.config = replace(ctx.task.config, max_steps=150)
+        tree.run_episode(ctx)
+        assert not tree.runtime.stalled
+        assert ctx.steps == 150  # it explored on to the step limit
+        visits = [d for d in tree.runtime.statistics.decisions if d.outcome.skill == "navigate_to_instance"]
+        assert 1 <= len(visits) <= 3

@@ -48,7 +48,10 @@ class MappedInstance:
     searched: bool = False  # containers: opened and looked into
     released: bool = False  # done, its slot given back (drawn in its kind's "done" colour)
     failed_openings: int = 0  # openings tried from in front of it that left it closed
-    given_up: bool = False  # the opening skill stopped offering it (too many failed openings)
+    failed_visits: int = 0  # targets: navigations that ended within reach with it still not seen
+    # no longer offered to a selector: too many failed openings, or too many visits to a target
+    # that left it unseen (hidden under or behind furniture from where the robot can stand)
+    given_up: bool = False
 
     @property
     def kind_name(self) -> str:
@@ -120,8 +123,20 @@ class InstanceRegistry:
 
     def _is_done(self, mapped: MappedInstance, found: set[int]) -> bool:
         if mapped.kind == SemanticClass.TARGET:
-            return mapped.label in found
+            return mapped.label in found or mapped.given_up
         return mapped.searched or mapped.given_up or self.is_open(mapped)
+
+    def reoffer(self, label: int) -> None:
+        """A target given up on has become seen (more of it was mapped from elsewhere): offer
+        it again. Forgotten once released, the next :meth:`update` gives it a slot afresh (a
+        new ``first_mapped_step``, so selectors that keep per-instance state treat it as new)."""
+        mapped = self.by_label.get(label)
+        if mapped is None or mapped.kind != SemanticClass.TARGET or not mapped.given_up:
+            return
+        if mapped.released:
+            del self.by_label[label]
+        else:
+            mapped.given_up = False
 
     def in_slot(self, slot: int) -> MappedInstance | None:
         return self.slots[slot] if 0 <= slot < len(self.slots) else None

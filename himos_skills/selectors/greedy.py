@@ -33,7 +33,8 @@ class Greedy(SelectorBackend):
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
         # instances by label: a slot is given to another instance once its own is done
-        self._queued: set[int] = set()
+        # (label, step first mapped): a target given up on and offered again once seen is new
+        self._queued: set[tuple[int, int]] = set()
         self._queue: list[int] = []
         self._failures: dict[int, int] = {}
         self._blocked: list[int] = []  # unreachable when tried (a closed door): retried once a door opens
@@ -42,8 +43,9 @@ class Greedy(SelectorBackend):
 
     def _enqueue_new(self, ctx: SkillContext) -> None:
         for mapped in sorted(ctx.registry.mapped(), key=lambda m: (m.first_mapped_step, m.slot)):
-            if mapped.label not in self._queued:
-                self._queued.add(mapped.label)
+            if (mapped.label, mapped.first_mapped_step) not in self._queued:
+                self._queued.add((mapped.label, mapped.first_mapped_step))
+                self._failures.pop(mapped.label, None)
                 self._queue.append(mapped.label)
 
     def _action_of(self, ctx: SkillContext, label: int) -> int | None:

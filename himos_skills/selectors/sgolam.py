@@ -8,6 +8,7 @@ import math
 import numpy as np
 from pydantic import Field
 
+from himos_skills.mapping.instances import MappedInstance
 from himos_skills.selectors.actions import FIRST_INSTANCE_ACTION, FRONTIER_EXPLORATION, LOCAL_EXPLORATION, ActionSet
 from himos_skills.selectors.backend import SelectorBackend, SelectorConfig
 from himos_skills.selectors.no_path_memory import NoPathMemory
@@ -47,19 +48,21 @@ class SGoLAM(SelectorBackend):
 
     def reset(self, ctx: SkillContext, actions: ActionSet, rng: np.random.Generator) -> None:
         super().reset(ctx, actions, rng)
-        self._failures: dict[int, int] = {}  # by instance label: slots are reused once done
+        # by (label, step first mapped): slots are reused once done, and a target given up on
+        # and offered again once seen is mapped anew
+        self._failures: dict[tuple[int, int], int] = {}
         self._unreachable = NoPathMemory(ctx)  # labels with no path now, retried once a door opens
         self._ctx = ctx
 
-    def _ruled_out(self, label: int) -> bool:
+    def _ruled_out(self, mapped: MappedInstance) -> bool:
         """No path to it now, or given up after too many failed attempts."""
-        return label in self._unreachable or self._failures.get(label, 0) > self.config.retries
+        return mapped.label in self._unreachable or self._failures.get(_key(mapped), 0) > self.config.retries
 
     def _candidates(self, ctx: SkillContext, mask: np.ndarray, kind: SemanticClass) -> list[tuple[float, int]]:
         found = []
         for mapped in ctx.registry.mapped(kind):
             action = FIRST_INSTANCE_ACTION + mapped.slot
-            if mask[action] and not self._ruled_out(mapped.label):
+            if mask[action] and not self._ruled_out(mapped):
                 x, y = ctx.registry.position(mapped)
                 found.append((math.hypot(x - ctx.pose.x, y - ctx.pose.y), action))
         return sorted(found)
@@ -85,7 +88,7 @@ class SGoLAM(SelectorBackend):
         """Valid actions less the objects with no path now and those given up."""
         shown = np.asarray(mask, dtype=bool).copy()
         for mapped in ctx.registry.mapped():
-            if self._ruled_out(mapped.label):
+            if self._ruled_out(mapped):
                 shown[FIRST_INSTANCE_ACTION + mapped.slot] = False
         return shown
 
@@ -97,4 +100,9 @@ class SGoLAM(SelectorBackend):
             if outcome.reason == FailureReason.PLANNING:
                 self._unreachable.remember(mapped.label)
             else:
-                self._failures[mapped.label] = self._failures.get(mapped.label, 0) + 1
+                self._failures[_key(mapped)] = self._failures.get(_key(mapped), 0) + 1
+
+
+def _key(mapped: MappedInstance) -> tuple[int, int]:
+    """One mapping of one instance: a target offered again after it was given up is a new one."""
+    return mapped.label, mapped.first_mapped_step

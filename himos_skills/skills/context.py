@@ -229,8 +229,9 @@ class SkillContext:
         counts = self.semantic_map.label_counts()  # once per step: the registry and the seen rule share it
         self.registry.update(self.semantic_map, self.task.steps, counts)
         for t, body in zip(self.task.targets, self.world.targets):
-            if counts[t.label] >= self.map_config.seen_min_cells(in_container=body.container is not None):
+            if not t.seen and counts[t.label] >= self.map_config.seen_min_cells(in_container=body.container is not None):
                 t.seen = True
+                self.registry.reoffer(t.label)  # if navigation had given it up as unseen
 
     def mark_searched(self, mapped: MappedInstance) -> None:
         mapped.searched = True
