@@ -1,0 +1,86 @@
+"""Paired differences between evaluation folders: the same episodes, tree against tree.
+
+Two trees evaluated on the same plan (splits, k, episodes, seeds) meet the same episodes:
+the same apartment, targets, containers and start. Their difference per episode removes
+what the episodes share (a hard layout is hard for both), so its standard error is much
+smaller than either tree's own. Prints a Markdown table: for each folder after the first,
+the mean difference to the first in success and SPL (percentage points) with its standard
+error, over the episodes both hold, per k and over all.
+
+    python benchmarks/paired_difference.py out/v2/greedy out/v2/sgolam out/v2/greedy_no_local
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from himos_skills.evaluation.summary import read_episodes
+
+
+@dataclass(frozen=True)
+class Difference:
+    """Mean and standard error of a per-episode difference (other minus base), in points."""
+
+    episodes: int
+    success: float
+    success_se: float
+    spl: float
+    spl_se: float
+
+
+def _mean_se(values: list[float]) -> tuple[float, float]:
+    n = len(values)
+    mean = sum(values) / n
+    if n < 2:
+        return mean, math.nan
+    variance = sum((v - mean) ** 2 for v in values) / (n - 1)
+    return mean, math.sqrt(variance / n)
+
+
+def paired(base: list[dict], other: list[dict], k: int | None = None) -> Difference | None:
+    """The difference over the episodes (keys) both record lists hold, at one k or all."""
+    theirs = {r["key"]: r for r in other}
+    pairs = [(r, theirs[r["key"]]) for r in base if r["key"] in theirs and (k is None or r["num_objects"] == k)]
+    if not pairs:
+        return None
+    success, success_se = _mean_se([100.0 * (float(b["success"]) - float(a["success"])) for a, b in pairs])
+    spl, spl_se = _mean_se([100.0 * (b["spl"] - a["spl"]) for a, b in pairs])
+    return Difference(len(pairs), success, success_se, spl, spl_se)
+
+
+def table(folders: Sequence[Path]) -> str:
+    base, *others = folders
+    base_records = read_episodes(base / "episodes.jsonl").records
+    ks = sorted({r["num_objects"] for r in base_records})
+    lines = [
+        f"Paired against **{base}** (other minus it, points, ± one standard error over episodes)",
+        "",
+        "| folder | k | episodes | success | SPL |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for folder in others:
+        records = read_episodes(folder / "episodes.jsonl").records
+        for k in [*ks, None]:
+            d = paired(base_records, records, k)
+            if d is None:
+                continue
+            lines.append(f"| {folder} | {'all' if k is None else k} | {d.episodes} | {d.success:+.1f} ± {d.success_se:.1f} | {d.spl:+.1f} ± {d.spl_se:.1f} |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folders", nargs="+", type=Path, help="himos eval output folders; the first is the base")
+    args = parser.parse_args(argv)
+    if len(args.folders) < 2:
+        parser.error("give at least two folders: a base and one to compare with it")
+    print(table(args.folders))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
