@@ -18,8 +18,10 @@ import hashlib
 import json
 import logging
 import multiprocessing
+import multiprocessing.connection
 import os
 import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -252,10 +254,31 @@ def _run_inline(specs: Sequence[EpisodeSpec], plan: EvaluationPlan, factory: Tre
         worker.worlds.close()
 
 
+def exit_with_parent() -> None:
+    """End this (spawned) process as soon as its parent is gone, however it went.
+
+    A parent killed by SIGTERM or SIGKILL runs no cleanup, and a pool worker would go on with
+    its episode, and wait for more, for as long as it lives (seen: two workers still busy
+    after their ``himos eval`` was terminated). A daemon thread waits on the parent's
+    sentinel and exits the process when it fires.
+    """
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def _init_pool_worker(tree: str, factory: TreeFactory | None) -> None:
     """A pool worker ignores Ctrl-C: the parent stops the pool, so a terminal's SIGINT to the
-    whole process group does not leave workers running (or tracing back) on their own."""
+    whole process group does not leave workers running (or tracing back) on their own. It
+    exits when the parent dies (:func:`exit_with_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent()
     _init_worker(tree, factory)
 
 
