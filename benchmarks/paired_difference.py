@@ -5,7 +5,8 @@ the same apartment, targets, containers and start. Their difference per episode 
 what the episodes share (a hard layout is hard for both), so its standard error is much
 smaller than either tree's own. Prints a Markdown table: for each folder after the first,
 the mean difference to the first in success and SPL (percentage points) with its standard
-error, over the episodes both hold, per k and over all.
+error, over the episodes both hold with the same layout, per k and over all (a key whose
+layout was redrawn by a sampler change is left out and named).
 
     python benchmarks/paired_difference.py out/v2/greedy out/v2/sgolam out/v2/greedy_no_local
 """
@@ -41,10 +42,28 @@ def _mean_se(values: list[float]) -> tuple[float, float]:
     return mean, math.sqrt(variance / n)
 
 
-def paired(base: list[dict], other: list[dict], k: int | None = None) -> Difference | None:
-    """The difference over the episodes (keys) both record lists hold, at one k or all."""
+def same_layout(a: dict, b: dict) -> bool:
+    """Whether two records of one key are of the same layout: a key names an episode, but a
+    change to the episode sampler redraws some layouts under their old keys (the #18 start
+    check redrew 8 of 378). The shortest tour L* tells them apart; records without it pair."""
+    la, lb = a.get("shortest_path"), b.get("shortest_path")
+    return la is None or lb is None or math.isclose(float(la), float(lb), rel_tol=1e-9, abs_tol=1e-9)
+
+
+def redrawn(base: list[dict], other: list[dict]) -> list[str]:
+    """The keys both lists hold whose layouts differ (left out of every difference)."""
     theirs = {r["key"]: r for r in other}
-    pairs = [(r, theirs[r["key"]]) for r in base if r["key"] in theirs and (k is None or r["num_objects"] == k)]
+    return [r["key"] for r in base if r["key"] in theirs and not same_layout(r, theirs[r["key"]])]
+
+
+def paired(base: list[dict], other: list[dict], k: int | None = None) -> Difference | None:
+    """The difference over the episodes (keys, of the same layout) both record lists hold, at one k or all."""
+    theirs = {r["key"]: r for r in other}
+    pairs = [
+        (r, theirs[r["key"]])
+        for r in base
+        if r["key"] in theirs and same_layout(r, theirs[r["key"]]) and (k is None or r["num_objects"] == k)
+    ]
     if not pairs:
         return None
     success, success_se = _mean_se([100.0 * (float(b["success"]) - float(a["success"])) for a, b in pairs])
@@ -62,6 +81,7 @@ def table(folders: Sequence[Path]) -> str:
         "| folder | k | episodes | success | SPL |",
         "|---|---:|---:|---:|---:|",
     ]
+    notes = []
     for folder in others:
         records = read_episodes(folder / "episodes.jsonl").records
         for k in [*ks, None]:
@@ -69,7 +89,10 @@ def table(folders: Sequence[Path]) -> str:
             if d is None:
                 continue
             lines.append(f"| {folder} | {'all' if k is None else k} | {d.episodes} | {d.success:+.1f} ± {d.success_se:.1f} | {d.spl:+.1f} ± {d.spl_se:.1f} |")
-    return "\n".join(lines)
+        changed = redrawn(base_records, records)
+        if changed:
+            notes.append(f"{folder}: {len(changed)} episodes left out, their layouts differ (redrawn): {', '.join(changed)}")
+    return "\n".join(lines + ([""] + notes if notes else []))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

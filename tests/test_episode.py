@@ -228,3 +228,48 @@ def test_with_every_door_and_container_open_every_target_stays_reachable() -> No
             window = int(math.ceil(reach / grid.resolution))
             assert np.isfinite(distances[max(0, r - window) : r + window + 1, max(0, c - window) : c + window + 1]).any(), (k, target)
         assert all(geodesic.snap_distance(container_approach_point(c, catalog)) <= 0.3 for c in layout.containers)
+
+
+def _home_with_a_wc(tmp_path: Path, opens: str) -> Path:
+    """A 4.5 x 3.5 m room and a 1.5 x 2 m WC off it, behind a 0.9 m door at x = 4.5 (hinge at
+    y = 1.45): ``opens="left"`` swings the leaf into the WC, where it leaves no floor clear
+    of its sweep (the v2 home unseen_04's bathroom_2), ``"right"`` into the big room."""
+    import yaml
+
+    walls = [
+        ([0, 0], [6, 0]), ([6, 0], [6, 2]), ([6, 2], [4.5, 2]), ([4.5, 2], [4.5, 3.5]), ([4.5, 3.5], [0, 3.5]),
+        ([0, 3.5], [0, 0]), ([4.5, 0], [4.5, 0.55]), ([4.5, 1.45], [4.5, 2]),
+    ]  # fmt: skip
+    home = {
+        "name": "wc_home",
+        "split": "seen",
+        "rooms": [
+            {"name": "living_room", "kind": "living_room", "min": [0, 0], "max": [4.5, 3.5]},
+            {"name": "wc", "kind": "bathroom", "min": [4.5, 0], "max": [6, 2]},
+        ],
+        "walls": [{"start": a, "end": b} for a, b in walls],
+        "doors": [{"name": "door_wc", "hinge": [4.5, 1.45], "yaw": -math.pi / 2, "width": 0.9, "opens": opens}],
+        "furniture": [],
+        "container_areas": [
+            {"start": [0.4, 0.31], "end": [4.0, 0.31], "facing": math.pi / 2},
+            {"start": [0.4, 3.19], "end": [4.0, 3.19], "facing": -math.pi / 2},
+        ],
+    }
+    path = tmp_path / f"wc_{opens}.yaml"
+    path.write_text(yaml.safe_dump(home, sort_keys=False))
+    return path
+
+
+def test_no_episode_starts_in_a_room_whose_door_cannot_be_opened_from_inside(tmp_path: Path) -> None:
+    """Found in the #18 protocol (8 of Greedy's 24 failures): a robot started in a WC whose
+    leaf swings in over all its floor cannot open the door, and searches the WC for 1000
+    steps. Such a start is redrawn; with the leaf swinging out, the same WC is a start."""
+    from himos_skills.sim.apartment import load_apartment
+
+    def starts_in_wc(opens: str) -> int:
+        apartment = load_apartment(_home_with_a_wc(tmp_path, opens))
+        starts = [sample_episode(apartment, CATALOG, seed, 0.3, mode="eval", num_objects=1).start for seed in range(24)]
+        return sum(x > 4.5 for x, _, _ in starts)
+
+    assert starts_in_wc("left") == 0
+    assert starts_in_wc("right") > 0

@@ -125,6 +125,17 @@ def test_resuming_into_a_folder_of_another_plan_names_the_difference(reference: 
         evaluate(EvaluationPlan(str(other_tree), **TINY), out, progress=False)
 
 
+def test_a_folder_of_an_older_episode_sampler_is_not_resumed(reference: Path, tmp_path: Path) -> None:
+    """Its keys may name other layouts now: resuming would mix the episodes of two samplers."""
+    out = tmp_path / "older"
+    shutil.copytree(reference, out)
+    plan = json.loads((out / PLAN_FILE).read_text())
+    del plan["layouts"]  # as folders written before the field
+    (out / PLAN_FILE).write_text(json.dumps(plan))
+    with pytest.raises(HimosError, match=r"layouts: episode sampler version 1 -> \d+ .*carry_over_records\.py"):
+        evaluate(tiny_plan(), out, progress=False)
+
+
 def _killed_copy(reference: Path, tmp_path: Path, episodes: bytes) -> Path:
     """The reference folder with another episodes file, as a kill or an editor left it."""
     out = tmp_path / "folder"

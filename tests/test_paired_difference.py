@@ -59,3 +59,11 @@ def test_the_table_names_each_folder_per_k(tmp_path: Path) -> None:
     text = paired_difference.table([tmp_path / "base", tmp_path / "other"])
     assert "| 1 | 3 | +0.0 ± 0.0 | +10.0 ± 0.0 |" in text
     assert "| all | 6 |" in text
+
+
+def test_an_episode_whose_layout_was_redrawn_is_left_out_and_named() -> None:
+    base = [_record("a", 1, True, 0.5) | {"shortest_path": 10.0}, _record("b", 1, False, 0.0) | {"shortest_path": 8.0}]
+    other = [_record("a", 1, True, 0.7) | {"shortest_path": 10.0}, _record("b", 1, True, 0.9) | {"shortest_path": 12.5}]
+    d = paired_difference.paired(base, other)
+    assert d.episodes == 1 and d.spl == pytest.approx(20.0)
+    assert paired_difference.redrawn(base, other) == ["b"]

@@ -34,6 +34,7 @@ from himos_skills.evaluation.episode import EpisodeSpec, Scene, WorldCache, reso
 from himos_skills.evaluation.episode import scene_split as scene_split  # re-exported: where callers looked for it
 from himos_skills.evaluation.summary import EPISODES_FILE, PAPER_KS, SPLIT_ORDER, Summary, read_episodes, summarize
 from himos_skills.sim.apartment import CUSTOM_SPLIT, SPLITS, list_apartments
+from himos_skills.sim.episode import LAYOUT_VERSION
 from himos_skills.tree.skill_tree import SkillTree
 
 log = logging.getLogger(__name__)
@@ -174,6 +175,7 @@ class EvaluationPlan:
             "episodes": self.episodes,
             "seeds": list(self.seeds),
             "robot": self.robot,
+            "layouts": LAYOUT_VERSION,  # the episode sampler's version: which layouts the keys name
             "scenes": {split: [s.name for s in self.scenes_of(split)] for split in self.splits},
             "apartments": {s.name: s.digest for split in self.splits for s in self.scenes_of(split)},  # their content (episode_layout_seed)
         }
@@ -195,6 +197,11 @@ class EvaluationPlan:
         for key in ("splits", "ks", "episodes", "seeds", "robot", "scenes"):
             if saved.get(key) != current[key]:
                 out.append(f"{key}: {saved.get(key)} -> {current[key]}")
+        if saved.get("layouts", 1) != current["layouts"]:
+            out.append(
+                f"layouts: episode sampler version {saved.get('layouts', 1)} -> {current['layouts']} (some keys now name other "
+                "layouts; benchmarks/carry_over_records.py copies the episodes whose layouts did not change into a new folder)"
+            )
         before = saved.get("apartments") or {}
         changed = [name for name, digest in current["apartments"].items() if name in before and before[name] != digest]
         if changed:

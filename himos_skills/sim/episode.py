@@ -31,12 +31,18 @@ from himos_skills.task.config import TaskConfig
 from himos_skills.task.geodesic import GeodesicMap
 from himos_skills.task.spl import shortest_visiting_length
 
+# Raise when a change to the sampler redraws any episode's layout: evaluation folders record
+# it, so a resume never mixes layouts of two samplers. 1: until issue #18's start check;
+# 2: a start whose room cannot be opened from inside is redrawn (8 of 378 in its protocol).
+LAYOUT_VERSION = 2
 MAX_TRIES = 200  # rejection-sampling attempts per object before the episode is redrawn
-MAX_EPISODE_REDRAWS = 20
+MAX_EPISODE_REDRAWS = 60  # a draw that passes within fewer keeps its layout: raising it changes no episode
 POCKET_AREA = 0.5  # m²: floor an open container may cut off without harm (a corner)
 OPENING_SAMPLES = 5  # positions of the moving part checked between closed and open
 APPROACH_SNAP = 0.3  # m: a container's approach point must be this close to a reachable cell
 FOUND_MARGIN = 0.3  # m inside the found distance where the robot must be able to stand
+OPENING_REACH = 2.0  # m from a doorway's centre where open_instance may open it from: its approach pose (TIAGo 1.35 m off) and 0.5 m of backing off
+OPENING_POSE_TOLERANCE = 0.1  # m: how near open_instance must come to a fallback pose (half the approach's goal tolerance)
 SWEEP_STEPS = 9  # positions of a door leaf or container door whose hull is the floor it sweeps
 SIGHT_CHECKS = 32  # nearest standing cells tried for a clear line to a free target
 TARGET_FLOOR_CACHE = 48  # target floors kept (a home needs one to three: one per height that passes under other tables)
@@ -104,6 +110,9 @@ REJECTIONS: dict[str, str] = {
     "floor cut off by open containers": "an open container door or drawer cuts a part of the floor off: container_areas "
     "along narrow passages need moving",
     "container front unreachable when open": "with everything open, a container's front is no longer reachable",
+    "start room cannot be opened from inside": f"the start's room needs opening, but none of its doors has floor within "
+    f"{OPENING_REACH} m of its doorway, clear of the leaf's swing, where the robot can stand: small rooms need their doors "
+    "to swing out",
     "no tour through the targets": "no finite path from the start through every target",
 }
 
@@ -423,7 +432,10 @@ def _solvable_geodesic(
     if any(geodesic.snap_distance(pt) > APPROACH_SNAP for pt in approach):
         ctx.reject("container front unreachable")
         return None
-    refusal = _open_refusal(ctx, containers, footprints, region, approach)
+    refusal, opened = _open_refusal(ctx, containers, footprints, region, approach)
+    if refusal is None:
+        assert opened is not None
+        refusal = _trapped_start(ctx, footprints, start, goal_points, approach, opened)
     if refusal is not None:
         ctx.reject(refusal)
         return None
@@ -436,19 +448,102 @@ def _solvable_geodesic(
 
 def _open_refusal(
     ctx: _Context, containers: list[ContainerPlacement], footprints: list[np.ndarray], region: np.ndarray, approach: list[tuple[float, float]]
-) -> str | None:
-    """Which check refuses the layout with everything open (None: it stays connected), and why.
+) -> tuple[str | None, GeodesicMap | None]:
+    """Which check refuses the layout with everything open (None: it stays connected), and why;
+    with the geodesic map of the floor that stays connected when it passes.
 
     Told apart only on refusal (one more raster), so a draw that passes costs what it did:
     the door leaves alone, or the containers too, cut the floor; or a front is cut off.
     """
-    if _stays_connected_when_open(ctx, containers, footprints, region, approach):
-        return None
+    opened = _stays_connected_when_open(ctx, containers, footprints, region, approach)
+    if opened is not None:
+        return None, opened
     pocket, _ = _open_pockets(ctx, [], footprints, region, doors=True)
     if pocket:
-        return "floor cut off by open door leaves"
+        return "floor cut off by open door leaves", None
     pocket, _ = _open_pockets(ctx, containers, footprints, region, doors=True)
-    return "floor cut off by open containers" if pocket else "container front unreachable when open"
+    return ("floor cut off by open containers" if pocket else "container front unreachable when open"), None
+
+
+def _trapped_start(
+    ctx: _Context,
+    footprints: list[np.ndarray],
+    start: tuple[float, float, float],
+    goal_points: list[tuple[float, float]],
+    approach: list[tuple[float, float]],
+    opened: GeodesicMap,
+) -> str | None:
+    """Why the robot could not get out of the room it starts in (None: it can).
+
+    Found in the #18 protocol (8 of Greedy's 24 failures): starts in a closet or a small
+    bathroom behind its closed door, whose leaf swings in over nearly all the floor. Either
+    no pose inside was clear of the swing (unseen_04's bathroom_2: the opening failed every
+    time), or the one clear pose was a single cell the skill did not find, and the opening
+    left the robot in the corner behind the leaf (unseen_01's closet_1). A home may have such
+    rooms; an episode must not start in one.
+
+    So, unless everything the episode needs lies in the start's closed-door room, one of that
+    room's doors must leave room for an opening pose: a disc of ``OPENING_POSE_TOLERANCE``
+    within ``OPENING_REACH`` of its doorway, clear of the leaf's whole sweep by the robot's
+    clearance (magic opening checks the sweep against the robot), on the floor that stays
+    connected with every door and container open (skills/builtin/open_instance.py).
+    """
+    closed = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="closed", extra_footprints=footprints)
+    free = traversable(closed, ctx.clearance)
+    components, _ = ndimage.label(free, structure=np.ones((3, 3)))
+    r, c = closed.world_to_cell(start[0], start[1])
+    room = components == components[r, c]
+
+    def in_room(xy: tuple[float, float]) -> bool:
+        rr, cc = closed.world_to_cell(float(xy[0]), float(xy[1]))
+        return bool(room[rr, cc]) or _snaps_into(room, closed, xy)
+
+    if all(in_room(pt) for pt in [*goal_points, *approach]):
+        return None
+    standing = room & opened.traversable
+    rows, cols = np.indices(room.shape)
+    xs, ys = closed.cell_to_world(rows, cols)
+    pose_disc = _disc(OPENING_POSE_TOLERANCE / closed.resolution)
+    angle = ctx.catalog.doors.magic_open_position
+    for door in ctx.apartment.doors:
+        if door.locked:
+            continue
+        near = standing & (np.hypot(xs - door.center[0], ys - door.center[1]) <= OPENING_REACH)
+        if not np.any(near) or not _borders(room, closed, door):
+            continue
+        swept = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="closed", extra_footprints=[*footprints, _leaf_sweep(door, angle)])
+        clear = near & traversable(swept, ctx.clearance)
+        # a pose the skill can be sent to: its whole goal tolerance on that floor
+        if np.any(ndimage.binary_erosion(clear, structure=pose_disc)):
+            return None
+    return "start room cannot be opened from inside"
+
+
+def _disc(radius_cells: float) -> np.ndarray:
+    """A boolean disc structuring element of the given radius in cells."""
+    n = int(math.floor(radius_cells))
+    dy, dx = np.mgrid[-n : n + 1, -n : n + 1]
+    return np.hypot(dx, dy) <= radius_cells + 1e-9
+
+
+def _snaps_into(mask: np.ndarray, grid: Grid, xy: tuple[float, float]) -> bool:
+    """Whether a point lies within ``APPROACH_SNAP`` of a cell of ``mask``."""
+    rows, cols = np.nonzero(mask)
+    xs, ys = grid.cell_to_world(rows, cols)
+    return bool(np.any(np.hypot(xs - xy[0], ys - xy[1]) <= APPROACH_SNAP))
+
+
+def _borders(room: np.ndarray, grid: Grid, door: Door) -> bool:
+    """Whether a closed door is one of the room's: floor of the room lies just in front of its
+    doorway on one side (the check within reach alone would count a door behind a wall)."""
+    for side in (1.0, -1.0):
+        for depth in np.arange(0.1, OPENING_REACH, grid.resolution):
+            x = door.center[0] + side * depth * door.normal[0]
+            y = door.center[1] + side * depth * door.normal[1]
+            r, c = grid.world_to_cell(x, y)
+            if 0 <= r < room.shape[0] and 0 <= c < room.shape[1] and room[r, c]:
+                return True
+    return False
 
 
 def _open_pockets(
@@ -478,8 +573,9 @@ def _open_pockets(
 
 def _stays_connected_when_open(
     ctx: _Context, containers: list[ContainerPlacement], footprints: list[np.ndarray], region: np.ndarray, approach: list[tuple[float, float]]
-) -> bool:
-    """Whether opening every container and door leaves the floor in one piece, fronts on it.
+) -> GeodesicMap | None:
+    """The floor left when every container and door is open, if it stays in one piece with
+    the containers' fronts on it (None otherwise).
 
     Paper (supplementary, "Cabinet positioning"): cabinets are placed where they do not
     block doorways or narrow corridors. An open cabinet door or a pulled drawer across a
@@ -496,8 +592,8 @@ def _stays_connected_when_open(
     """
     cut, geodesic = _open_pockets(ctx, containers, footprints, region, doors=True)
     if cut or geodesic is None:
-        return False
-    return all(geodesic.snap_distance(pt) <= APPROACH_SNAP for pt in approach)
+        return None
+    return geodesic if all(geodesic.snap_distance(pt) <= APPROACH_SNAP for pt in approach) else None
 
 
 def sample_episode(
