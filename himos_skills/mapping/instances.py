@@ -57,6 +57,20 @@ class MappedInstance:
     def kind_name(self) -> str:
         return self.kind.name.lower()
 
+    def count_failed_opening(self, give_up_after: int) -> None:
+        """An opening from in front of it left it closed; give it up at ``give_up_after`` (0: never)."""
+        self.failed_openings += 1
+        self._give_up_at(self.failed_openings, give_up_after)
+
+    def count_failed_visit(self, give_up_after: int) -> None:
+        """A navigation ended within reach of this target, still unseen; give it up at ``give_up_after`` (0: never)."""
+        self.failed_visits += 1
+        self._give_up_at(self.failed_visits, give_up_after)
+
+    def _give_up_at(self, failures: int, give_up_after: int) -> None:
+        if give_up_after and failures >= give_up_after:
+            self.given_up = True
+
 
 class InstanceRegistry:
     """Slots and state of the mapped instances of one episode."""

@@ -67,9 +67,7 @@ class NavigateToInstance(Skill):
 
     def _unseen_on_arrival(self, ctx: SkillContext, mapped: MappedInstance) -> Execution:
         """Count a visit that reached the target but left it unseen, and give it up after ``give_up_after``."""
-        mapped.failed_visits += 1
-        if self.config.give_up_after and mapped.failed_visits >= self.config.give_up_after:
-            mapped.given_up = True
+        mapped.count_failed_visit(self.config.give_up_after)
         body = ctx.world.targets[mapped.index]
         need = ctx.map_config.seen_min_cells(in_container=body.container is not None)
         cells = int(ctx.semantic_map.label_counts()[mapped.label])

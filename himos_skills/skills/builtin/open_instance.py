@@ -179,7 +179,9 @@ class OpenInstance(Skill):
         result = yield from self._open(ctx, mapped, body)
         if result.status != Status.SUCCESS:
             if result.reason != FailureReason.TIMEOUT:
-                self._count_failed_opening(mapped)
+                # given up, it is released from its slot at the next decision and offered to no
+                # selector again (a locked door above all)
+                mapped.count_failed_opening(self.config.give_up_after)
             return result
         if mapped.kind == SemanticClass.DOOR:
             ctx.reward(RewardComponent.DOOR_OPENED, DOOR_REWARD)
@@ -204,13 +206,6 @@ class OpenInstance(Skill):
             if moved.status != Status.SUCCESS:
                 return moved
         return (yield from self._magic_open(ctx, body, failed))
-
-    def _count_failed_opening(self, mapped: MappedInstance) -> None:
-        """Give the object up after ``give_up_after`` failed openings: it is released from its
-        slot at the next decision, so no selector is offered it again (a locked door above all)."""
-        mapped.failed_openings += 1
-        if self.config.give_up_after and mapped.failed_openings >= self.config.give_up_after:
-            mapped.given_up = True
 
     def _physical_open(self, ctx: SkillContext, body: Articulated) -> StepGenerator:
         """The arm really opens it (himos_skills.manipulation.opening); a locked door is found locked by pushing."""
