@@ -27,8 +27,10 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/himos eval trees/himos.yaml --split unseen --objects 1,2,3 --episodes 1 --seeds 0 --workers 2 --out out/demo
 
+# one test process per core (pytest-xdist), a test file per process at a time, so a file's
+# module fixtures are built once; run a single file with plain pytest
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist loadfile
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_world.py
