@@ -199,11 +199,12 @@ def test_opening_every_container_leaves_the_floor_in_one_piece(scene: str) -> No
 
 def test_with_every_door_and_container_open_every_target_stays_reachable() -> None:
     """An open leaf may not shut targets away (found in unseen_06, k = 6: a leaf swung open
-    against a free target closed the only way into the corner where three targets were)."""
+    against a free target closed the only way into the corner where three targets were), nor
+    cover the floor within reach of one (unseen_06, k = 5)."""
     from himos_skills.evaluation.episode import EpisodeSpec
     from himos_skills.paths import DATA_ROOT
     from himos_skills.sim.apartment import load_apartment
-    from himos_skills.sim.episode import container_approach_point, container_footprints
+    from himos_skills.sim.episode import FOUND_MARGIN, container_approach_point, container_footprints
     from himos_skills.sim.objects import grow_box, open_part_footprint, target_footprint
     from himos_skills.sim.occupancy import door_leaf_box
 
@@ -222,10 +223,13 @@ def test_with_every_door_and_container_open_every_target_stays_reachable() -> No
         grid = rasterize(apartment, task.geodesic_resolution, doors="open", extra_footprints=boxes)
         geodesic = GeodesicMap(traversable(grid, 0.3 + task.standing_margin), grid)
         distances = geodesic.distances_from(layout.start[:2])
+        xs, ys = grid.cell_to_world(*np.nonzero(np.isfinite(distances)))
         for target, goal in zip(layout.targets, layout.goal_points):
-            reach = task.found_distance if target.container is None else 0.3
+            if target.container is None:  # floor within reach of the target itself (found in unseen_06, k = 5: a leaf covered it)
+                assert np.any(np.hypot(xs - target.x, ys - target.y) <= task.found_distance - FOUND_MARGIN), (k, target)
+                continue
             r, c = grid.world_to_cell(*goal)
-            window = int(math.ceil(reach / grid.resolution))
+            window = int(math.ceil(0.3 / grid.resolution))
             assert np.isfinite(distances[max(0, r - window) : r + window + 1, max(0, c - window) : c + window + 1]).any(), (k, target)
         assert all(geodesic.snap_distance(container_approach_point(c, catalog)) <= 0.3 for c in layout.containers)
 

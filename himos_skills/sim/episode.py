@@ -33,8 +33,9 @@ from himos_skills.task.spl import shortest_visiting_length
 
 # Raise when a change to the sampler redraws any episode's layout: evaluation folders record
 # it, so a resume never mixes layouts of two samplers. 1: until issue #18's start check;
-# 2: a start whose room cannot be opened from inside is redrawn (8 of 378 in its protocol).
-LAYOUT_VERSION = 2
+# 2: a start whose room cannot be opened from inside is redrawn (8 of 378 in its protocol);
+# 3: so is a free target whose floor within reach an open leaf or container part covers.
+LAYOUT_VERSION = 3
 MAX_TRIES = 200  # rejection-sampling attempts per object before the episode is redrawn
 MAX_EPISODE_REDRAWS = 60  # a draw that passes within fewer keeps its layout: raising it changes no episode
 POCKET_AREA = 0.5  # m²: floor an open container may cut off without harm (a corner)
@@ -110,6 +111,8 @@ REJECTIONS: dict[str, str] = {
     "floor cut off by open containers": "an open container door or drawer cuts a part of the floor off: container_areas "
     "along narrow passages need moving",
     "container front unreachable when open": "with everything open, a container's front is no longer reachable",
+    "free target covered when open": "an open door leaf or container part covers all the floor within reach of a free "
+    "target: the target stands in the swing of a door or container",
     "start room cannot be opened from inside": f"the start's room needs opening, but none of its doors has floor within "
     f"{OPENING_REACH} m of its doorway, clear of the leaf's swing, where the robot can stand: small rooms need their doors "
     "to swing out",
@@ -435,7 +438,7 @@ def _solvable_geodesic(
     refusal, opened = _open_refusal(ctx, containers, footprints, region, approach)
     if refusal is None:
         assert opened is not None
-        refusal = _trapped_start(ctx, footprints, start, goal_points, approach, opened)
+        refusal = _covered_when_open(ctx, targets, opened) or _trapped_start(ctx, footprints, start, goal_points, approach, opened)
     if refusal is not None:
         ctx.reject(refusal)
         return None
@@ -463,6 +466,24 @@ def _open_refusal(
         return "floor cut off by open door leaves", None
     pocket, _ = _open_pockets(ctx, containers, footprints, region, doors=True)
     return ("floor cut off by open containers" if pocket else "container front unreachable when open"), None
+
+
+def _covered_when_open(ctx: _Context, targets: list[TargetPlacement], opened: GeodesicMap) -> str | None:
+    """Whether an open door leaf or container part covers all the floor within reach of a free target.
+
+    Found in the #18 protocol: a plant beside a bed in unseen_06 had its standing floor under
+    a door leaf swung open; the robot, which opens doors as it goes, could then get no nearer
+    than 1.46 m, outside the 1.3 m found distance, for the rest of the episode. With
+    everything open, each free target keeps a cell of the connected floor within the found
+    distance less ``FOUND_MARGIN``, as it must with everything closed.
+    """
+    reach = ctx.task.found_distance - FOUND_MARGIN
+    rows, cols = np.nonzero(opened.traversable)
+    xs, ys = opened.grid.cell_to_world(rows, cols)
+    for t in targets:
+        if t.container is None and not np.any(np.hypot(xs - t.x, ys - t.y) <= reach):
+            return "free target covered when open"
+    return None
 
 
 def _trapped_start(
