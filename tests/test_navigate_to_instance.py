@@ -133,3 +133,27 @@ def test_sgolam_gives_an_unseeable_target_up_instead_of_stalling(two_rooms) -> N
         assert ctx.steps == 150  # it explored on to the step limit
         visits = [d for d in tree.runtime.statistics.decisions if d.outcome.skill == "navigate_to_instance"]
         assert 1 <= len(visits) <= 3
+
+
+def test_a_target_goal_whose_nearest_reachable_cell_is_out_of_reach_is_a_planning_failure(two_rooms_world) -> None:
+    """Found in the #18 protocol: a plant beside a bed whose floor an open leaf covered; the
+    nearest cell the robot could reach was 1.46 m off, outside the 1.3 m found distance, and
+    each 'arrival' there found nothing. Navigation says it cannot get within reach instead."""
+    from himos_skills.skills.motion import Goal, go_to
+
+    ctx = make_context(two_rooms_world, start=(1.0, 1.0, 0.0))
+    table = (2.0, 3.0)  # the two-room home's 1.2 x 0.8 m table: its centre's nearest reachable cell is over 0.7 m off
+
+    def run(goal: Goal):  # noqa: ANN202
+        steps = go_to(ctx, goal, "teleport", 300)
+        try:
+            while True:
+                next(steps)
+        except StopIteration as stop:
+            return stop.value
+
+    refused = run(Goal(table, 0.0, table, snap_radius=1.0, reach=0.5))
+    assert refused.status == Status.FAILURE and refused.reason == FailureReason.PLANNING and "within 0.50 m" in refused.message
+    assert ctx.pose.x == 1.0 and ctx.pose.y == 1.0  # it did not move
+    arrived = run(Goal(table, 0.0, table, snap_radius=1.0))  # without a reach: as close as it gets
+    assert arrived.status == Status.SUCCESS and math.dist((ctx.pose.x, ctx.pose.y), table) > 0.5

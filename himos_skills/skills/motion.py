@@ -62,6 +62,9 @@ class Goal:
     tolerance: float
     look_at: tuple[float, float] | None = None
     snap_radius: float = TARGET_SNAP  # how far an untraversable goal may move to a reachable cell
+    # the farthest from ``point`` a plan may end and still serve (a target's found distance);
+    # a plan ending farther is a PLANNING failure, not an arrival that cannot find it
+    reach: float | None = None
 
 
 def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
@@ -87,7 +90,11 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
         return Goal((x, y), GOAL_TOLERANCE, (cx, cy), APPROACH_SNAP)
     target = world.targets[mapped.index].position[:2]
     tolerance = ctx.task.config.found_distance - TARGET_STANDOFF
-    return Goal((float(target[0]), float(target[1])), tolerance, (float(target[0]), float(target[1])))
+    # A target beside or under furniture has its own cell in the obstacle band, and the nearest
+    # cell the robot can reach may lie beyond the found distance (tolerance and snap together
+    # allow 1.7 m). Arriving there finds nothing: found in the #18 protocol, a plant beside a
+    # bed, seen (48 mapped cells), was visited three times 1.5 m off and given up for good.
+    return Goal((float(target[0]), float(target[1])), tolerance, (float(target[0]), float(target[1])), reach=ctx.task.config.found_distance)
 
 
 def _door_goal(centre: np.ndarray, normal: np.ndarray, side: float, offsets: DoorApproach) -> Goal:
@@ -176,6 +183,10 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
         return Execution.failure(FailureReason.PLANNING, f"no path to ({goal.point[0]:.2f}, {goal.point[1]:.2f}) on the traversability map")
     points = waypoints(plan.points, WAYPOINT_SPACING)
     end_error = float(math.dist(plan.points[-1], goal.point))
+    if goal.reach is not None and end_error > goal.reach:
+        return Execution.failure(
+            FailureReason.PLANNING, f"no reachable cell within {goal.reach:.2f} m of ({goal.point[0]:.2f}, {goal.point[1]:.2f}) on the traversability map (nearest {end_error:.2f} m)"
+        )
     if len(points) == 0:
         if end_error <= goal.tolerance + goal.snap_radius:  # already as close as the robot can stand
             ctx.navigation_goal = (goal.point, end_error + 1e-3)
