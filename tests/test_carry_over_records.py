@@ -45,3 +45,15 @@ def test_only_records_whose_layout_is_unchanged_are_carried_and_the_plan_resumes
     assert [r["key"] for r in read_episodes(tmp_path / "new" / EPISODES_FILE).records] == ["seen/seen_01/k1/e0/s1"]
     saved = json.loads((tmp_path / "new" / PLAN_FILE).read_text())
     assert EvaluationPlan.differences(saved, plan.to_json()) == []  # himos eval resumes it
+
+
+def test_records_where_a_skill_failed_in_the_named_way_are_left_to_run_again(tmp_path: Path) -> None:
+    plan = EvaluationPlan(str(REPO / "trees" / "greedy.yaml"), splits=("seen",), ks=(1,), episodes=1, seeds=(1,), scenes=("seen_01",))
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / PLAN_FILE).write_text(json.dumps(plan.to_json()))
+    record = _record(1, 1.0)
+    record["skills"] = {"navigate_to_instance": {"calls": 3, "successes": 0, "steps": 9, "path_length": 2.0, "reward": -0.3, "failures": {"execution": 3}}}
+    (old / EPISODES_FILE).write_text(json.dumps(record) + "\n")
+    result = carry_over_records.carry_over(old, tmp_path / "new", [("navigate_to_instance", "execution")])
+    assert result.carried == 0 and result.redrawn == ["seen/seen_01/k1/e0/s1"]
