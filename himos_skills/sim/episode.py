@@ -469,7 +469,7 @@ def _open_refusal(
 
 
 def _covered_when_open(ctx: _Context, targets: list[TargetPlacement], opened: GeodesicMap) -> str | None:
-    """Whether an open door leaf or container part covers all the floor within reach of a free target.
+    """Why a free target would be out of reach with everything open (None: every one keeps floor).
 
     Found in the #18 protocol: a plant beside a bed in unseen_06 had its standing floor under
     a door leaf swung open; the robot, which opens doors as it goes, could then get no nearer
