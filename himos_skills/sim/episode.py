@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter, OrderedDict
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -21,6 +22,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import ConvexHull
 from skimage.draw import line, polygon
+from skimage.morphology import disk
 
 from himos_skills.errors import HimosError
 from himos_skills.paths import APARTMENTS_DIR
@@ -515,16 +517,12 @@ def _trapped_start(
     r, c = closed.world_to_cell(start[0], start[1])
     room = components == components[r, c]
 
-    def in_room(xy: tuple[float, float]) -> bool:
-        rr, cc = closed.world_to_cell(float(xy[0]), float(xy[1]))
-        return bool(room[rr, cc]) or _snaps_into(room, closed, xy)
-
-    if all(in_room(pt) for pt in [*goal_points, *approach]):
-        return None
-    standing = room & opened.traversable
-    rows, cols = np.indices(room.shape)
+    rows, cols = np.nonzero(room)
     xs, ys = closed.cell_to_world(rows, cols)
-    pose_disc = _disc(OPENING_POSE_TOLERANCE / closed.resolution)
+    if all(np.any(np.hypot(xs - x, ys - y) <= APPROACH_SNAP) for x, y in [*goal_points, *approach]):
+        return None  # everything the episode needs is in the start's room (within a snap)
+    standing = opened.traversable[rows, cols]
+    pose_disc = disk(round(OPENING_POSE_TOLERANCE / closed.resolution), dtype=bool)
     angle = ctx.catalog.doors.magic_open_position
     for door in ctx.apartment.doors:
         if door.locked:
@@ -532,26 +530,15 @@ def _trapped_start(
         near = standing & (np.hypot(xs - door.center[0], ys - door.center[1]) <= OPENING_REACH)
         if not np.any(near) or not _borders(room, closed, door):
             continue
-        swept = rasterize(ctx.apartment, ctx.task.geodesic_resolution, doors="closed", extra_footprints=[*footprints, _leaf_sweep(door, angle)])
-        clear = near & traversable(swept, ctx.clearance)
+        # the closed-door raster with the leaf's sweep drawn on it: what rasterising it all again gives
+        swept = dataclasses.replace(closed, occupied=closed.occupied.copy())
+        mark_polygon(swept, _leaf_sweep(door, angle))
+        clear = np.zeros_like(room)
+        clear[rows[near], cols[near]] = traversable(swept, ctx.clearance)[rows[near], cols[near]]
         # a pose the skill can be sent to: its whole goal tolerance on that floor
         if np.any(ndimage.binary_erosion(clear, structure=pose_disc)):
             return None
     return "start room cannot be opened from inside"
-
-
-def _disc(radius_cells: float) -> np.ndarray:
-    """A boolean disc structuring element of the given radius in cells."""
-    n = int(math.floor(radius_cells))
-    dy, dx = np.mgrid[-n : n + 1, -n : n + 1]
-    return np.hypot(dx, dy) <= radius_cells + 1e-9
-
-
-def _snaps_into(mask: np.ndarray, grid: Grid, xy: tuple[float, float]) -> bool:
-    """Whether a point lies within ``APPROACH_SNAP`` of a cell of ``mask``."""
-    rows, cols = np.nonzero(mask)
-    xs, ys = grid.cell_to_world(rows, cols)
-    return bool(np.any(np.hypot(xs - xy[0], ys - xy[1]) <= APPROACH_SNAP))
 
 
 def _borders(room: np.ndarray, grid: Grid, door: Door) -> bool:
