@@ -23,10 +23,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from himos_skills.evaluation.summary import read_episodes
+from himos_skills.skills.builtin.local_exploration import EXPLORATION_PENALTY
+from himos_skills.task.config import TaskConfig
 
-FOUND_REWARD = 10.0
-CALL_PENALTY = 0.05  # per local exploration call
-COLLISION_PENALTY = 0.1
+# the reward terms as the skills pay them (the records were made with the default TaskConfig)
+FOUND_REWARD = TaskConfig().reward_found
+CALL_PENALTY = -EXPLORATION_PENALTY  # per local exploration call
+COLLISION_PENALTY = -TaskConfig().reward_collision
 SKILL = "local_exploration"
 
 
