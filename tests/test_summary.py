@@ -128,11 +128,11 @@ def test_the_keys_an_episode_line_must_have_are_the_episode_results_and_skill_st
     import dataclasses
 
     from himos_skills.evaluation.episode import EpisodeResult
-    from himos_skills.evaluation.summary import EPISODE_KEYS, OPTIONAL_EPISODE_KEYS, SKILL_KEYS
+    from himos_skills.evaluation.summary import EPISODE_KEYS, OPTIONAL_EPISODE_KEYS, OPTIONAL_SKILL_KEYS, SKILL_KEYS
     from himos_skills.tree.statistics import SkillStats
 
     assert EPISODE_KEYS + OPTIONAL_EPISODE_KEYS == tuple(f.name for f in dataclasses.fields(EpisodeResult))
-    assert SKILL_KEYS == tuple(f.name for f in dataclasses.fields(SkillStats))
+    assert SKILL_KEYS + OPTIONAL_SKILL_KEYS == tuple(f.name for f in dataclasses.fields(SkillStats))
     assert set(SKILL_KEYS) <= set(SkillStats().to_dict())
 
 

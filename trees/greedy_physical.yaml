@@ -6,6 +6,9 @@
 #   himos run trees/greedy_physical.yaml --robot tiago --scene seen_01 --seed 0 --gif run.gif --third-person
 tree: greedy_physical
 mode: eval
+# the paper's test-time step count: arm and push ticks are interaction time, a driven path
+# costs its waypoints (docs/task.md); --accounting strict counts every control tick
+accounting: paper
 root:
   selector_node:
     name: decide

@@ -7,6 +7,9 @@
 # Format reference: docs/trees.md; the backend: docs/learning.md ("Using a trained selector").
 tree: himos_physical
 mode: eval
+# the paper's test-time step count: arm and push ticks are interaction time, a driven path
+# costs its waypoints (docs/task.md); --accounting strict counts every control tick
+accounting: paper
 root:
   selector_node:
     name: decide

@@ -75,6 +75,9 @@ def eval_command(
     scenes: Annotated[
         str | None, typer.Option(help="apartments (shipped names or .yaml files) instead of all of each split, comma-separated; each counts in the split its file declares")
     ] = None,
+    accounting: Annotated[
+        str | None, typer.Option(help="how control ticks count as steps: strict (every tick) or paper (the authors'; docs/task.md); default the tree's accounting: key")
+    ] = None,
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
     """Evaluate a tree with the paper's protocol (resumable) and print Table I."""
@@ -89,6 +92,7 @@ def eval_command(
         seeds=_int_list(seeds, "seeds"),
         robot=robot,
         scenes=scene_list,
+        accounting=accounting,
     )
     out_dir = out if out is not None else DEFAULT_OUT / tree_file.stem
     try:

@@ -211,7 +211,7 @@ def describe(result: EpisodeResult) -> list[str]:
     """The episode summary lines: outcome, measures, and per-skill totals."""
     outcome = "success" if result.success else ("stalled" if result.stalled else "failure")
     lines = [
-        f"{result.key}: {outcome}, found {result.found}/{result.num_objects} in {result.steps} steps",
+        f"{result.key}: {outcome}, found {result.found}/{result.num_objects} in {result.steps} steps ({result.accounting} accounting; {result.ticks} control ticks, {result.interaction_ticks} of them interaction)",
         f"  path {result.path_length:.2f} m, shortest {result.shortest_path:.2f} m, SPL {result.spl:.3f}, {result.collisions} collisions, {result.wall_time:.1f} s",
     ]
     for name, stats in result.skills.items():
@@ -263,11 +263,18 @@ def run(
     picture: Annotated[Path | None, typer.Option(help="write the trajectory on the final semantic map here (PNG)")] = None,
     gif: Annotated[Path | None, typer.Option(help="write map + camera frames here (GIF)")] = None,
     third_person: Annotated[bool, typer.Option("--third-person", help="add a view of the robot from behind to the GIF (slower)")] = False,
+    accounting: Annotated[
+        str | None, typer.Option(help="how control ticks count as steps: strict or paper (docs/task.md); default the tree's accounting: key")
+    ] = None,
 ) -> None:
     """Run one episode of a tree and tell what each skill did."""
+    from himos_skills.errors import HimosError
+    from himos_skills.task.config import ACCOUNTINGS
     from himos_skills.tree.loader import load_tree
 
+    if accounting is not None and accounting not in ACCOUNTINGS:
+        raise HimosError(f"--accounting: one of {', '.join(ACCOUNTINGS)} (got '{accounting}')")
     tree = load_tree(tree_file)
     # the evaluation's episode 0 of (apartment, k, seed), named and seeded as himos eval names and seeds it
-    spec = EpisodeSpec.of(str(tree_file), resolve_scene(scene), objects, episode=0, seed=seed, robot=robot)
+    spec = EpisodeSpec.of(str(tree_file), resolve_scene(scene), objects, episode=0, seed=seed, robot=robot, accounting=accounting)  # type: ignore[arg-type]
     run_one(tree, spec, picture=picture, gif=gif, third_person=third_person)

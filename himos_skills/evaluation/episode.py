@@ -27,6 +27,7 @@ from himos_skills.sim.episode import EpisodeLayout, sample_episode
 from himos_skills.sim.objects import ObjectCatalog
 from himos_skills.sim.world_cache import WorldCache
 from himos_skills.skills.context import SkillContext
+from himos_skills.task.config import Accounting, TaskConfig
 from himos_skills.tree.skill_tree import SkillTree
 
 LAYOUT_SEED_BITS = 31  # layout seeds are non-negative 31-bit integers (numpy and OMPL take them)
@@ -118,10 +119,15 @@ class EpisodeSpec:
     seed: int = 0
     robot: str = "tiago"
     source: str | None = None
+    # how its steps count (docs/task.md); None: the tree's accounting: key. Not part of the
+    # key: the same episode under both accountings is one pair for paired differences
+    accounting: Accounting | None = None
 
     @classmethod
-    def of(cls, tree: str, scene: Scene, num_objects: int, episode: int, seed: int = 0, robot: str = "tiago") -> "EpisodeSpec":
-        return cls(tree, scene.split, scene.name, num_objects, episode, seed, robot, scene.source)
+    def of(
+        cls, tree: str, scene: Scene, num_objects: int, episode: int, seed: int = 0, robot: str = "tiago", accounting: Accounting | None = None
+    ) -> "EpisodeSpec":
+        return cls(tree, scene.split, scene.name, num_objects, episode, seed, robot, scene.source, accounting)
 
     @property
     def key(self) -> str:
@@ -164,18 +170,27 @@ class EpisodeResult:
     # targets were never seen lost them to exploration, one that saw them to reaching them.
     # Optional: records written before issue #18 lack it.
     seen: int | None = None
+    # How the steps were counted (TaskConfig.accounting) and every control tick, counted or
+    # not, with those of interactions. Records written before issue #19 lack them: strict, and
+    # every tick was a step.
+    accounting: str = "strict"
+    ticks: int | None = None
+    interaction_ticks: int | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
 
 
-def start_episode(spec: EpisodeSpec, worlds: WorldCache, mode: str = "eval", map_config: MapConfig = MapConfig()) -> SkillContext:
+def start_episode(
+    spec: EpisodeSpec, worlds: WorldCache, mode: str = "eval", map_config: MapConfig = MapConfig(), accounting: Accounting = "strict"
+) -> SkillContext:
     """The episode's world with its layout applied; the layout seed comes from the apartment
     the world was built from (what runs is what is seeded). ``map_config``: the tree's map
-    settings (its ``map:`` key)."""
+    settings (its ``map:`` key); ``accounting``: how its steps count (its ``accounting:`` key)."""
     world = worlds.get(spec.location, spec.robot)
     layout = episode_layout(world.apartment, world.catalog, world.robot.spec.base_radius, spec.num_objects, spec.episode, spec.seed)
-    return SkillContext.start(world, layout, mode=mode, seed=layout.seed, map_config=map_config)  # type: ignore[arg-type]
+    task_config = TaskConfig(accounting=accounting)
+    return SkillContext.start(world, layout, mode=mode, seed=layout.seed, task_config=task_config, map_config=map_config)  # type: ignore[arg-type]
 
 
 def run_episode(
@@ -196,7 +211,8 @@ def run_episode(
         world = worlds.get(spec.location, spec.robot)
         # the arm planner's random stream: a process's first episode fixes it (himos run replays)
         seed_planner(episode_layout_seed(world.apartment, spec.num_objects, spec.episode, spec.seed))
-        ctx = start_episode(spec, worlds, mode=tree.mode, map_config=tree.map_config)
+        accounting = spec.accounting or tree.accounting
+        ctx = start_episode(spec, worlds, mode=tree.mode, map_config=tree.map_config, accounting=accounting)
         if on_context is not None:
             on_context(ctx)
         tree.run_episode(ctx)
@@ -220,6 +236,9 @@ def run_episode(
             wall_time=round(time.perf_counter() - started, 3),
             skills=tree.runtime.statistics.to_dict(),
             seen=sum(bool(t.seen) for t in ctx.task.targets),
+            accounting=accounting,
+            ticks=int(summary["ticks"]),
+            interaction_ticks=int(summary["interaction_ticks"]),
         )
     finally:
         if own_worlds:

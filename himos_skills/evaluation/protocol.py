@@ -35,6 +35,7 @@ from himos_skills.evaluation.episode import scene_split as scene_split  # re-exp
 from himos_skills.evaluation.summary import EPISODES_FILE, PAPER_KS, SPLIT_ORDER, Summary, read_episodes, summarize
 from himos_skills.sim.apartment import CUSTOM_SPLIT, SPLITS, list_apartments
 from himos_skills.sim.episode import LAYOUT_VERSION
+from himos_skills.task.config import ACCOUNTINGS, Accounting
 from himos_skills.tree.skill_tree import SkillTree
 
 log = logging.getLogger(__name__)
@@ -86,9 +87,12 @@ class EvaluationPlan:
     seeds: tuple[int, ...] = TRAINING_SEEDS
     robot: str = "tiago"
     scenes: tuple[str, ...] | None = None
+    accounting: str | None = None  # strict or paper (docs/task.md); None: the tree file's accounting: key
 
     def __post_init__(self) -> None:
         problems = []
+        if self.accounting is not None and self.accounting not in ACCOUNTINGS:
+            problems.append(f"accounting must be one of {', '.join(ACCOUNTINGS)} (got '{self.accounting}')")
         unknown = [s for s in self.splits if s not in PLAN_SPLITS]
         if unknown or not self.splits:
             problems.append(f"splits must be among {', '.join(PLAN_SPLITS)} (got {', '.join(self.splits) or 'none'})")
@@ -145,6 +149,17 @@ class EvaluationPlan:
             listed = "; ".join(f"'{name}' ({', '.join(places)})" for name, places in clashes.items())
             raise HimosError(f"evaluation plan: episode keys are named after the apartments' name:, and several scenes share one: {listed}; give each apartment its own name")
 
+    @functools.cached_property
+    def effective_accounting(self) -> Accounting:
+        """How the episodes count steps: the plan's accounting, else the tree file's (strict without a file)."""
+        if self.accounting is not None:
+            return self.accounting  # type: ignore[return-value]
+        if not Path(self.tree).is_file():
+            return "strict"
+        from himos_skills.tree.loader import check_tree
+
+        return check_tree(self.tree).accounting  # type: ignore[return-value]
+
     def scenes_of(self, split: str) -> list[Scene]:
         """The apartments of one split, in the order given (shipped ones by name)."""
         return list(self._groups.get(split, []))
@@ -157,7 +172,7 @@ class EvaluationPlan:
     def specs(self) -> list[EpisodeSpec]:
         """Every episode, scene-major: a worker then mostly needs one world at a time."""
         return [
-            EpisodeSpec.of(self.tree, scene, k, episode, seed, self.robot)
+            EpisodeSpec.of(self.tree, scene, k, episode, seed, self.robot, self.effective_accounting)
             for split in self.splits
             for scene in self.scenes_of(split)
             for k in self.ks
@@ -175,6 +190,7 @@ class EvaluationPlan:
             "episodes": self.episodes,
             "seeds": list(self.seeds),
             "robot": self.robot,
+            "accounting": self.effective_accounting,  # how the episodes count steps (docs/task.md)
             "layouts": LAYOUT_VERSION,  # the episode sampler's version: which layouts the keys name
             "scenes": {split: [s.name for s in self.scenes_of(split)] for split in self.splits},
             "apartments": {s.name: s.digest for split in self.splits for s in self.scenes_of(split)},  # their content (episode_layout_seed)
@@ -197,6 +213,8 @@ class EvaluationPlan:
         for key in ("splits", "ks", "episodes", "seeds", "robot", "scenes"):
             if saved.get(key) != current[key]:
                 out.append(f"{key}: {saved.get(key)} -> {current[key]}")
+        if saved.get("accounting", "strict") != current["accounting"]:
+            out.append(f"accounting: {saved.get('accounting', 'strict')} -> {current['accounting']} (its episodes counted steps the other way; docs/task.md)")
         if saved.get("layouts", 1) != current["layouts"]:
             out.append(
                 f"layouts: episode sampler version {saved.get('layouts', 1)} -> {current['layouts']} (some keys now name other "

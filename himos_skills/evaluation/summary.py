@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from himos_skills.errors import HimosError
+from himos_skills.task.config import ACCOUNTINGS
 from himos_skills.tree.statistics import SkillStats
 
 PAPER_KS: tuple[int, ...] = (1, 2, 3, 4, 5, 6)  # Table I's columns
@@ -41,8 +42,11 @@ EPISODE_KEYS: tuple[str, ...] = (
     "path_length", "shortest_path", "collisions", "found", "stalled", "wall_time", "skills",
 )
 # Keys later versions added: a record may lack them (older folders still resume and tabulate).
-OPTIONAL_EPISODE_KEYS: tuple[str, ...] = ("seen",)
+OPTIONAL_EPISODE_KEYS: tuple[str, ...] = ("seen", "accounting", "ticks", "interaction_ticks")
+_OPTIONAL_INTEGER_KEYS = ("seen", "ticks", "interaction_ticks")  # integers, or null
+DEFAULT_ACCOUNTING = "strict"  # of a record without "accounting" (before issue #19 every tick was a step)
 SKILL_KEYS: tuple[str, ...] = ("calls", "successes", "steps", "path_length", "reward", "failures")
+OPTIONAL_SKILL_KEYS: tuple[str, ...] = ("ticks",)  # added by issue #19: records before it lack it
 _INTEGER_KEYS = ("num_objects", "episode", "seed", "steps", "collisions", "found")
 _NUMBER_KEYS = ("spl", "path_length", "shortest_path", "wall_time")
 
@@ -66,8 +70,10 @@ def _record_problem(record: Any) -> str | None:
     wrong = [key for key in _INTEGER_KEYS if not isinstance(record[key], int) or isinstance(record[key], bool)]
     wrong += [key for key in _NUMBER_KEYS if not isinstance(record[key], (int, float)) or isinstance(record[key], bool)]
     wrong += [key for key in ("success", "stalled") if not isinstance(record[key], bool)]
-    wrong += [key for key in OPTIONAL_EPISODE_KEYS if record.get(key) is not None and (not isinstance(record[key], int) or isinstance(record[key], bool))]
+    wrong += [key for key in _OPTIONAL_INTEGER_KEYS if record.get(key) is not None and (not isinstance(record[key], int) or isinstance(record[key], bool))]
     wrong += [key for key in ("key", "split", "scene", "robot") if not isinstance(record[key], str)]
+    if record.get("accounting", DEFAULT_ACCOUNTING) not in ACCOUNTINGS:
+        wrong.append(f"accounting (one of {', '.join(ACCOUNTINGS)})")
     if wrong:
         return f"episode record {record['key']}: wrong type of {', '.join(wrong)}"
     skills = record["skills"]
@@ -242,6 +248,7 @@ class Summary:
     splits: dict[str, dict[str, Cell]]
     skills: dict[str, dict[str, Any]]
     episodes: int
+    accounting: str = DEFAULT_ACCOUNTING  # how its episodes counted steps (docs/task.md); one per summary
 
     def cell(self, split: str, k: int | str) -> Cell | None:
         return self.splits.get(split, {}).get(str(k))
@@ -252,12 +259,15 @@ class Summary:
             "episodes": self.episodes,
             "splits": {split: {key: cell.to_json() for key, cell in cells.items()} for split, cells in self.splits.items()},
             "skills": self.skills,
+            "accounting": self.accounting,
         }
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "Summary":
         splits = {split: {key: Cell.from_json(cell) for key, cell in cells.items()} for split, cells in data["splits"].items()}
-        return cls(tree=data["tree"], splits=splits, skills=data.get("skills", {}), episodes=int(data.get("episodes", 0)))
+        return cls(
+            tree=data["tree"], splits=splits, skills=data.get("skills", {}), episodes=int(data.get("episodes", 0)), accounting=str(data.get("accounting", DEFAULT_ACCOUNTING))
+        )
 
     def write(self, out_dir: Path) -> None:
         """summary.json, table.md and plot.png in ``out_dir``."""
@@ -277,6 +287,9 @@ def _write_whole(path: Path, text: str) -> None:
 def summarize(records: Iterable[dict[str, Any]], tree: str) -> Summary:
     """Group episode records by split and k and compute every cell, the averages and the skill totals."""
     records = list(records)
+    accountings = sorted({str(r.get("accounting", DEFAULT_ACCOUNTING)) for r in records})
+    if len(accountings) > 1:
+        raise HimosError(f"{tree}: the episodes mix step accountings ({', '.join(accountings)}); a cell counts steps one way (docs/task.md)")
     grouped: dict[str, dict[int, list[dict[str, Any]]]] = {}
     skills: dict[str, SkillStats] = {}
     for r in records:
@@ -288,7 +301,8 @@ def summarize(records: Iterable[dict[str, Any]], tree: str) -> Summary:
         cells = {k: Cell.of(rs) for k, rs in sorted(grouped[split].items())}
         splits[split] = {str(k): c for k, c in cells.items()}
         splits[split][AVG_KEY] = Cell.average(cells)
-    return Summary(tree=tree, splits=splits, skills={name: s.to_dict() for name, s in sorted(skills.items())}, episodes=len(records))
+    accounting = accountings[0] if accountings else DEFAULT_ACCOUNTING
+    return Summary(tree=tree, splits=splits, skills={name: s.to_dict() for name, s in sorted(skills.items())}, episodes=len(records), accounting=accounting)
 
 
 def summarize_dir(out_dir: Path, tree: str | None = None) -> Summary:
@@ -311,15 +325,26 @@ def tree_of(out_dir: Path) -> str:
         raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc}); it names the tree this folder evaluated") from exc
 
 
+def accounting_of(out_dir: Path) -> str:
+    """The step accounting an evaluation folder's plan.json records (strict if it records none)."""
+    plan = out_dir / "plan.json"
+    try:
+        return str(json.loads(plan.read_text()).get("accounting", DEFAULT_ACCOUNTING)) if plan.exists() else DEFAULT_ACCOUNTING
+    except (ValueError, UnicodeDecodeError, AttributeError) as exc:
+        raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc})") from exc
+
+
 def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
     """Summaries by tree name for ``eval-table``: folders of one tree that cover different
     splits (say 3 seeds on unseen, 1 on seen) become one row, summarised from all their
     episodes; folders of one tree that overlap in a split stay separate rows, named after
-    their folder, so no cell silently mixes two protocols."""
+    their folder, so no cell silently mixes two protocols. Folders of one tree with
+    another step accounting than strict are rows of their own, named with it."""
     named: dict[str, Summary] = {}
     groups: dict[str, list[Path]] = {}
     for directory in dirs:
-        groups.setdefault(tree_of(directory), []).append(directory)
+        accounting = accounting_of(directory)
+        groups.setdefault(tree_of(directory) + ("" if accounting == DEFAULT_ACCOUNTING else f" ({accounting} steps)"), []).append(directory)
     for tree, folders in groups.items():
         records = [read_episodes(folder / EPISODES_FILE).records if (folder / EPISODES_FILE).exists() else None for folder in folders]
         if len(folders) > 1 and all(r is not None for r in records):
@@ -399,6 +424,8 @@ def markdown_table(summaries: dict[str, Summary]) -> str:
             lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
     lines.append("Success rate and SPL in percent. " + _episode_note(summaries, splits))
+    lines.append("")
+    lines.append("Steps counted (docs/task.md): " + "; ".join(f"{name}: {summary.accounting}" for name, summary in summaries.items()) + ".")
     partial = [f"{name} ({split}: k = {', '.join(map(str, cell.ks))})" for name, s in summaries.items() for split in splits if (cell := s.cell(split, AVG_KEY)) is not None and cell.ks and cell.ks != list(PAPER_KS)]
     if partial:
         lines.append("")

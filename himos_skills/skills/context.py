@@ -32,7 +32,7 @@ from himos_skills.sim.world import BaseStep, World
 from himos_skills.skills.outcome import RewardComponent, SkillOutcome, Status
 from himos_skills.skills.traversability import TraversabilityCache
 from himos_skills.task.config import TaskConfig
-from himos_skills.task.search_task import SearchTask
+from himos_skills.task.search_task import SearchTask, TickKind
 
 Mode = Literal["train", "eval"]
 FrontierStrategy = Strategy  # largest (the authors' code), nearest (the paper's text), geometric_utility (the ablation)
@@ -63,6 +63,7 @@ class _Ledger:
     outcome: SkillOutcome
     start_steps: int
     start_path: float
+    start_ticks: int
 
 
 @dataclass
@@ -160,12 +161,13 @@ class SkillContext:
     # ----------------------------------------------------------------- ledger
     def begin(self, skill: str, arguments: dict[str, Any]) -> None:
         outcome = SkillOutcome(skill=skill, arguments=dict(arguments), status=Status.SUCCESS)
-        self._ledger = _Ledger(outcome, self.task.steps, self.task.path_length)
+        self._ledger = _Ledger(outcome, self.task.steps, self.task.path_length, self.task.ticks)
 
     def end(self) -> SkillOutcome:
         assert self._ledger is not None, "end() without begin()"
         ledger, self._ledger = self._ledger, None
         ledger.outcome.duration = self.task.steps - ledger.start_steps
+        ledger.outcome.ticks = self.task.ticks - ledger.start_ticks
         ledger.outcome.path_length = self.task.path_length - ledger.start_path
         return ledger.outcome
 
@@ -174,10 +176,11 @@ class SkillContext:
             self._ledger.outcome.rewards[component] += value
 
     # ----------------------------------------------------------------- steps
-    def drive(self, command: np.ndarray) -> BaseStep:
+    def drive(self, command: np.ndarray, kind: TickKind = "step") -> BaseStep:
         """One low-level step of a base velocity command in [-1, 1]; returns a ``BaseStep``:
         ``moved`` (metres) and ``collided`` (the move was not taken; the collision penalty is
-        booked)."""
+        booked). ``kind="drive"``: a tick of navigation driving a planned path, which ``paper``
+        accounting counts by waypoints (:meth:`count_waypoint`) instead."""
         command = np.clip(np.asarray(command, dtype=np.float32), -1.0, 1.0)
         result = self.world.move_base(command)
         if result.collided:
@@ -185,7 +188,7 @@ class SkillContext:
         self.last_action = command
         self.last_command = np.zeros_like(command) if result.collided else command
         self.last_step = "drive"
-        self._after_step(result.moved, result.collided)
+        self._after_step(result.moved, result.collided, kind)
         return result
 
     def teleport(self, pose: BasePose) -> bool:
@@ -198,20 +201,26 @@ class SkillContext:
         self._after_step(math.hypot(pose.x - before.x, pose.y - before.y), False)
         return True
 
-    def wait(self, moved: float = 0.0) -> None:
-        """One low-level step of an arm motion or a magic opening.
+    def wait(self, moved: float = 0.0, kind: TickKind = "step") -> None:
+        """One low-level step in which the base is not commanded: an arm motion, a magic opening, a pause.
 
         ``moved``: metres the base was moved kinematically in it (a physical opening follows
         the door with the base); they count in the episode's path length, hence its SPL.
+        ``kind="interaction"``: a tick of an interaction, which ``paper`` accounting does not
+        count against the episode's steps (:class:`~himos_skills.task.config.TaskConfig`).
         """
         self.last_step = "wait"
-        self._after_step(moved, False)
+        self._after_step(moved, False, kind)
 
-    def _after_step(self, moved: float, collided: bool) -> None:
+    def count_waypoint(self) -> None:
+        """A driven navigation reached one of its waypoints (one step under ``paper`` accounting)."""
+        self.task.count_waypoint()
+
+    def _after_step(self, moved: float, collided: bool, kind: TickKind = "step") -> None:
         self.world.step_physics()
         self.recent_collisions = (self.recent_collisions + [collided])[-10:]
         self._observe()
-        for status in self.task.update(moved, collided):
+        for status in self.task.update(moved, collided, kind):
             self._credit_found(status.category)
         for hook in self.on_step:
             hook(self)

@@ -4,7 +4,9 @@ Plans on the traversability map (current doors), cuts the path into waypoints ev
 (paper Sec. IV-B) and either *teleports* the base along them, observing from each (training
 mode: fast), or *drives* with the base controller (physical mode). On failure the robot is
 left at the last feasible waypoint, so the selector decides again from there. Every
-waypoint costs -0.05 (paper Sec. IV-C).
+waypoint costs -0.05 (paper Sec. IV-C). Steps: a teleported waypoint is one step; a driven
+path costs its controller's ticks under ``strict`` accounting and its waypoints under
+``paper`` accounting (the authors' ``current_step += geo_dist``; docs/task.md).
 
 The base never moves with the arm out (a physical opening that found no way back to the
 tuck): the arm is tucked first, planned and collision-checked, and where that fails too the
@@ -128,7 +130,9 @@ def play_motion(
 ) -> Generator[None, None, tuple[T | None, Execution | None]]:
     """Play an arm motion (a generator stepping the simulation) one low-level step per yield.
 
-    Returns ``(its result, None)``, or ``(None, a TIMEOUT failure)`` once the episode runs out
+    Its ticks are interaction ticks: under ``paper`` accounting they are not counted against
+    the episode's steps (the authors' evaluation runs the arm inside the simulator without
+    advancing its step counter), under ``strict`` each is a step. Returns ``(its result, None)``, or ``(None, a TIMEOUT failure)`` once the episode runs out
     of steps (the motion is closed then). ``keep_physics`` steps physics even when the world
     looks settled: a grasp constraint moved, nothing else has yet.
     """
@@ -142,7 +146,7 @@ def play_motion(
             return None, Execution.failure(FailureReason.TIMEOUT, f"the episode ran out of steps while {doing}")
         if keep_physics and ctx.world.is_settled():
             ctx.world.step_physics(force=True)
-        ctx.wait(float(moved or 0.0))
+        ctx.wait(float(moved or 0.0), kind="interaction")  # paper accounting: interaction time, not steps
         yield
 
 
@@ -260,23 +264,35 @@ def _drive_along(ctx: SkillContext, path: np.ndarray, points: np.ndarray, max_st
             break
         if ctx.steps_left == 0:
             return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while driving")
-        result = ctx.drive(follower.command(ctx.pose, path))
+        result = ctx.drive(follower.command(ctx.pose, path), kind="drive")
         yield
         stuck = stuck + 1 if result.collided else 0
         while next_waypoint < len(points) and np.linalg.norm(ctx.pose.xy - points[next_waypoint]) <= WAYPOINT_REACHED:
             ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
+            ctx.count_waypoint()
             last_reached = points[next_waypoint].copy()
             next_waypoint += 1
         if stuck >= DRIVE_STUCK_COLLISIONS:
             yield from _return_to(ctx, last_reached)
+            _count_attempt(ctx, next_waypoint)
             return Execution.failure(FailureReason.EXECUTION, f"stuck after {next_waypoint} of {len(points)} waypoints; back at the last feasible one")
     else:
         yield from _return_to(ctx, last_reached)
-        return Execution.failure(FailureReason.TIMEOUT, f"did not arrive within {budget} steps")
+        _count_attempt(ctx, next_waypoint)
+        return Execution.failure(FailureReason.TIMEOUT, f"did not arrive within {budget} ticks")
     while next_waypoint < len(points):  # the follower's own tolerance ends the path
         ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
+        ctx.count_waypoint()
         next_waypoint += 1
     return Execution.success()
+
+
+def _count_attempt(ctx: SkillContext, reached: int) -> None:
+    """A driven navigation that failed before its first waypoint still costs one step under
+    ``paper`` accounting: otherwise a selector retrying a blocked path would spend only
+    uncounted ticks, and the episode's step limit would never end it."""
+    if reached == 0:
+        ctx.count_waypoint()
 
 
 def _return_to(ctx: SkillContext, point: np.ndarray) -> StepGenerator:
@@ -286,6 +302,6 @@ def _return_to(ctx: SkillContext, point: np.ndarray) -> StepGenerator:
     for _ in range(DRIVE_STUCK_COLLISIONS * 3):
         if follower.done(ctx.pose, path) or ctx.steps_left == 0:
             break
-        ctx.drive(follower.command(ctx.pose, path))
+        ctx.drive(follower.command(ctx.pose, path), kind="drive")
         yield
     return Execution.success()

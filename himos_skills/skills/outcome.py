@@ -45,7 +45,8 @@ class SkillOutcome:
     status: Status
     reason: FailureReason | None = None
     message: str = ""
-    duration: int = 0  # low-level steps
+    duration: int = 0  # low-level steps, as the episode's accounting counts them (TaskConfig.accounting)
+    ticks: int = 0  # control ticks, all of them (equal to duration under strict accounting)
     path_length: float = 0.0  # metres the base travelled
     rewards: dict[RewardComponent, float] = field(default_factory=lambda: defaultdict(float))
     found: list[str] = field(default_factory=list)  # categories found while it ran

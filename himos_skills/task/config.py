@@ -3,6 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
+
+# How control ticks count against ``max_steps`` (docs/task.md, "Step accounting"):
+# strict: every control tick is a step. paper: as the authors' evaluation code (env.py,
+# ``current_step += geo_dist``): an interaction's control ticks (arm motions, the push or
+# pull, the base following the handle, a magic opening) are interaction time, not steps, and
+# a driven navigation counts the waypoints it reaches, not its controller's ticks.
+Accounting = Literal["strict", "paper"]
+ACCOUNTINGS: tuple[str, ...] = ("strict", "paper")
 
 
 @dataclass(frozen=True)
@@ -36,3 +45,5 @@ class TaskConfig:
     # navigation grid's own margin (half a 5 cm cell's diagonal plus the 5 mm collision margin),
     # so every episode the sampler accepts is solvable on the navigation map.
     standing_margin: float = 0.045
+    # How control ticks count against max_steps (see Accounting above).
+    accounting: Accounting = "strict"

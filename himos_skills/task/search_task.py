@@ -11,6 +11,7 @@ count); the low-level ``himos/InteractiveSearch-v0``, which builds no map, calls
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -18,6 +19,12 @@ from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.world import World
 from himos_skills.task.config import TaskConfig
 from himos_skills.task.spl import spl
+
+
+# What a control tick was, for the step accounting (TaskConfig.accounting): a step of its
+# own (local exploration, a teleported waypoint, a turn to look), a tick of an interaction
+# (arm motion, push or pull, magic opening) or a tick of the base controller driving a path.
+TickKind = Literal["step", "interaction", "drive"]
 
 
 @dataclass
@@ -38,9 +45,12 @@ class SearchTask:
     config: TaskConfig = TaskConfig()
     training: bool = False
     targets: list[TargetStatus] = field(default_factory=list)
-    steps: int = 0
+    steps: int = 0  # what counts against max_steps, under the configured accounting
     path_length: float = 0.0
     collisions: int = 0
+    ticks: int = 0  # every control tick (physics step), whatever the accounting
+    interaction_ticks: int = 0  # ticks of interactions that ``paper`` accounting does not count
+    drive_ticks: int = 0  # ticks of driven navigation that ``paper`` accounting replaces by waypoints
 
     @classmethod
     def start(cls, world: World, shortest_path: float, config: TaskConfig = TaskConfig(), training: bool = False) -> "SearchTask":
@@ -70,12 +80,28 @@ class SearchTask:
             if counts[t.label] >= self.config.seen_min_pixels:
                 t.seen = True
 
-    def update(self, moved: float, collided: bool) -> list[TargetStatus]:
-        """Count one low-level step and return the targets found in it."""
-        self.steps += 1
+    @property
+    def counts_every_tick(self) -> bool:
+        return self.config.accounting == "strict"
+
+    def update(self, moved: float, collided: bool, kind: TickKind = "step") -> list[TargetStatus]:
+        """Count one control tick (a step, unless ``paper`` accounting leaves its kind out) and return the targets found in it."""
+        self.ticks += 1
+        if kind == "interaction":
+            self.interaction_ticks += 1
+        elif kind == "drive":
+            self.drive_ticks += 1
+        if kind == "step" or self.counts_every_tick:
+            self.steps += 1
         self.path_length += moved
         self.collisions += int(collided)
         return self.check_found()
+
+    def count_waypoint(self) -> None:
+        """A driven navigation reached a waypoint: one step under ``paper`` accounting (the authors'
+        ``geo_dist``), nothing under ``strict``, which counted the controller's ticks instead."""
+        if not self.counts_every_tick and not self.out_of_time:
+            self.steps += 1
 
     def check_found(self) -> list[TargetStatus]:
         """Targets newly found at the robot's current pose (seen and within reach)."""
@@ -110,6 +136,9 @@ class SearchTask:
             "path_length": self.path_length,
             "shortest_path": self.shortest_path,
             "collisions": self.collisions,
+            "ticks": self.ticks,
+            "interaction_ticks": self.interaction_ticks,
+            "drive_ticks": self.drive_ticks,
             "targets": len(self.targets),
             "found": sum(t.found for t in self.targets),
         }

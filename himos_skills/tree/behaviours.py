@@ -266,7 +266,9 @@ class SelectorNode(py_trees.behaviour.Behaviour):
             if outcome is None:
                 return TreeStatus.RUNNING  # one low-level step per tick
             self._generator = None
-            self._idle_decisions = self._idle_decisions + 1 if outcome.duration == 0 else 0
+            # idle: no control tick at all (under paper accounting an interaction's ticks are
+            # not steps, but the robot did something)
+            self._idle_decisions = self._idle_decisions + 1 if outcome.ticks == 0 else 0
             self.runtime.record(self.name, self._start, self._action, self._invocation, outcome)
             self.backend.observe(self._action, outcome)  # type: ignore[arg-type]
             # the skill's last step happened in an earlier tick: decide again in this one

@@ -119,6 +119,7 @@ class _File:
     blackboard: dict[str, Any]
     root: _Node | None
     map: dict[str, Any] = field(default_factory=dict)  # its map settings, checked against MapSettings
+    accounting: str = "strict"  # how its episodes count steps (the top file's; an included file's is ignored, as its mode)
 
 
 @dataclass
@@ -457,7 +458,7 @@ def _parse_file(doc: YamlDocument, chain: list[Path], load: _Load) -> _File:
     if _validate_model(doc, "map", MapSettings, settings, "a tree's map settings", load) is None:
         settings = {}  # reported; the rest of the file is still checked
     root = _parse_node(doc, "root", values["root"], chain, load) if "root" in values else None
-    return _File(values.get("tree"), values.get("mode", "eval"), values.get("blackboard", {}), root, settings)
+    return _File(values.get("tree"), values.get("mode", "eval"), values.get("blackboard", {}), root, settings, values.get("accounting", "strict"))
 
 
 def _assign_names(root: _Node, load: _Load) -> None:
@@ -554,6 +555,7 @@ class TreeSummary:
     nodes: int
     backends: tuple[str, ...]
     skills: tuple[str, ...]
+    accounting: str = "strict"  # its accounting: key (docs/task.md)
 
 
 def _parse_top(path: Path, overrides: dict[str, Any] | None, load: _Load) -> _File:
@@ -585,7 +587,7 @@ def check_tree(path: str | Path, overrides: dict[str, Any] | None = None, *, bac
             skills.add(n.resolved["skill"].name or n.resolved["skill"].__name__)
         elif n.kind == "selector_node":
             skills.update(cls.name or cls.__name__ for cls in n.resolved["actions"].skills())
-    return TreeSummary(top.name, top.mode, len(nodes), backends, tuple(sorted(skills)))
+    return TreeSummary(top.name, top.mode, len(nodes), backends, tuple(sorted(skills)), top.accounting)
 
 
 def load_tree(path: str | Path, overrides: dict[str, Any] | None = None, *, backend: str | None = None) -> SkillTree:
@@ -610,4 +612,6 @@ def load_tree(path: str | Path, overrides: dict[str, Any] | None = None, *, back
     runtime = TreeRuntime(top.name)
     root = _build(top.root, runtime, itertools.count())
     map_config = MapSettings.model_validate(settings).map_config()
-    return SkillTree(name=top.name, root=root, runtime=runtime, source=path, blackboard=blackboard, mode=top.mode, map_config=map_config)
+    return SkillTree(
+        name=top.name, root=root, runtime=runtime, source=path, blackboard=blackboard, mode=top.mode, map_config=map_config, accounting=top.accounting  # type: ignore[arg-type]
+    )

@@ -23,6 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from himos_skills.mapping.config import MapConfig
 from himos_skills.selectors.actions import ActionSet
 from himos_skills.skills.context import Mode
+from himos_skills.task.config import ACCOUNTINGS
 
 REQUIRED: Any = object()  # sentinel: the key has no default
 
@@ -169,5 +170,13 @@ TOP_LEVEL: tuple[Key, ...] = (
     Key("mode", "choice", "eval (20 local steps per invocation, physical-ready) or train (4 local steps)", "eval", MODES),
     Key("blackboard", "mapping", "initial blackboard keys, in the tree's own namespace", {}),
     Key("map", "mapping", "the episodes' map settings: target_seen_min_cells, contained_target_seen_min_cells (docs/mapping.md)", {}),
+    Key(
+        "accounting",
+        "choice",
+        "how control ticks count against the 1000 steps: strict (every tick) or paper (the authors' evaluation: interaction ticks are not steps, "
+        "driven navigation counts its waypoints; docs/task.md); himos eval --accounting overrides it",
+        "strict",
+        ACCOUNTINGS,
+    ),
     Key("root", "node", "the root node (exactly one)"),
 )

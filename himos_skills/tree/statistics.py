@@ -28,11 +28,13 @@ class SkillStats:
     path_length: float = 0.0
     reward: float = 0.0
     failures: Counter = field(default_factory=Counter)
+    ticks: int = 0  # control ticks, counted or not (equal to steps under strict accounting)
 
     def add(self, outcome: SkillOutcome) -> None:
         self.calls += 1
         self.successes += int(outcome.succeeded)
         self.steps += outcome.duration
+        self.ticks += outcome.ticks
         self.path_length += outcome.path_length
         self.reward += outcome.reward
         if not outcome.succeeded:  # every failure is counted under a reason, so the reasons add up to the failures
@@ -42,6 +44,7 @@ class SkillStats:
         self.calls += other.calls
         self.successes += other.successes
         self.steps += other.steps
+        self.ticks += other.ticks
         self.path_length += other.path_length
         self.reward += other.reward
         self.failures.update(other.failures)
@@ -53,6 +56,7 @@ class SkillStats:
             "success_rate": self.successes / self.calls if self.calls else None,
             "steps": self.steps,
             "mean_duration": self.steps / self.calls if self.calls else None,
+            "ticks": self.ticks,
             "path_length": round(self.path_length, 3),
             "reward": round(self.reward, 3),
             "failures": dict(self.failures),
@@ -60,7 +64,8 @@ class SkillStats:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "SkillStats":
-        return cls(data["calls"], data["successes"], data["steps"], data["path_length"], data["reward"], Counter(data["failures"]))
+        # records written before the step accountings lack "ticks": every tick was a step then
+        return cls(data["calls"], data["successes"], data["steps"], data["path_length"], data["reward"], Counter(data["failures"]), data.get("ticks", data["steps"]))
 
 
 @dataclass

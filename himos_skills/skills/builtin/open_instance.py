@@ -196,7 +196,7 @@ class OpenInstance(Skill):
             return (yield from self._physical_open(ctx, body))
         if isinstance(body, DoorBody) and body.locked:
             for _ in range(min(self.config.steps, ctx.steps_left)):
-                ctx.wait()
+                ctx.wait(kind="interaction")
                 yield
             return Execution.failure(FailureReason.EXECUTION, f"{mapped.name} is locked")
         failed = ctx.rng.random() < self.config.failure_probability
@@ -235,10 +235,10 @@ class OpenInstance(Skill):
                 if _touches_something(world, body):
                     world.set_open(body, previous)  # the moving part would hit the robot: stop here
                     failed = not body.is_open
-                    ctx.wait()
+                    ctx.wait(kind="interaction")
                     yield
                     break
-            ctx.wait()
+            ctx.wait(kind="interaction")
             yield
         if failed or not body.is_open:
             return Execution.failure(FailureReason.EXECUTION, "the opening failed; the object did not move" if body.joint_position == start else "the robot blocked the opening")
