@@ -176,6 +176,9 @@ class EpisodeResult:
     accounting: str = "strict"
     ticks: int | None = None
     interaction_ticks: int | None = None
+    # every call that noted details (SkillOutcome.details): open_instance's openings, with their
+    # kind, whether they opened, ticks and wall time (benchmarks/openings_in_episodes.py)
+    interactions: list[dict[str, Any]] | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -191,6 +194,24 @@ def start_episode(
     layout = episode_layout(world.apartment, world.catalog, world.robot.spec.base_radius, spec.num_objects, spec.episode, spec.seed)
     task_config = TaskConfig(accounting=accounting)
     return SkillContext.start(world, layout, mode=mode, seed=layout.seed, task_config=task_config, map_config=map_config)  # type: ignore[arg-type]
+
+
+def _interactions(tree: SkillTree) -> list[dict[str, Any]]:
+    """The calls of the episode that noted details, in order, with how each ended."""
+    return [
+        {
+            "skill": d.outcome.skill,
+            "step": d.step,
+            "status": d.outcome.status.value,
+            "reason": d.outcome.reason.value if d.outcome.reason is not None else None,
+            "steps": d.outcome.duration,
+            "ticks": d.outcome.ticks,
+            "message": d.outcome.message,
+            **d.outcome.details,
+        }
+        for d in tree.runtime.statistics.decisions
+        if d.outcome.details
+    ]
 
 
 def run_episode(
@@ -239,6 +260,7 @@ def run_episode(
             accounting=accounting,
             ticks=int(summary["ticks"]),
             interaction_ticks=int(summary["interaction_ticks"]),
+            interactions=_interactions(tree),
         )
     finally:
         if own_worlds:

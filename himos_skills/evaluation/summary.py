@@ -42,7 +42,7 @@ EPISODE_KEYS: tuple[str, ...] = (
     "path_length", "shortest_path", "collisions", "found", "stalled", "wall_time", "skills",
 )
 # Keys later versions added: a record may lack them (older folders still resume and tabulate).
-OPTIONAL_EPISODE_KEYS: tuple[str, ...] = ("seen", "accounting", "ticks", "interaction_ticks")
+OPTIONAL_EPISODE_KEYS: tuple[str, ...] = ("seen", "accounting", "ticks", "interaction_ticks", "interactions")
 _OPTIONAL_INTEGER_KEYS = ("seen", "ticks", "interaction_ticks")  # integers, or null
 DEFAULT_ACCOUNTING = "strict"  # of a record without "accounting" (before issue #19 every tick was a step)
 SKILL_KEYS: tuple[str, ...] = ("calls", "successes", "steps", "path_length", "reward", "failures")
@@ -72,6 +72,8 @@ def _record_problem(record: Any) -> str | None:
     wrong += [key for key in ("success", "stalled") if not isinstance(record[key], bool)]
     wrong += [key for key in _OPTIONAL_INTEGER_KEYS if record.get(key) is not None and (not isinstance(record[key], int) or isinstance(record[key], bool))]
     wrong += [key for key in ("key", "split", "scene", "robot") if not isinstance(record[key], str)]
+    if record.get("interactions") is not None and not (isinstance(record["interactions"], list) and all(isinstance(i, dict) for i in record["interactions"])):
+        wrong.append("interactions (a list of objects)")
     if record.get("accounting", DEFAULT_ACCOUNTING) not in ACCOUNTINGS:
         wrong.append(f"accounting (one of {', '.join(ACCOUNTINGS)})")
     if wrong:

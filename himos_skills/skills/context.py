@@ -171,6 +171,11 @@ class SkillContext:
         ledger.outcome.path_length = self.task.path_length - ledger.start_path
         return ledger.outcome
 
+    def note(self, **details: Any) -> None:
+        """Note facts about the running call (JSON values) in its outcome's ``details``."""
+        if self._ledger is not None:
+            self._ledger.outcome.details.update(details)
+
     def reward(self, component: RewardComponent, value: float) -> None:
         if self._ledger is not None:
             self._ledger.outcome.rewards[component] += value

@@ -273,6 +273,7 @@ def _drive_along(ctx: SkillContext, path: np.ndarray, points: np.ndarray, max_st
             last_reached = points[next_waypoint].copy()
             next_waypoint += 1
         if stuck >= DRIVE_STUCK_COLLISIONS:
+            ctx.note(drive_stuck=True)  # stuck calls per 100 (benchmarks/openings_in_episodes.py)
             yield from _return_to(ctx, last_reached)
             _count_attempt(ctx, next_waypoint)
             return Execution.failure(FailureReason.EXECUTION, f"stuck after {next_waypoint} of {len(points)} waypoints; back at the last feasible one")

@@ -50,6 +50,9 @@ class SkillOutcome:
     path_length: float = 0.0  # metres the base travelled
     rewards: dict[RewardComponent, float] = field(default_factory=lambda: defaultdict(float))
     found: list[str] = field(default_factory=list)  # categories found while it ran
+    # what the skill noted about the call (SkillContext.note): open_instance notes the kind of
+    # opening, how it ended and its wall time; episode records keep them (EpisodeResult.interactions)
+    details: dict[str, Any] = field(default_factory=dict)
 
     @property
     def succeeded(self) -> bool:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from typing import Any, Literal
 
 import numpy as np
@@ -113,6 +114,17 @@ def _stand_elsewhere(ctx: SkillContext, body: Articulated, mode: NavigationMode,
     return Execution.failure(FailureReason.PLANNING, "no reachable pose around it leaves room to open it")
 
 
+def opening_kind(body: Articulated, pose: BasePose) -> str:
+    """What kind of opening it is from where the robot stands: door pushed (the leaf swings away
+    from the robot), door pulled (towards it), locked door, cabinet or drawer."""
+    if isinstance(body, DoorBody):
+        if body.locked:
+            return "locked door"
+        towards = float(np.dot(pose.xy - np.array(body.spec.center), np.array(body.spec.normal))) > 0  # the normal points where it swings
+        return "door pulled" if towards else "door pushed"
+    return _kind_of(body)
+
+
 def _kind_of(body: Articulated) -> str:
     return "room door" if isinstance(body, DoorBody) else str(getattr(body, "kind", "container"))
 
@@ -171,12 +183,18 @@ class OpenInstance(Skill):
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         mapped = ctx.instance(args["slot"])
         assert mapped is not None
-        approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
-        if approach.status != Status.SUCCESS:
-            return approach
         body = ctx.registry.body_of(mapped)
         assert body is not None
+        ctx.note(opening=self.config.opening, stage="approach")
+        approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
+        if approach.status != Status.SUCCESS:
+            ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
+            return approach
+        # what the episode records keep of each opening (benchmarks/openings_in_episodes.py)
+        ctx.note(stage="opening", kind=opening_kind(body, ctx.pose))
+        started, ticks = time.perf_counter(), ctx.task.ticks
         result = yield from self._open(ctx, mapped, body)
+        ctx.note(opened=body.is_open, opening_ticks=ctx.task.ticks - ticks, opening_wall_time=round(time.perf_counter() - started, 3))
         if result.status != Status.SUCCESS:
             if result.reason != FailureReason.TIMEOUT:
                 # given up, it is released from its slot at the next decision and offered to no
@@ -218,6 +236,7 @@ class OpenInstance(Skill):
         out = "" if outcome.arm_tucked else "; the arm is still out: navigation tucks it before the base moves, or refuses to move"
         if outcome.failure is not None or not body.is_open:
             reason = outcome.failure or OpeningFailure.JOINT_LIMIT
+            ctx.note(failure=reason.value)
             return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}{out}")
         return Execution.success(f"opened the {_kind_of(body)} physically to {_joint_text(body)}")
 
