@@ -13,6 +13,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from conftest import make_context
 
 from himos_skills.envs.high_level import default_actions
 from himos_skills.mapping import palette
@@ -113,3 +114,22 @@ def test_greedy_follows_an_instance_not_its_slot_number(world: World) -> None:
     mask[:] = False
     mask[[0, 1, FIRST_INSTANCE_ACTION + newcomer.slot]] = True
     assert greedy.select(ctx, actions, mask) == FIRST_INSTANCE_ACTION + newcomer.slot
+
+
+@pytest.mark.parametrize("offered", [True, False])
+def test_a_locked_door_is_offered_unless_the_map_says_as_the_authors(two_rooms: Apartment, offered: bool) -> None:
+    data = two_rooms.model_dump()
+    data["doors"][0]["locked"] = True
+    with World(type(two_rooms).model_validate(data), robot="tiago") as world:
+        ctx = make_context(world, start=(1.5, 2.0, 0.0))  # no layout can be sampled: the locked door shuts one room off
+        ctx.registry = InstanceRegistry(world, np.random.default_rng(0), MapConfig(offer_locked_doors=offered))
+        door_label = labels_of(world, SemanticClass.DOOR)[0]
+        ctx.registry.update(ctx.semantic_map, ctx.steps, counts_for([door_label]))
+        mapped = ctx.registry.by_label[door_label]
+        assert (mapped.slot >= 0) == offered and mapped.given_up != offered
+        if not offered:  # never a slot, drawn as a wall would be: an obstacle to the policy
+            r, c = ctx.semantic_map.world_to_cell(1.0, 1.0)
+            ctx.semantic_map.label[int(r) - 2 : int(r) + 3, int(c) - 2 : int(c) + 3] = door_label
+            assert tuple(ctx.map_rgb()[int(r), int(c)]) == palette.OBSTACLE
+            ctx.prepare_decision()
+            assert all(m is None or m.label != door_label for m in ctx.registry.slots)

@@ -40,6 +40,11 @@ class MapConfig:
     contained_target_seen_min_cells: int = PREVIOUS_TARGET_SEEN_MIN_CELLS
     # Sec. IV-C: at most ten instances are addressable by the high-level policy
     max_instances: int = 10
+    # Ours: locked (exterior) doors are mapped instances a selector may choose to open, and
+    # learns are locked by failing (given up after give_up_after tries). The authors' code
+    # never offers them (env.py, load_door_material: a scene's forbidden doors get no action
+    # index and no colour); False does the same: such a door is drawn as a wall, never a slot.
+    offer_locked_doors: bool = True
 
     def seen_min_cells(self, in_container: bool) -> int:
         """Mapped cells that make a target seen: a free target's count is the authors', one in

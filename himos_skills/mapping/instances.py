@@ -102,6 +102,9 @@ class InstanceRegistry:
             if self.is_open(inst):  # mapped already open: nothing to do with it, so no slot
                 self.by_label[label] = MappedInstance(-1, label, inst.kind, inst.name, inst.index, done_colour(inst.kind), step, released=True)
                 continue
+            if not self.config.offer_locked_doors and self.is_locked(inst):  # as the authors: never an action, drawn as a wall
+                self.by_label[label] = MappedInstance(-1, label, inst.kind, inst.name, inst.index, done_colour(inst.kind), step, released=True, given_up=True)
+                continue
             mapped = self._assign(label, step)
             if mapped is None:
                 self.waiting.append((label, step))
@@ -167,7 +170,7 @@ class InstanceRegistry:
         body = self.body_of(mapped)
         return body is not None and body.is_open
 
-    def is_locked(self, mapped: MappedInstance) -> bool:
+    def is_locked(self, mapped: MappedInstance | Instance) -> bool:
         return mapped.kind == SemanticClass.DOOR and self.world.doors[mapped.index].locked
 
     def position(self, mapped: MappedInstance) -> np.ndarray:

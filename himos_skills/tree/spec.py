@@ -160,6 +160,10 @@ class MapSettings(BaseModel):
     contained_target_seen_min_cells: int = Field(
         MapConfig().contained_target_seen_min_cells, ge=1, description="mapped cells that make a target in an opened container seen (ours: 4)"
     )
+    offer_locked_doors: bool = Field(
+        MapConfig().offer_locked_doors,
+        description="whether a locked (exterior) door is an instance a selector may try to open (ours) or drawn as a wall and never offered (the authors')",
+    )
 
     def map_config(self) -> MapConfig:
         return dataclasses.replace(MapConfig(), **self.model_dump())
