@@ -269,6 +269,22 @@ class World:
                     break
         return touching
 
+    def contact_points(self, pose: BasePose) -> np.ndarray:
+        """Where the robot at ``pose`` would touch obstacles: (n, 2) world xy of the points on the obstacles.
+
+        What a driven base ran into, for a replan around it (skills.motion); the robot is put
+        back where it was.
+        """
+        before = self.robot.pose
+        self.robot.set_pose(pose)
+        try:
+            points = [
+                point[6][:2] for body in self.colliding_bodies() for point in self.client.getClosestPoints(self.robot.body, body, COLLISION_MARGIN)
+            ]
+        finally:
+            self.robot.set_pose(before)
+        return np.array(points, dtype=float).reshape(-1, 2)
+
     def move_base(self, command: np.ndarray) -> BaseStep:
         """Drive the base for one control step; a colliding move is not taken."""
         before = self.robot.pose

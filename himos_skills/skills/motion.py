@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 from typing import Literal, TypeVar
 
 import numpy as np
@@ -54,6 +54,11 @@ TARGET_STANDOFF = 0.2  # m inside the 1.3 m found radius where navigation to a t
 DRIVE_STEPS_PER_METRE = 40  # driving budget: generous for a 0.6 m/s base at 10 Hz
 DRIVE_STUCK_COLLISIONS = 8  # consecutive collisions after which driving gives up
 WAYPOINT_REACHED = 0.3  # m: a waypoint counts as reached within this distance when driving
+STUCK_BEFORE_REPLAN = 3  # consecutive refused moves after which the drive replans around what it touched
+DRIVE_REPLANS = 3  # replans per driven navigation
+TOUCH_MARGIN = 0.05  # m beyond the planner's inflation that a touched point keeps the robot's centre away, per replan
+BACK_OFF_TICKS = 2  # ticks the base backs away from what it touched before the replan
+BACK_OFF_SPEED = 0.5  # of the base's top speed
 
 
 @dataclass(frozen=True)
@@ -202,7 +207,7 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
     if mode == "teleport":
         result = yield from _teleport_along(ctx, points, max_steps, goal.look_at)
     else:
-        result = yield from _drive_along(ctx, plan.points, points, max_steps)
+        result = yield from _drive_along(ctx, plan.points, points, max_steps, _replanner(ctx, goal))
     if result.status.value != "success":
         return result
     yield from _face(ctx, goal.look_at)
@@ -254,38 +259,123 @@ def _blocker(ctx: SkillContext, pose: BasePose) -> str:
     return ", ".join(names) or "an obstacle"
 
 
-def _drive_along(ctx: SkillContext, path: np.ndarray, points: np.ndarray, max_steps: int) -> StepGenerator:
+def _replanner(ctx: SkillContext, goal: Goal) -> Callable[[np.ndarray, int], np.ndarray | None]:
+    """Plans from where the robot is now to ``goal`` with the points the base touched blocked.
+
+    The traversability map keeps the robot's centre ``inflation`` from every mapped obstacle;
+    a touched point becomes one more obstacle, inflated by that plus ``TOUCH_MARGIN`` per
+    attempt, so the new path keeps clear of it. None if no path is left.
+    """
+    assert ctx.traversability is not None
+
+    def replan(touched: np.ndarray, attempt: int = 0) -> np.ndarray | None:
+        traversable, grid = ctx.traversability.get()  # type: ignore[union-attr]
+        blocked = traversable.copy()
+        # the contacts are points on one face of what was touched: each further replan keeps wider of them
+        radius = ctx.traversability.inflation + TOUCH_MARGIN * (1 + attempt)  # type: ignore[union-attr]
+        rows, cols = np.indices(blocked.shape)
+        x, y = grid.cell_to_world(rows, cols)
+        for px, py in touched:
+            blocked[np.hypot(x - px, y - py) <= radius] = False
+        plan = plan_path(blocked, grid, (ctx.pose.x, ctx.pose.y), goal.point, goal_tolerance=goal.tolerance, snap_radius=goal.snap_radius)
+        if not plan.reached_goal or (goal.reach is not None and math.dist(plan.points[-1], goal.point) > goal.reach):
+            return None
+        return np.vstack([ctx.pose.xy, plan.points])  # from the robot itself: its start cell may have moved off
+
+    return replan
+
+
+def _drive_budget(path: np.ndarray, max_steps: int) -> int:
+    return min(max_steps, int(DRIVE_STEPS_PER_METRE * (np.linalg.norm(np.diff(path, axis=0), axis=1).sum() + 1.0)))
+
+
+def _drive_along(
+    ctx: SkillContext, path: np.ndarray, points: np.ndarray, max_steps: int, replan: Callable[[np.ndarray, int], np.ndarray | None] | None = None
+) -> StepGenerator:
+    """Drive the base controller along a path, recovering from what it runs into.
+
+    A move the world refuses (the base would touch something) counts as a collision. After
+    ``STUCK_BEFORE_REPLAN`` in a row the base backs off from the points it touched and, up to
+    ``DRIVE_REPLANS`` times per call, drives a new path that keeps clear of them (``replan``):
+    pure pursuit cuts inside a bend by up to 10 cm, and the differential base's corners sweep
+    0.33 m turning in place, so a path hugging the inflated band (0.34 m) meets furniture it
+    cannot see on the grid. Only when that fails too is the drive stuck.
+    """
     follower = PathFollower.for_robot(ctx.world.robot.spec)
-    budget = min(max_steps, int(DRIVE_STEPS_PER_METRE * (np.linalg.norm(np.diff(path, axis=0), axis=1).sum() + 1.0)))
+    budget = _drive_budget(path, max_steps)
     next_waypoint, last_reached = 0, ctx.pose.xy.copy()
-    stuck = 0
-    for _ in range(budget):
-        if follower.done(ctx.pose, path):
-            break
+    counted = 0  # waypoints reached over every path of the call
+    stuck = replans = ticks = 0
+    touched = np.zeros((0, 2))
+    while not follower.done(ctx.pose, path):
+        if ticks >= budget:
+            yield from _return_to(ctx, last_reached)
+            _count_attempt(ctx, counted)
+            return Execution.failure(FailureReason.TIMEOUT, f"did not arrive within {budget} ticks")
         if ctx.steps_left == 0:
             return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while driving")
-        result = ctx.drive(follower.command(ctx.pose, path), kind="drive")
+        command = follower.command(ctx.pose, path)
+        result = ctx.drive(command, kind="drive")
+        ticks += 1
         yield
         stuck = stuck + 1 if result.collided else 0
         while next_waypoint < len(points) and np.linalg.norm(ctx.pose.xy - points[next_waypoint]) <= WAYPOINT_REACHED:
             ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
             ctx.count_waypoint()
+            counted += 1
             last_reached = points[next_waypoint].copy()
             next_waypoint += 1
+        if stuck >= STUCK_BEFORE_REPLAN and replan is not None and replans < DRIVE_REPLANS:
+            touched = np.vstack([touched, ctx.world.contact_points(ctx.world.robot.integrate(command, ctx.world.config.control_dt))])
+            ticks += yield from _back_off(ctx, touched)
+            new_path = replan(touched, replans)
+            if new_path is not None:
+                replans += 1
+                ctx.note(drive_replans=replans)
+                path, points = new_path, waypoints(new_path, WAYPOINT_SPACING)
+                next_waypoint, stuck = 0, 0
+                follower.reset()
+                budget = ticks + _drive_budget(path, max_steps)
+                continue
+            replan = None  # nothing clear of what it touched: stuck, as before
         if stuck >= DRIVE_STUCK_COLLISIONS:
             ctx.note(drive_stuck=True)  # stuck calls per 100 (benchmarks/openings_in_episodes.py)
             yield from _return_to(ctx, last_reached)
-            _count_attempt(ctx, next_waypoint)
-            return Execution.failure(FailureReason.EXECUTION, f"stuck after {next_waypoint} of {len(points)} waypoints; back at the last feasible one")
-    else:
-        yield from _return_to(ctx, last_reached)
-        _count_attempt(ctx, next_waypoint)
-        return Execution.failure(FailureReason.TIMEOUT, f"did not arrive within {budget} ticks")
+            _count_attempt(ctx, counted)
+            return Execution.failure(FailureReason.EXECUTION, f"stuck after {next_waypoint} of {len(points)} waypoints ({replans} replans); back at the last feasible one")
     while next_waypoint < len(points):  # the follower's own tolerance ends the path
         ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
         ctx.count_waypoint()
         next_waypoint += 1
     return Execution.success()
+
+
+def _back_off(ctx: SkillContext, touched: np.ndarray) -> Generator[None, None, int]:
+    """Move the base a few ticks straight away from the points it touched (the differential base
+    backs up or drives forward, whichever leads away); returns the ticks taken."""
+    if len(touched) == 0:
+        return 0
+    pose = ctx.pose
+    away = pose.xy - touched.mean(axis=0)
+    if float(np.linalg.norm(away)) < 1e-6:
+        return 0
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    body = np.array([c * away[0] + s * away[1], -s * away[0] + c * away[1]])  # in the robot's frame
+    body /= np.linalg.norm(body)
+    if ctx.world.robot.spec.drive == "differential":
+        command = np.array([BACK_OFF_SPEED * math.copysign(1.0, body[0]), 0.0])
+    else:
+        command = np.array([BACK_OFF_SPEED * body[0], BACK_OFF_SPEED * body[1], 0.0])
+    ticks = 0
+    for _ in range(BACK_OFF_TICKS):
+        if ctx.steps_left == 0:
+            break
+        result = ctx.drive(command, kind="drive")
+        ticks += 1
+        yield
+        if result.collided:
+            break
+    return ticks
 
 
 def _count_attempt(ctx: SkillContext, reached: int) -> None:

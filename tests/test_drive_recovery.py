@@ -1,0 +1,56 @@
+"""Driven navigation recovers from what its base runs into: back off, replan around it, go on.
+
+A physical robot meets obstacles its planning map does not show (a chair moved, furniture the
+grid rounds away, a corner its pure-pursuit path cuts). Each test puts a pillar the
+traversability map does not know on the planned path; the drive must still arrive.
+"""
+
+from __future__ import annotations
+
+import pybullet as p
+import pytest
+from conftest import make_context
+
+from himos_skills.sim.episode import TargetPlacement
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.sim.world import World
+from himos_skills.skills import motion
+from himos_skills.skills.builtin import NavigateToInstance
+
+PILLAR_XY = (5.6, 2.0)  # on the straight path through the doorway to the plant
+PILLAR_HALF = 0.08  # m
+
+
+def _unmapped_pillar(world: World) -> None:
+    shape = world.client.createCollisionShape(p.GEOM_BOX, halfExtents=[PILLAR_HALF, PILLAR_HALF, 0.5])
+    body = world.client.createMultiBody(baseMass=0, baseCollisionShapeIndex=shape, basePosition=[*PILLAR_XY, 0.5])
+    world._obstacles.add(body)  # an obstacle to the robot, never rasterised into the traversability map
+    world.semantics.set_stuff(body, SemanticClass.OBSTACLE)  # the camera maps it as what it is
+    world.semantics.rebuild(world.client.getNumBodies())
+
+
+def _drive_to_plant(world: World):
+    ctx = make_context(world, targets=[TargetPlacement("plant", 6.9, 2.0)], start=(2.6, 2.0, 0.0))
+    world.set_open(world.doors[0])
+    ctx.traversability.invalidate()
+    ctx.wait()
+    _unmapped_pillar(world)
+    plant = next(m.slot for m in ctx.registry.mapped(SemanticClass.TARGET))
+    return ctx, NavigateToInstance(mode="drive").run(ctx, slot=plant)
+
+
+@pytest.mark.parametrize("robot", ["tiago", "tiago_pro"])
+def test_a_drive_that_runs_into_an_unmapped_obstacle_replans_around_it_and_arrives(two_rooms, robot: str) -> None:
+    with World(two_rooms, robot=robot) as world:
+        ctx, outcome = _drive_to_plant(world)
+        assert outcome.succeeded, outcome.message
+        assert outcome.details.get("drive_replans", 0) >= 1
+        assert outcome.found == ["plant"]
+        assert not world.robot_in_collision()
+
+
+def test_without_replanning_the_same_drive_is_stuck(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(motion, "DRIVE_REPLANS", 0)
+    with World(two_rooms, robot="tiago") as world:
+        _, outcome = _drive_to_plant(world)
+        assert not outcome.succeeded and outcome.details.get("drive_stuck")
