@@ -92,13 +92,15 @@ def test_arm_planning_is_budgeted_in_checks_not_seconds(world) -> None:
 
 def test_the_turning_base_carries_the_handle_with_it(world) -> None:
     """Turning with a door's arc keeps the handle where it was in the robot's frame (differential: along the new heading)."""
-    from himos_skills.manipulation.opening import OpeningConfig, _Opening, _ObjectJoint
+    from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig
+    from himos_skills.manipulation.opening.rehearsal import Rehearsal
+    from himos_skills.manipulation.opening.session import OpeningSession
 
     world.apply_layout(_layout_with("cabinet"))
     world.robot.set_pose(BasePose(2.0, 1.3, -math.pi / 2 + 0.2))
     cabinet = world.containers[0]
-    opening = _Opening(world, cabinet, OpeningConfig(), np.random.default_rng(0))
-    joint = _ObjectJoint(world, cabinet)
+    opening = Rehearsal(OpeningSession(world, cabinet, OpeningConfig(), np.random.default_rng(0)))
+    joint = ObjectJoint(world, cabinet)
     handle = np.array(world.client.getLinkState(cabinet.body, cabinet.handle_link)[4])
     target = joint.move_point(handle, 0.04)
     before = world.robot.pose

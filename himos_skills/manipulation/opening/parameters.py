@@ -1,0 +1,66 @@
+"""What every phase of a physical opening shares: its typed failures, configuration and result.
+
+The numbers that belong to one phase live in that phase's module (placement, rehearsal,
+push, release); those several phases read are here.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Generator
+from dataclasses import dataclass
+
+from himos_skills.manipulation.arm_planner import PLAN_CHECK_BUDGET, PLAN_TIME_LIMIT
+
+APPROACH_STEP = 0.01  # m per IK solve on the straight approach to the handle (and the retreat from it)
+APPROACH_STEPS_PER_TICK = 3  # IK solves per low-level step on the approach (3 cm per 0.1 s)
+GOAL_TOLERANCE = 0.5  # of an increment: the object lags the gripper a little, this close is there
+FOLLOW_MODES = ("straight", "turn")  # how the base follows the handle, rehearsed in this order (rehearsal.Rehearsal.follow)
+
+
+class OpeningFailure(enum.Enum):
+    """Why a physical opening failed."""
+
+    NO_PLAN = "no_plan"  # no collision-free arm path to the pre-grasp pose or back to the rest
+    IK_FAILURE = "ik_failure"  # no arm configuration for the pre-grasp, the approach or an increment
+    LOST_GRASP = "lost_grasp"  # the handle stayed behind the gripper (locked door, object blocked)
+    COLLISION = "collision"  # the next arm or base motion would hit something
+    JOINT_LIMIT = "joint_limit"  # the object or an arm joint hit its limit before the object was open
+
+
+@dataclass(frozen=True)
+class OpeningConfig:
+    """Parameters of the physical opening (docs/manipulation.md)."""
+
+    pregrasp_distance: float = 0.12  # m out from the grasp point along the handle's normal
+    door_increment: float = 0.04  # rad of the object's joint per IK solve (doors and cabinets)
+    drawer_increment: float = 0.015  # m of the drawer's slide per IK solve
+    door_margin: float = 0.25  # rad past the open threshold to aim for (doors and cabinets)
+    drawer_margin: float = 0.08  # m past the open threshold to aim for (drawers)
+    base_step: float = 0.05  # m the base moves per correction
+    base_tries: int = 4  # base corrections per increment before giving up
+    grasp_force: float = 400.0  # N the grasp constraint may exert (hold torques are 5 N m; locked ones 1e5)
+    lost_grasp_distance: float = 0.04  # m between gripper and handle that counts as a lost grasp
+    plan_checks: int = PLAN_CHECK_BUDGET  # validity checks per RRTConnect query (the budget; load-independent)
+    plan_time: float = PLAN_TIME_LIMIT  # s of wall clock per query at most (a safety cap)
+    door_accept_margin: float = 0.1  # rad past the open threshold at which a push the arm cannot continue counts as done
+    drawer_accept_margin: float = 0.02  # m past the open threshold, the same for a drawer
+    ik_restarts: int = 40  # random IK seeds for the pre-grasp pose at the start
+    max_ticks: int = 300  # low-level steps the whole opening may take
+
+
+@dataclass(frozen=True)
+class OpeningResult:
+    """What happened: ``opened`` is read from the object's joint."""
+
+    opened: bool
+    failure: OpeningFailure | None
+    message: str
+    joint_position: float
+    ticks: int
+    base_travel: float  # m the base moved while opening
+    arm_tucked: bool = True  # the arm ended in its tuck (if not, navigation tucks it before the base moves, or refuses to)
+
+
+OpeningSteps = Generator[float, None, OpeningResult]
+Reason = tuple[OpeningFailure, str]  # a typed failure and its message

@@ -1,0 +1,138 @@
+"""Placement: the base poses an opening is tried from, best first.
+
+Where navigation leaves the robot is rarely where the arm can follow the handle over the whole
+arc; these are the other poses the rehearsal (:mod:`.rehearsal`) tries, ranked so that the
+ones that usually work come early: poses anchored on the handle for a room door pulled towards
+the robot, hinge-side sidesteps for other pulled hinged parts, and poses from which the handle
+(and its arc) lie where the arm reaches best.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from himos_skills.manipulation.opening.session import OpeningSession
+from himos_skills.sim.robot import BasePose
+
+REPOSITION_BACK = 0.4  # m the base may back off along its heading to reach the pre-grasp pose
+REPOSITION_FORWARD = 0.2  # m it may drive forward for it
+REPOSITION_TURNS = (0.0, -0.25, 0.25, -0.5, 0.5)  # rad it may turn on the spot for it
+REPOSITION_TURN_COST = 0.6  # m of travel one radian of turning counts as when ranking base poses
+REPOSITION_MIN_REACH, REPOSITION_MAX_REACH = 0.35, 0.75  # m shoulder-to-pre-grasp distances worth trying
+SWEET_REACH = 0.6  # m straight ahead of the shoulder where both arms reach a handle most easily
+REPOSITION_SPOT_WEIGHT = 1.0  # m of travel that one metre between the point and that spot counts as
+# base poses tried at most: with 20, TIAGo pushed a room door from the pose navigation
+# delivers (its hand at the fingers' rest, as every episode now starts) only where the IK seeds
+# were lucky; 40 found a pose for those seeds too (a failing attempt takes ~10 s instead of ~3)
+REPOSITION_CANDIDATES = 40
+REPOSITION_LATERAL = (0.0, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3, -0.4, 0.4, -0.5, 0.5)  # m sideways (the differential base turns, drives and turns back)
+ARC_TRAVEL_WEIGHT = 0.3  # of the travel in the ranking by the handle's arc: where the whole arc is comfortable is worth a longer move
+HINGE_SIDESTEP = 0.3  # m towards a hinged part's hinge that the hinge ranking prefers (see BasePlacement.candidates)
+HINGE_FORWARD = 0.1  # m forward along the heading that it prefers with it
+# A room door that swings towards the robot: navigation leaves it 1.35 m from the doorway,
+# clear of the leaf's sweep and out of the arm's reach. A grid of base poses in front of the
+# doorway, rehearsed (docs/dev/physical_door_opening.md, third round), showed that both robots
+# pull the leaf open from 0.65-0.95 m in front of the handle and 0.2-0.6 m towards the hinge,
+# the base backing away round the hinge as the leaf comes (the "turn" follow mode); TIAGo
+# best when also turned a little away from the hinge. Those poses are anchored on the handle:
+PULL_STANDOFFS = (0.8, 0.7, 0.9)  # m from the grasp point out along the handle's normal, in order of preference
+PULL_HINGE_OFFSETS = (0.4, 0.3, 0.5, 0.2)  # m from the grasp point towards the hinge
+PULL_TURNS = (0.0, 0.35, -0.35)  # rad the base's heading turns away from the hinge (from facing the leaf)
+SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
+
+
+class BasePlacement:
+    """Candidate base poses for one opening (collision checks are the caller's)."""
+
+    def __init__(self, session: OpeningSession) -> None:
+        self.session = session
+
+    def pull_candidates(self, grasp: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+        """Base poses anchored on the handle from which a room door that swings towards the robot can be pulled open.
+
+        Navigation stops 1.35 m from the doorway on the swing side, where the arm cannot
+        reach the handle and the usual base moves (at most 0.2 m forward) do not bring it
+        there. From ``PULL_STANDOFFS`` in front of the handle and ``PULL_HINGE_OFFSETS``
+        towards the hinge the base starts inside the leaf's sweep, which the rehearsal checks:
+        it backs away around the hinge while the leaf comes. Ordered by preference, standoff
+        first varying slowest; poses in collision are left to the caller's check.
+        """
+        origin, _ = self.session.joint.frame()
+        towards_hinge = origin[:2] - grasp[:2]
+        towards_hinge -= normal[:2] * float(towards_hinge @ normal[:2])  # along the closed leaf's face
+        towards_hinge /= max(1e-9, float(np.linalg.norm(towards_hinge)))
+        facing = math.atan2(-normal[1], -normal[0])
+        # +1 where turning the heading counter-clockwise turns it towards the hinge
+        hinge_turn = float(np.sign(-normal[0] * towards_hinge[1] + normal[1] * towards_hinge[0]))
+        candidates = []
+        for standoff, offset, turn in itertools.product(PULL_STANDOFFS, PULL_HINGE_OFFSETS, PULL_TURNS):
+            xy = grasp[:2] + standoff * normal[:2] + offset * towards_hinge
+            candidates.append(BasePose(float(xy[0]), float(xy[1]), facing - hinge_turn * turn))
+        return candidates
+
+    def candidates(self, point: np.ndarray, arc: list[np.ndarray], pull: list[BasePose] | None = None) -> list[BasePose]:
+        """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
+
+        The differential TIAGo drives along its heading, turns on the spot, and steps
+        sideways by turning, driving and turning back; the omnidirectional TIAGo Pro steps
+        sideways directly. A handle well to the side of the arm, or too close to the shoulder
+        for the gripper to point at it, needs such a move. Up to three rankings are
+        interleaved: for a hinged part that is pulled by a sidestep of about ``HINGE_SIDESTEP`` towards the
+        hinge and ``HINGE_FORWARD`` ahead, by the pre-grasp point alone, and by the whole
+        ``arc`` the handle will travel (pre-grasp, mid-way, open). A cabinet door's handle swings towards the
+        robot's side, where TIAGo's shoulder meets its torso column; TIAGo follows it only
+        from a pose 0.1-0.5 m towards the hinge (a grid of base poses, rehearsed: see
+        docs/dev/physical_door_opening.md), which neither reach-based ranking ever reaches.
+        """
+        session = self.session
+        pose = session.base()
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+        side = np.array([-heading[1], heading[0]])
+        differential = session.world.robot.spec.drive == "differential"
+        hinge_side = 0.0
+        pulled = float((arc[-1][:2] - arc[0][:2]) @ (pose.xy - arc[0][:2])) > 0.0  # the handle comes towards the robot
+        if session.joint.revolute and pulled:
+            origin, _ = session.joint.frame()
+            hinge_side = float(np.sign((origin[:2] - pose.xy) @ side))
+        scored = []
+        for along in np.arange(-REPOSITION_BACK, REPOSITION_FORWARD + 1e-9, session.config.base_step):
+            for across in REPOSITION_LATERAL:
+                for turn in REPOSITION_TURNS:
+                    if abs(along) < 1e-9 and across == 0.0 and turn == 0.0:
+                        continue
+                    xy = pose.xy + along * heading + across * side
+                    candidate = BasePose(float(xy[0]), float(xy[1]), pose.yaw + turn)
+                    shoulder = session.kinematics.shoulder(candidate)[:2]
+                    reach = float(np.linalg.norm(point[:2] - shoulder))
+                    if not REPOSITION_MIN_REACH <= reach <= REPOSITION_MAX_REACH:
+                        continue
+                    # the arm reaches best straight ahead of its shoulder: rank by how far the
+                    # point lies from there, plus what the move costs
+                    ahead = np.array([math.cos(candidate.yaw), math.sin(candidate.yaw)])
+                    spot = shoulder + SWEET_REACH * ahead
+                    off_spot = float(np.linalg.norm(point[:2] - spot))
+                    off_arc = float(np.mean([np.linalg.norm(a[:2] - spot) for a in arc]))
+                    travel = abs(along) + abs(across) + REPOSITION_TURN_COST * abs(turn) + (SIDESTEP_COST if differential and across else 0.0)
+                    sidestep = (
+                        abs(across * hinge_side - HINGE_SIDESTEP) + abs(along - HINGE_FORWARD) + REPOSITION_TURN_COST * abs(turn) if across * hinge_side > 0 else math.inf
+                    )
+                    scored.append((travel + REPOSITION_SPOT_WEIGHT * off_spot, ARC_TRAVEL_WEIGHT * travel + REPOSITION_SPOT_WEIGHT * off_arc, sidestep, candidate))
+        by_point = [c for *_, c in sorted(scored, key=lambda item: item[0])]
+        by_arc = [c for *_, c in sorted(scored, key=lambda item: item[1])]
+        by_hinge = [c for *_, s, c in sorted(scored, key=lambda item: item[2]) if s < math.inf]
+        chosen: list[BasePose] = []
+        # a pulled hinged part's hinge-side poses first: from the pose navigation delivers, the
+        # reach-based rankings' best poses fail the same way the start pose did (a pushed room
+        # door has no hinge ranking: its base has to follow it through the doorway instead)
+        # a room door pulled towards the robot: the handle-anchored poses (``pull``) stand in
+        # for the hinge ranking, which steps sideways from where navigation left the robot
+        for ranks in itertools.zip_longest(pull or by_hinge, by_point, by_arc):
+            for candidate in ranks:
+                if candidate is None:
+                    continue
+                if candidate not in chosen and len(chosen) < REPOSITION_CANDIDATES:
+                    chosen.append(candidate)
+        return chosen

@@ -1,0 +1,116 @@
+"""Release and retract: let go of the handle, back off along the approach axis, plan back to the tuck.
+
+The robot must never drive off with its arm out: after every opening, successful or not, the
+gripper backs off straight along its approach axis, OMPL plans the arm back to its rest
+configuration (from inside a doorway or beside an open cabinet door the way back is narrow:
+the base steps away between tries), and the base drives, arm tucked, back to where navigation
+left it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator
+
+import numpy as np
+
+from himos_skills.manipulation.arm_planner import interpolate, plan_arm_motion
+from himos_skills.manipulation.opening.parameters import APPROACH_STEP, APPROACH_STEPS_PER_TICK, OpeningFailure, OpeningSteps, Reason
+from himos_skills.manipulation.opening.session import OpeningSession
+from himos_skills.sim.robot import BasePose
+
+RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base stepping away between them
+ESCAPE_TURN = 0.15  # rad the base turns between retract plans where it cannot back off (see Release.escape_moves)
+
+
+class Release:
+    """Letting go and getting the arm home after one opening."""
+
+    def __init__(self, session: OpeningSession) -> None:
+        self.session = session
+
+    def release(self) -> None:
+        """Let go of the handle (if held) and hold the object where it is."""
+        s = self.session
+        if s.constraint is not None:
+            s.world.client.removeConstraint(s.constraint)
+            s.constraint = None
+            s.set_leaf_wall_contacts(True)
+        s.body.hold()
+
+    def retract(self) -> Generator[float, None, Reason | None]:
+        """Back off along the gripper's approach axis, then plan to the rest configuration."""
+        s = self.session
+        start, axis = s.kinematics.forward(s.q(), s.base())
+        n = max(1, int(math.ceil(s.config.pregrasp_distance / APPROACH_STEP)))
+        for k in range(1, n + 1):
+            solution = s.ik(start - axis * s.config.pregrasp_distance * k / n, axis, require_axis=False)
+            if not solution.success or s.checker.collisions(solution.q):
+                s.restore()
+                break
+            s.execute(solution.q)
+            if k % APPROACH_STEPS_PER_TICK == 0 or k == n:
+                yield from s.tick()
+        s.checker.ignored.clear()
+        if s.checker.collisions(s.q()):
+            # the hand could not back off all the way and still touches the handle: OMPL
+            # would reject the start as invalid, so the gripper may touch the object on the way
+            s.checker.ignore_gripper_contacts([s.body.body])
+        s.restore()
+        # contacts with the object stay off (OpeningSession.contacts_off_with_object): the
+        # kinematic arm sweeping past an open cabinet door on its way back, with contacts on,
+        # pushed it from 1.22 to 1.08 rad (closed again by the threshold)
+        status = "not planned"
+        for attempt in range(1, RETRACT_TRIES + 1):
+            # from inside a doorway or beside an open cabinet door the way back is narrow: each
+            # try after the first gets a double budget, and the base backs off a step before the next
+            plan = plan_arm_motion(s.checker, s.q(), s.kinematics.rest, s.config.plan_time, s.config.plan_checks * min(attempt, 2))
+            if plan.found:
+                for q in interpolate(plan.path)[1:]:
+                    s.execute(q)
+                    yield from s.tick()
+                return None
+            status = plan.status
+            before = s.base()  # step away from the object and try again (the tuck may touch an open door)
+            if any(s.try_base(pose) for pose in self.escape_moves()):
+                yield from s.tick(float(np.linalg.norm(s.base().xy - before.xy)))
+        return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {s.body.joint_position:.2f}; {status})")
+
+    def escape_moves(self) -> list[BasePose]:
+        """Base moves that may free the way back to the tuck, in order: a step back, then turns and (omnidirectional) sidesteps.
+
+        Backing off alone stays blocked where a wall or furniture stands behind the robot;
+        a turn swings the arm's side away from an open leaf.
+        """
+        s = self.session
+        pose, step = s.base(), s.config.base_step
+        heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+        side = np.array([-heading[1], heading[0]])
+        back = pose.xy - step * heading
+        moves = [BasePose(float(back[0]), float(back[1]), pose.yaw)]
+        moves += [BasePose(pose.x, pose.y, pose.yaw + turn) for turn in (ESCAPE_TURN, -ESCAPE_TURN)]
+        if s.world.robot.spec.drive != "differential":
+            moves += [BasePose(float(x), float(y), pose.yaw) for x, y in (pose.xy + sign * step * side for sign in (1.0, -1.0))]
+        return moves
+
+    def return_to_start(self) -> Generator[float, None, None]:
+        """Drive the base, arm tucked, back to where navigation left it (in checked steps; it stops where blocked).
+
+        A push leaves the robot in the doorway beside the open leaf, turned towards the
+        jamb; driving on from there, TIAGo's base met the jamb at every try and the episode
+        stalled (seen_01, seed 1). Navigation chose the pose it started from as free.
+        """
+        s = self.session
+        pose = s.base()
+        turn = math.remainder(s.start.yaw - pose.yaw, math.tau)  # the short way round
+        if float(np.linalg.norm(pose.xy - s.start.xy)) > 1e-3 or abs(turn) > 1e-3:
+            yield from s.drive_base(BasePose(s.start.x, s.start.y, pose.yaw + turn))
+
+    def fail_and_retract(self, failure: OpeningFailure, message: str) -> OpeningSteps:
+        """Report a failure after bringing the arm back (a robot must not drive off with it out)."""
+        self.release()
+        retracted = yield from self.retract()
+        if retracted is None:
+            yield from self.return_to_start()
+        suffix = "" if retracted is None else "; " + retracted[1]
+        return self.session.result(failure, message + suffix)

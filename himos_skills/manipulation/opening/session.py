@@ -1,0 +1,218 @@
+"""The state one physical opening's phases share: the robot's arm and base, the object, the clock.
+
+Every phase (placement, rehearsal, grasp, push, release) works on one :class:`OpeningSession`:
+the arm is kinematic and held where :meth:`OpeningSession.execute` put it, the base moves
+only through collision-checked :meth:`OpeningSession.try_base`, and each low-level step is
+one :meth:`OpeningSession.tick`, which yields to whoever drives the opening (the skill's
+``ctx.wait()`` or :func:`~himos_skills.manipulation.opening.step_world`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator
+
+import numpy as np
+
+from himos_skills.manipulation.arm_planner import CollisionChecker
+from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
+from himos_skills.manipulation.opening.geometry import ObjectJoint, part_frame
+from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningResult
+from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
+from himos_skills.sim.objects import Articulated, DoorBody
+from himos_skills.sim.robot import BasePose
+from himos_skills.sim.world import World
+
+JOINT_LIMIT_MARGIN = 0.02  # rad or m below the object's upper joint limit where the push stops
+IK_CENTRING = 0.02  # rad per IK iteration towards mid-range, in the null space, while following the handle
+DRIVE_TURN_STEP = 0.1  # rad the base turns at most per step of a kinematic base move
+
+# one increment of a rehearsed or replayed push: the base pose, the arm configuration and
+# where the object's joint is then
+Increment = tuple[BasePose, np.ndarray, float]
+
+
+class OpeningSession:
+    """One opening's shared state (see the module docstring)."""
+
+    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator) -> None:
+        self.world, self.body, self.config, self.rng = world, body, config, rng
+        self.kinematics = ArmKinematics(world.robot)
+        self.hold_posture()  # before the checker reads which robot links touch in the tuck
+        self.checker = CollisionChecker(world, self.kinematics)
+        self.joint = ObjectJoint(world, body)
+        self.constraint: int | None = None  # the grasp (a point-to-point constraint), while held
+        self.handle_point_local = np.zeros(3)  # the grasped point in the moving part's frame
+        self.ticks = 0
+        self.base_travel = 0.0
+        self.q_exec = self.kinematics.read_pybullet()
+        self.execute(self.q_exec)
+        self.normal_joint = body.joint_position  # where the object's joint was when the handle's normal was taken
+        self.motion: list[Increment] = []  # the rehearsed push that is executed
+        self.start = world.robot.pose  # where navigation left the robot (the base returns there afterwards)
+
+    # ----------------------------------------------------------------- outcome and clock
+    def result(self, failure: OpeningFailure | None, message: str) -> OpeningResult:
+        return OpeningResult(
+            opened=self.body.is_open and failure is None,
+            failure=failure,
+            message=message,
+            joint_position=self.body.joint_position,
+            ticks=self.ticks,
+            base_travel=self.base_travel,
+            arm_tucked=arm_is_tucked(self.world.robot),
+        )
+
+    def tick(self, moved: float = 0.0) -> Generator[float, None, None]:
+        """One low-level step (yields the base distance moved in it)."""
+        self.ticks += 1
+        self.base_travel += moved
+        self.restore()
+        yield moved
+        self.restore()  # the arm is kinematic: whatever physics did to it is undone
+
+    @property
+    def out_of_time(self) -> bool:
+        return self.ticks >= self.config.max_ticks
+
+    # ----------------------------------------------------------------- arm
+    def q(self) -> np.ndarray:
+        """The executed arm configuration (collision checks set others in PyBullet and restore this)."""
+        return self.q_exec.copy()
+
+    def execute(self, q: np.ndarray) -> None:
+        """Set the arm kinematically and hold it there with stiff position motors.
+
+        The robot's multibody is simulated too: without motors holding them, the arm
+        joints would sag under gravity during every physics step.
+        """
+        self.q_exec = np.asarray(q, dtype=float).copy()
+        hold_arm(self.world, self.kinematics, self.q_exec)
+
+    def restore(self) -> None:
+        self.kinematics.write_pybullet(self.q_exec)
+
+    def hold_posture(self) -> None:
+        """Put every other robot joint (head, fingers, TIAGo Pro's second arm) where the arm model locks it, and hold it there.
+
+        The robot's multibody is simulated: unheld, those joints sag in every physics step and
+        drift from one opening to the next (the Hey5 fingers fold into the handle, the
+        checker's geometry no longer matches pinocchio's locked model). Wheels are left alone.
+        """
+        self.world.robot.hold_at_rest(skip=frozenset(self.kinematics.pybullet_joints), reset=True)
+
+    def ik(self, point: np.ndarray, axis: np.ndarray, require_axis: bool) -> IKResult:
+        return self.kinematics.solve(
+            self.q(), point, axis, self.base(), axis_weight=0.5 if require_axis else 0.15, require_axis=require_axis, centring=IK_CENTRING
+        )
+
+    # ----------------------------------------------------------------- base
+    def base(self) -> BasePose:
+        return self.world.robot.pose
+
+    def try_base(self, pose: BasePose) -> bool:
+        """Move the base kinematically if the whole robot stays collision-free there."""
+        before = self.base()
+        self.world.robot.set_pose(pose)
+        self.restore()
+        if self.checker.collisions(check_base=True):
+            self.world.robot.set_pose(before)
+            return False
+        return True
+
+    def drive_base(self, goal: BasePose) -> Generator[float, None, bool]:
+        """Move the base to ``goal`` in steps of at most ``base_step`` (and turns of 0.1 rad), each collision-checked.
+
+        The differential base cannot step sideways: a goal off its heading is reached by
+        turning towards it (forwards or backwards, whichever turns less), driving straight and
+        turning to the goal's heading. The omnidirectional one moves straight there.
+        """
+        start = self.base()
+        offset = goal.xy - start.xy
+        heading = np.array([math.cos(start.yaw), math.sin(start.yaw)])
+        sideways = abs(float(offset[0] * heading[1] - offset[1] * heading[0]))
+        if self.world.robot.spec.drive == "differential" and sideways > 0.01:
+            bearing = math.atan2(float(offset[1]), float(offset[0]))
+            if abs(math.remainder(bearing - start.yaw, math.tau)) > math.pi / 2:
+                bearing += math.pi  # back up to it
+            yaw = start.yaw + math.remainder(bearing - start.yaw, math.tau)
+            for waypoint in (BasePose(start.x, start.y, yaw), BasePose(goal.x, goal.y, yaw), goal):
+                moved = yield from self._drive_straight(waypoint)
+                if not moved:
+                    return False
+            return True
+        return (yield from self._drive_straight(goal))
+
+    def _drive_straight(self, goal: BasePose) -> Generator[float, None, bool]:
+        """Interpolate the base pose from where it is to ``goal``, each step collision-checked."""
+        start = self.base()
+        distance = float(np.linalg.norm(goal.xy - start.xy))
+        n = max(1, int(math.ceil(max(distance / self.config.base_step, abs(goal.yaw - start.yaw) / DRIVE_TURN_STEP))))
+        for k in range(1, n + 1):
+            before = self.base()
+            f = k / n
+            pose = BasePose(start.x + (goal.x - start.x) * f, start.y + (goal.y - start.y) * f, start.yaw + (goal.yaw - start.yaw) * f)
+            if not self.try_base(pose):
+                return False
+            yield from self.tick(float(np.linalg.norm(self.base().xy - before.xy)))
+        return True
+
+    # ----------------------------------------------------------------- object
+    def handle_point(self) -> np.ndarray:
+        """Where the grasped point of the handle is now (it moves with the object)."""
+        centre, rotation = part_frame(self.world, self.body)
+        return centre + rotation @ self.handle_point_local
+
+    def goal_and_increment(self) -> tuple[float, float]:
+        """Where the push aims (past the open threshold, short of the joint's limit) and its step per increment."""
+        config = self.config
+        margin, increment = (config.door_margin, config.door_increment) if self.joint.revolute else (config.drawer_margin, config.drawer_increment)
+        return min(self.body.open_threshold + margin, self.joint.upper - JOINT_LIMIT_MARGIN), increment
+
+    def accept_position(self) -> float:
+        """The joint position past which a push that the arm cannot continue still counts as done.
+
+        The push aims ``door_margin`` past the open threshold; where the arm runs out of reach
+        or into a joint limit short of that aim but well past the threshold (a room door at
+        1.28 of 1.35 rad), the rehearsal passes and the execution stops there.
+        """
+        margin = self.config.door_accept_margin if self.joint.revolute else self.config.drawer_accept_margin
+        return self.body.open_threshold + margin
+
+    def set_leaf_wall_contacts(self, enabled: bool) -> None:
+        """Switch contacts between a room door's leaf and the walls off while it is pushed (and on again).
+
+        The door model hinges on the wall's centre line (sim/objects/door.urdf.in), so the
+        leaf's hinge-side edge sweeps through the end of the wall it hangs on: at 0.46 rad its
+        corner meets that wall end and no force opens it further. The magic opening and the
+        world's own checks already treat a leaf against its jambs as by construction; the
+        physical opening does the same, and leaves them off after the push if the open leaf
+        still overlaps a wall end (on again, they would slam it shut). Cabinet doors hinge on
+        their carcass and keep every contact.
+        """
+        if not isinstance(self.body, DoorBody):
+            return
+        client = self.world.client
+        if enabled and any(client.getClosestPoints(wall, self.body.body, 0.0) for wall in self.world.walls):
+            return  # the open leaf overlaps a wall end: contacts now would slam it back shut
+        for wall in self.world.walls:
+            for part in range(-1, client.getNumJoints(self.body.body)):
+                client.setCollisionFilterPair(wall, self.body.body, -1, part, int(enabled))
+
+    def contacts_off_with_object(self) -> None:
+        """Keep physics contacts between the robot and the object off, explicitly, for the whole opening and after.
+
+        The world gives the robot no physics contacts at all (``sim.robot``: the base is
+        kinematic and collisions are queried); the arm is kinematic too, so a hand overlapping
+        the handle by a millimetre would push on the object with whatever impulse the solver
+        finds. Only the grasp constraint moves the object; the collision checker keeps the
+        robot clear of it. Earlier versions switched these pairs "on again" once the arm was
+        tucked, which turned on contacts the world never had: the base driving back past an
+        open room door then knocked it from 1.35 to 0.69 rad, and the pairs stayed on for
+        the next attempt with the pooled object (the hand pushing a cabinet door past its stop
+        on the way in was one).
+        """
+        client, robot, body = self.world.client, self.world.robot.body, self.body.body
+        for link in self.checker.all_links:
+            for part in range(-1, client.getNumJoints(body)):
+                client.setCollisionFilterPair(robot, body, link, part, 0)
