@@ -1,0 +1,117 @@
+"""The phases of a physical opening, each on its own: geometry, placement, rehearsal, push, release.
+
+``tests/test_physical_opening.py`` checks whole openings; these check what each phase promises
+the next: the grasp normal faces the robot, placement offers reachable poses, a rehearsal
+leaves the world as it found it and ends where the push may stop, a locked door is found
+within a few ticks of pushing, and the way back offers the moves each base can make.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import make_context
+
+from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, PhysicalOpening, grasp_geometry, run_opening, step_world
+from himos_skills.manipulation.opening.placement import REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
+from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout
+from himos_skills.sim.world import World
+
+DRAWER = ContainerPlacement("drawer", 2.0, 0.31, np.pi / 2)
+CABINET = ContainerPlacement("cabinet", 2.0, 0.31, np.pi / 2)
+IN_FRONT = (2.0, 1.6, -np.pi / 2)  # 1.3 m from the container on the wall, facing it
+
+
+@pytest.fixture(params=["tiago", "tiago_pro"])
+def world(request, two_rooms):
+    with World(two_rooms, robot=request.param) as w:
+        yield w
+
+
+def _with(world: World, container: ContainerPlacement, pose: tuple[float, float, float] = IN_FRONT):
+    world.apply_layout(EpisodeLayout("two_rooms", 0, [container], [], pose, shortest_path=math.inf))
+    return world.containers[0]
+
+
+def test_the_grasp_normal_faces_the_robot_and_the_joint_moves_points_as_the_part_does(world) -> None:
+    cabinet = _with(world, CABINET)
+    joint = ObjectJoint(world, cabinet)
+    grasp, normal = grasp_geometry(world, cabinet, joint)
+    assert float(np.dot(world.robot.pose.xy - grasp[:2], normal[:2])) > 0  # out of the handle towards the robot
+    origin, _ = joint.frame()
+    moved = joint.move_point(grasp, 0.3)
+    radius = lambda point: float(np.linalg.norm((point - origin)[:2]))  # noqa: E731
+    assert radius(moved) == pytest.approx(radius(grasp)) and not np.allclose(moved, grasp)  # an arc round the hinge
+    drawer = _with(world, DRAWER)
+    slide = ObjectJoint(world, drawer)
+    point = np.array([2.0, 0.5, 0.4])
+    assert np.linalg.norm(slide.move_point(point, 0.1) - point) == pytest.approx(0.1)  # a line along the slide
+
+
+def test_placement_offers_distinct_poses_from_which_the_arm_reaches_the_pre_grasp(world) -> None:
+    drawer = _with(world, DRAWER)
+    opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))
+    grasp, normal = grasp_geometry(world, drawer, opening.session.joint)
+    pre = grasp + normal * 0.12
+    candidates = opening.placement.candidates(pre, [pre, pre, pre])
+    assert 0 < len(candidates) <= REPOSITION_CANDIDATES and len(set(candidates)) == len(candidates)
+    for pose in candidates:
+        reach = float(np.linalg.norm(pre[:2] - opening.session.kinematics.shoulder(pose)[:2]))
+        assert REPOSITION_MIN_REACH <= reach <= REPOSITION_MAX_REACH
+
+
+def test_a_rehearsal_leaves_the_world_as_it_was_and_ends_where_the_push_may_stop(world) -> None:
+    drawer = _with(world, DRAWER)
+    opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))
+    s = opening.session
+    grasp, normal = grasp_geometry(world, drawer, s.joint)
+    pre = grasp + normal * s.config.pregrasp_distance
+    before = (world.robot.pose, drawer.joint_position, s.q())
+    chosen = opening.choose(pre, grasp, normal)
+    assert not isinstance(chosen[0], OpeningFailure), chosen
+    _, path, increments = chosen
+    assert (world.robot.pose, drawer.joint_position) == before[:2] and np.allclose(s.q(), before[2])
+    assert len(path) >= 2 and increments and increments[-1][2] >= s.accept_position()
+    positions = [position for *_, position in increments]
+    assert positions == sorted(positions)  # the object only ever moves open
+
+
+def test_a_locked_door_is_found_within_a_few_ticks_of_pushing(two_rooms) -> None:
+    data = two_rooms.model_dump()
+    data["doors"][0]["locked"] = True
+    with World(type(two_rooms).model_validate(data)) as world:
+        make_context(world, start=(3.25, 1.85, 0.0))  # in front of the door, on the side it is pushed from
+        opening = PhysicalOpening(world, world.doors[0], OpeningConfig(), np.random.default_rng(0))
+        pushed = []  # the ticks the push took
+        replay = opening.push.run
+
+        def counted():
+            steps = replay()
+            while True:
+                try:
+                    moved = next(steps)
+                except StopIteration as stop:
+                    return stop.value
+                pushed.append(moved)
+                yield moved
+
+        opening.push.run = counted  # type: ignore[method-assign]
+        result = run_opening(opening.run(), lambda: step_world(world))
+        assert not result.opened and result.failure == OpeningFailure.LOST_GRASP, result.message
+        assert 0 < len(pushed) <= 3  # the handle stays behind the gripper at once
+        assert world.doors[0].joint_position == pytest.approx(0.0, abs=1e-3)
+        assert result.arm_tucked
+
+
+def test_the_way_back_offers_the_moves_each_base_can_make(world) -> None:
+    drawer = _with(world, DRAWER)
+    opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))
+    moves = opening.release.escape_moves()
+    pose = world.robot.pose
+    assert moves[0].yaw == pose.yaw and float(np.linalg.norm(moves[0].xy - pose.xy)) == pytest.approx(OpeningConfig().base_step)  # a step back first
+    if world.robot.spec.drive == "differential":
+        assert len(moves) == 3  # back, and a turn either way: it cannot step sideways
+    else:
+        assert len(moves) == 5
