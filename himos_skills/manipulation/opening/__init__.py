@@ -33,6 +33,7 @@ from himos_skills.manipulation.opening.geometry import ObjectJoint, grasp_geomet
 from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningResult, OpeningSteps
 from himos_skills.manipulation.opening.routine import PhysicalOpening
 from himos_skills.sim.objects import Articulated
+from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
 
 __all__ = [
@@ -65,11 +66,17 @@ def run_opening(steps: OpeningSteps, advance: Callable[[], None]) -> OpeningResu
 
 
 def open_physically(
-    world: World, body: Articulated, config: OpeningConfig = OpeningConfig(), rng: np.random.Generator | None = None
+    world: World,
+    body: Articulated,
+    config: OpeningConfig = OpeningConfig(),
+    rng: np.random.Generator | None = None,
+    preferred: tuple[BasePose, ...] = (),
 ) -> OpeningSteps:
     """The physical opening of a door, cabinet or drawer from where the robot stands (a generator).
 
-    Yields after every low-level step (the base distance moved in it); the caller advances
-    the world once per yield. Returns an :class:`OpeningResult` read from the object's joint.
+    ``preferred``: base poses to try right after the one the robot stands at (the skill passes
+    the approach pose its navigation aimed for). Yields after every low-level step (the base
+    distance moved in it); the caller advances the world once per yield. Returns an
+    :class:`OpeningResult` read from the object's joint.
     """
-    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0)).run()
+    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0)).run(preferred)

@@ -14,6 +14,9 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Generator
+
 import numpy as np
 
 from himos_skills.manipulation.arm_planner import interpolate, plan_arm_motion
@@ -38,6 +41,14 @@ REHEARSALS_PER_POSE = 2
 # ... except where navigation left the robot: a pushed room door needs depth there (which of
 # many IK solutions keeps the elbow off the wall beside the doorway), a cabinet breadth
 REHEARSALS_AT_START = 10
+# poses the caller prefers (the approach pose navigation aimed for; driving ends up to 0.3 m
+# off it, and the arc a cabinet needs from there may lie beyond the arm) get as many rehearsals
+REHEARSALS_AT_PREFERRED = 4
+# executions per call: a chosen pose whose execution fails (the approach or the push meets
+# what the rehearsal did not) is left and the next pose is chosen and tried, as the authors
+# retry a failed grasp within one action (their env.py: up to 5 tries)
+EXECUTION_ATTEMPTS = 2
+LOCKED_MOTION = 0.02  # rad or m: a grasped object that moved less under the push is locked or blocked (no retry helps)
 
 # a chosen base pose, the arm's path to the pre-grasp pose from the tuck, and the rehearsed push
 Choice = tuple[BasePose, np.ndarray, list[Increment]]
@@ -54,12 +65,15 @@ class PhysicalOpening:
         self.push = PushPull(session)
         self.release = Release(session)
 
-    def choose(self, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Choice | Reason:
-        """Phase 1: the first base pose (start, then the candidates) with a rehearsed opening and an arm path to it.
+    def choose(
+        self, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray, preferred: tuple[BasePose, ...] = (), exclude: tuple[BasePose, ...] = ()
+    ) -> Choice | Reason:
+        """Phase 1: the first base pose (start, ``preferred``, then the candidates) with a rehearsed opening and an arm path to it.
 
         Each pose gets IK restarts for the pre-grasp pose; each collision-free solution is
         rehearsed (both follow modes) until one works and OMPL finds an arm path to it, within
-        ``REHEARSALS`` rehearsals in all. The base is put back where it was.
+        ``REHEARSALS`` rehearsals in all. Poses in ``exclude`` (tried already) are skipped. The
+        base is put back where it was.
         """
         s = self.session
         start = s.base()
@@ -72,16 +86,21 @@ class PhysicalOpening:
         pulled_door = isinstance(s.body, DoorBody) and float((arc[-1][:2] - arc[0][:2]) @ (start.xy - arc[0][:2])) > 0.0
         pull = self.placement.pull_candidates(grasp, normal) if pulled_door else None
         try:
-            for i, pose in enumerate([start, *self.placement.candidates(pre, arc, pull)]):
+            preferred = tuple(pose for pose in preferred if _apart(pose, start))
+            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull)]
+            for i, pose in enumerate(poses):
                 if budget[0] <= 0:
                     break
+                if any(not _apart(pose, tried) for tried in exclude):
+                    continue
                 if i > 0 and not s.try_base(pose):
                     continue
                 rehearsed: list[Reason] = []
                 plans: list[tuple[np.ndarray, list[Increment]]] = []
+                allowed = REHEARSALS_AT_START if i == 0 else REHEARSALS_AT_PREFERRED if i <= len(preferred) else REHEARSALS_PER_POSE
 
                 def accept(q: np.ndarray) -> bool:
-                    if budget[0] <= 0 or len(rehearsed) >= (REHEARSALS_AT_START if i == 0 else REHEARSALS_PER_POSE) or not s.checker.valid(q):
+                    if budget[0] <= 0 or len(rehearsed) >= allowed or not s.checker.valid(q):
                         return False
                     budget[0] -= 1
                     for mode in FOLLOW_MODES:
@@ -113,27 +132,58 @@ class PhysicalOpening:
             s.world.robot.set_pose(start)
             s.restore()
 
-    def run(self) -> OpeningSteps:
+    def run(self, preferred: tuple[BasePose, ...] = ()) -> OpeningSteps:
+        """All phases; a failed execution is retried once from the next pose (see ``EXECUTION_ATTEMPTS``)."""
         s = self.session
-        grasp, normal = grasp_geometry(s.world, s.body, s.joint)
-        pre = grasp + normal * s.config.pregrasp_distance
-        s.start = start = s.base()
-        chosen = self.choose(pre, grasp, normal)
-        if isinstance(chosen[0], OpeningFailure):
-            return s.result(*chosen)  # type: ignore[arg-type]
-        goal, path, s.motion = chosen  # type: ignore[misc]
+        s.start = s.base()
+        tried: list[BasePose] = []
+        failed: Reason | None = None
+        for attempt in range(EXECUTION_ATTEMPTS):
+            # the handle as it is now: a failed push may have moved the object part of the way
+            s.normal_joint = s.body.joint_position
+            grasp, normal = grasp_geometry(s.world, s.body, s.joint)
+            pre = grasp + normal * s.config.pregrasp_distance
+            chosen = self.choose(pre, grasp, normal, preferred, tuple(tried))
+            if isinstance(chosen[0], OpeningFailure):
+                if failed is not None:  # the first execution's failure says more than "nothing else worked"
+                    return s.result(failed[0], f"{failed[1]}; from no other pose either ({chosen[1]})")
+                return s.result(*chosen)  # type: ignore[arg-type]
+            tried.append(chosen[0])  # type: ignore[arg-type]
+            last = attempt == EXECUTION_ATTEMPTS - 1
+            failed = yield from self.execute(chosen, pre, grasp, normal)  # type: ignore[arg-type]
+            if failed is None:
+                break
+            moved = abs(s.body.joint_position - s.normal_joint)
+            retract = yield from self.release.fail_and_retract(*failed)
+            if last or s.out_of_time or not retract.arm_tucked or (failed[0] == OpeningFailure.LOST_GRASP and moved < LOCKED_MOTION):
+                return retract  # locked or blocked (it did not move), out of time, or the arm stuck out: no retry
+            s.checker.ignored.clear()
+            s.checker.ignore_padding = False  # the next choice plans with the hand's padding, as the first did
+        # 5. back off and go back to the rest configuration
+        retracted = yield from self.release.retract()
+        if retracted is not None:
+            return s.result(*retracted)
+        yield from self.release.return_to_start()
+        if not s.body.is_open:
+            return s.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {s.body.joint_position:.2f}, short of {s.body.open_threshold:.2f}")
+        return s.result(None, f"opened to {s.body.joint_position:.2f}")
+
+    def execute(self, chosen: Choice, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Generator[float, None, Reason | None]:
+        """Phases 2-4 from a chosen pose: go there, reach, grasp, push or pull. None if the push ended with the object open."""
+        s = self.session
+        goal, path, s.motion = chosen
         # 2. the base to the chosen pose, the arm along its path to the pre-grasp pose
-        if goal != start:
+        if goal != s.base():
             moved = yield from s.drive_base(goal)
             if not moved:
-                return s.result(OpeningFailure.COLLISION, "the base could not move to where the arm reaches the handle")
+                return (OpeningFailure.COLLISION, "the base could not move to where the arm reaches the handle")
         for q in interpolate(path)[1:]:
             s.execute(q)
             yield from s.tick()
         # 3. straight in to the handle and grasp it
         failed = yield from self.grasp.approach(pre, grasp, normal)
         if failed is not None:
-            return (yield from self.release.fail_and_retract(*failed))
+            return failed
         self.grasp.attach()
         # 4. the push is rehearsed again from the grasp as it really is: the base's drive and the
         # approach can nudge the object (a cabinet door a few degrees), and the replay of a
@@ -146,12 +196,10 @@ class PhysicalOpening:
         failed = yield from self.push.run()
         self.release.release()
         if failed is not None and not s.body.is_open:
-            return (yield from self.release.fail_and_retract(*failed))
-        # 5. back off and go back to the rest configuration
-        retracted = yield from self.release.retract()
-        if retracted is not None:
-            return s.result(*retracted)
-        yield from self.release.return_to_start()
-        if not s.body.is_open:
-            return s.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {s.body.joint_position:.2f}, short of {s.body.open_threshold:.2f}")
-        return s.result(None, f"opened to {s.body.joint_position:.2f}")
+            return failed
+        return None
+
+
+def _apart(a: BasePose, b: BasePose) -> bool:
+    """Whether two base poses differ (by more than 5 cm or 0.1 rad): the same pose is not tried twice."""
+    return float(np.linalg.norm(a.xy - b.xy)) > 0.05 or abs(math.remainder(a.yaw - b.yaw, math.tau)) > 0.1

@@ -114,6 +114,13 @@ def _stand_elsewhere(ctx: SkillContext, body: Articulated, mode: NavigationMode,
     return Execution.failure(FailureReason.PLANNING, "no reachable pose around it leaves room to open it")
 
 
+def _facing(goal: Goal) -> BasePose:
+    """The pose a navigation goal means: at its point, facing what it looks at."""
+    x, y = goal.point
+    look = goal.look_at or goal.point
+    return BasePose(x, y, math.atan2(look[1] - y, look[0] - x))
+
+
 def opening_kind(body: Articulated, pose: BasePose) -> str:
     """What kind of opening it is from where the robot stands: door pushed (the leaf swings away
     from the robot), door pulled (towards it), locked door, cabinet or drawer."""
@@ -211,7 +218,7 @@ class OpenInstance(Skill):
     def _open(self, ctx: SkillContext, mapped: MappedInstance, body: Articulated) -> StepGenerator:
         """One opening attempt from in front of the object (it is reached already)."""
         if self.config.opening == "physical":
-            return (yield from self._physical_open(ctx, body))
+            return (yield from self._physical_open(ctx, mapped, body))
         if isinstance(body, DoorBody) and body.locked:
             for _ in range(min(self.config.steps, ctx.steps_left)):
                 ctx.wait(kind="interaction")
@@ -225,10 +232,15 @@ class OpenInstance(Skill):
                 return moved
         return (yield from self._magic_open(ctx, body, failed))
 
-    def _physical_open(self, ctx: SkillContext, body: Articulated) -> StepGenerator:
-        """The arm really opens it (himos_skills.manipulation.opening); a locked door is found locked by pushing."""
+    def _physical_open(self, ctx: SkillContext, mapped: MappedInstance, body: Articulated) -> StepGenerator:
+        """The arm really opens it (himos_skills.manipulation.opening); a locked door is found locked by pushing.
+
+        The opening tries the pose the robot stands at first, then the approach pose
+        navigation aimed for (driving stops up to 0.3 m off it), then its own candidates.
+        """
         rng = np.random.default_rng(int(ctx.rng.integers(1 << 31)))
-        outcome, timeout = yield from play_motion(ctx, open_physically(ctx.world, body, rng=rng), "opening", keep_physics=True)
+        steps = open_physically(ctx.world, body, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),))
+        outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
         # the opening tucks the arm before it returns; where it found no way back, the next
