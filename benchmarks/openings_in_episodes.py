@@ -69,7 +69,7 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int]:
             if call.get("opened"):
                 stats.opened += 1
                 stats.ticks.append(int(call.get("opening_ticks", 0)))
-                stats.wall.append(float(call.get("opening_wall_time", 0.0)))
+                stats.wall.append(float(call.get("wall_time", call.get("opening_wall_time", 0.0))))  # the key's name before 2026-12-18 15:00
             elif str(call.get("message", "")).startswith(CUT_SHORT):
                 stats.cut_short += 1
             else:

@@ -31,8 +31,14 @@ def tiny_plan(**changes: Any) -> EvaluationPlan:
 
 
 def comparable(records: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Lines by key without the wall time (the only field that may differ between runs)."""
-    return {r["key"]: {k: v for k, v in r.items() if k != "wall_time"} for r in records}
+    """Lines by key without the wall times (the episode's and each opening's: the only values that may differ between runs)."""
+
+    def without_wall_time(record: dict[str, Any]) -> dict[str, Any]:
+        out = {k: v for k, v in record.items() if k != "wall_time"}
+        out["interactions"] = [{k: v for k, v in call.items() if k != "wall_time"} for call in record.get("interactions") or []]
+        return out
+
+    return {r["key"]: without_wall_time(r) for r in records}
 
 
 def lines(folder: Path) -> list[dict[str, Any]]:

@@ -201,7 +201,8 @@ class OpenInstance(Skill):
         ctx.note(stage="opening", kind=opening_kind(body, ctx.pose))
         started, ticks = time.perf_counter(), ctx.task.ticks
         result = yield from self._open(ctx, mapped, body)
-        ctx.note(opened=body.is_open, opening_ticks=ctx.task.ticks - ticks, opening_wall_time=round(time.perf_counter() - started, 3))
+        # wall_time: like the record's own, the one value that differs between runs of the same episode
+        ctx.note(opened=body.is_open, opening_ticks=ctx.task.ticks - ticks, wall_time=round(time.perf_counter() - started, 3))
         if result.status != Status.SUCCESS:
             if result.reason != FailureReason.TIMEOUT:
                 # given up, it is released from its slot at the next decision and offered to no
