@@ -26,6 +26,7 @@ from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset, tuck_arm
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.planning.grid_planner import CostField, plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
+from himos_skills.sim.occupancy import Grid
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.robots import DoorApproach
 from himos_skills.sim.semantics import SemanticClass
@@ -273,16 +274,26 @@ def _replanner(ctx: SkillContext, goal: Goal) -> Callable[[np.ndarray, int], np.
         blocked = traversable.copy()
         # the contacts are points on one face of what was touched: each further replan keeps wider of them
         radius = ctx.traversability.inflation + TOUCH_MARGIN * (1 + attempt)  # type: ignore[union-attr]
-        rows, cols = np.indices(blocked.shape)
-        x, y = grid.cell_to_world(rows, cols)
-        for px, py in touched:
-            blocked[np.hypot(x - px, y - py) <= radius] = False
+        for px, py in np.unique(touched, axis=0):  # contacts repeat: one window each
+            _block_disk(blocked, grid, float(px), float(py), radius)
         plan = plan_path(blocked, grid, (ctx.pose.x, ctx.pose.y), goal.point, goal_tolerance=goal.tolerance, snap_radius=goal.snap_radius)
         if not plan.reached_goal or (goal.reach is not None and math.dist(plan.points[-1], goal.point) > goal.reach):
             return None
         return np.vstack([ctx.pose.xy, plan.points])  # from the robot itself: its start cell may have moved off
 
     return replan
+
+
+def _block_disk(traversable: np.ndarray, grid: Grid, x: float, y: float, radius: float) -> None:
+    """Mark untraversable every cell whose centre lies within ``radius`` of (x, y), looking only at the disk's bounding window."""
+    (r0, c0), (r1, c1) = grid.world_to_cell(x - radius, y - radius), grid.world_to_cell(x + radius, y + radius)
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1, traversable.shape[0] - 1), min(c1, traversable.shape[1] - 1)
+    if r0 > r1 or c0 > c1:
+        return
+    rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+    cx, cy = grid.cell_to_world(rows, cols)
+    traversable[r0 : r1 + 1, c0 : c1 + 1][np.hypot(cx - x, cy - y) <= radius] = False
 
 
 def _drive_budget(path: np.ndarray, max_steps: int) -> int:
