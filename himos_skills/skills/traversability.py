@@ -10,11 +10,14 @@ navigation until it is opened. The inflation is the robot's own radius where tha
 
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
 from himos_skills.sim.objects import DoorBody, grow_box, target_footprint
-from himos_skills.sim.occupancy import Grid, door_box, door_leaf_box, rasterize, traversable
+from himos_skills.planning.grid_planner import CostField
+from himos_skills.sim.apartment import Door
+from himos_skills.sim.occupancy import LEAF_THICKNESS, Grid, door_box, door_leaf_box, rasterize, traversable
 from himos_skills.sim.world import World
 
 LEAF_MOVED = 0.05  # rad or m: a door leaf or container part moved out this far is an obstacle of its own
@@ -60,3 +63,56 @@ class TraversabilityCache:
             self._traversable = traversable(self._grid, self.inflation)
             self._key = key
         return self._traversable, self._grid
+
+
+PASSAGE_CLEARANCE = 0.7  # m before and behind the doorway between which the planner must find a way
+PASSABLE_BISECTIONS = 6  # halvings of the angle interval: about 0.01 rad between the threshold and the magic opening
+PASSABLE_MARGIN = 0.03  # rad above the planner's own threshold to aim for (the push stops up to half an increment short)
+
+
+def leaf_clear_angle(door: Door, inflation: float) -> float:
+    """A conservative leaf angle (rad) at which a disk of ``inflation`` passes straight through the doorway.
+
+    A leaf swung ``a`` open stands ``width * cos(a)`` into the doorway at its tip; the disk
+    must pass between that tip (the leaf drawn half its thickness wide, then grown half a
+    cell) and the far jamb, with another half cell for the raster. A robot that can veer
+    round the tip needs less (:func:`passable_angle` asks the planner); on every shipped home
+    and both robots, each doorway the planner passes at the magic 1.7 rad it passes at this
+    angle plus 0.02 rad. ``pi`` where no angle lets the disk through.
+    """
+    needed = 2.0 * inflation + LEAF_THICKNESS / 2 + RESOLUTION
+    ratio = 1.0 - needed / door.width
+    return math.acos(ratio) if ratio > -1.0 else math.pi
+
+
+def passable_angle(cache: TraversabilityCache, door: DoorBody) -> float:
+    """The smallest leaf angle at which this map lets the robot through the door's doorway, plus a margin.
+
+    A physically opened door stops where the arm stops; left at the usual 1.35 rad aim, 5 of
+    the 21 unseen doorways stayed shut to TIAGo's planner, and Greedy lost its k = 2 episodes
+    behind them. The answer is the planner's own (a way from ``PASSAGE_CLEARANCE`` before the
+    doorway to as far behind it, found by bisection between the open threshold and the magic
+    opening, with every other door as it is); where furniture beside the doorway leaves no
+    such way even wide open, :func:`leaf_clear_angle`. The leaf is put back where it was.
+    """
+    original = door.joint_position
+    centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
+
+    def passes(angle: float) -> bool:
+        door.set_joint_position(angle)
+        traversable, grid = cache.get()
+        field = CostField(traversable, grid, centre + PASSAGE_CLEARANCE * normal)
+        return bool(np.isfinite(field.distance_to(centre - PASSAGE_CLEARANCE * normal)))
+
+    try:
+        low, high = door.open_threshold, door.magic_open_position
+        if not passes(high):
+            return leaf_clear_angle(door.spec, cache.inflation)
+        if passes(low):
+            return low
+        for _ in range(PASSABLE_BISECTIONS):
+            middle = (low + high) / 2
+            low, high = (low, middle) if passes(middle) else (middle, high)
+        return min(high + PASSABLE_MARGIN, door.magic_open_position)
+    finally:
+        door.set_joint_position(original)

@@ -71,12 +71,15 @@ def open_physically(
     config: OpeningConfig = OpeningConfig(),
     rng: np.random.Generator | None = None,
     preferred: tuple[BasePose, ...] = (),
+    aim: float | None = None,
 ) -> OpeningSteps:
     """The physical opening of a door, cabinet or drawer from where the robot stands (a generator).
 
     ``preferred``: base poses to try right after the one the robot stands at (the skill passes
-    the approach pose its navigation aimed for). Yields after every low-level step (the base
+    the approach pose its navigation aimed for). ``aim``: the joint position to push to at least,
+    where it lies past the usual aim and the arm can follow (the skill passes a room door's
+    :func:`~himos_skills.skills.traversability.passable_angle`). Yields after every low-level step (the base
     distance moved in it); the caller advances the world once per yield. Returns an
     :class:`OpeningResult` read from the object's joint.
     """
-    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0)).run(preferred)
+    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0), aim).run(preferred)

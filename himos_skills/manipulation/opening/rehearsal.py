@@ -164,6 +164,33 @@ class Rehearsal:
         return None, moved, failure
 
     # ----------------------------------------------------------------- the whole opening
+    def rehearse_modes(self, q_pre: np.ndarray, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Reason | None:
+        """Rehearse each follow mode in turn; keep the one whose push gets furthest (None if any works).
+
+        A mode "works" when its push passes the accept position (:meth:`OpeningSession.accept_position`),
+        which may be short of the aim: pushing a room door on to where the planner passes its
+        doorway, TIAGo's arm left the reach of the "straight" mode at 1.28 rad where the
+        "turn" mode carried the handle to 1.42. The next mode is tried only while the aim is
+        not reached. ``follow_mode`` and ``increments`` are left as the kept mode's.
+        """
+        goal, increment = self.session.goal_and_increment()
+        best: tuple[float, str, list[Increment]] | None = None
+        outcome: Reason | None = None
+        for mode in FOLLOW_MODES:
+            self.follow_mode = mode
+            outcome = self.rehearse(q_pre, pre, grasp, normal)
+            if outcome is not None:
+                continue
+            reached = self.increments[-1][2] if self.increments else self.session.body.joint_position
+            if best is None or reached > best[0]:
+                best = (reached, mode, list(self.increments))
+            if reached >= goal - GOAL_TOLERANCE * increment:
+                break
+        if best is None:
+            return outcome
+        _, self.follow_mode, self.increments = best
+        return None
+
     def rehearse(self, q_pre: np.ndarray | None, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Reason | None:
         """Play the approach and the whole push or pull through kinematically, the object's joint set, not simulated.
 

@@ -22,7 +22,7 @@ import numpy as np
 from himos_skills.manipulation.arm_planner import interpolate, plan_arm_motion
 from himos_skills.manipulation.opening.geometry import grasp_geometry
 from himos_skills.manipulation.opening.grasp import Grasp
-from himos_skills.manipulation.opening.parameters import FOLLOW_MODES, OpeningConfig, OpeningFailure, OpeningSteps, Reason
+from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningSteps, Reason
 from himos_skills.manipulation.opening.placement import BasePlacement
 from himos_skills.manipulation.opening.push import PushPull
 from himos_skills.manipulation.opening.rehearsal import Rehearsal
@@ -57,8 +57,8 @@ Choice = tuple[BasePose, np.ndarray, list[Increment]]
 class PhysicalOpening:
     """One physical opening of a door, cabinet or drawer from where the robot stands."""
 
-    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator) -> None:
-        self.session = session = OpeningSession(world, body, config, rng)
+    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None) -> None:
+        self.session = session = OpeningSession(world, body, config, rng, aim)
         self.placement = BasePlacement(session)
         self.rehearsal = Rehearsal(session)
         self.grasp = Grasp(session)
@@ -103,11 +103,7 @@ class PhysicalOpening:
                     if budget[0] <= 0 or len(rehearsed) >= allowed or not s.checker.valid(q):
                         return False
                     budget[0] -= 1
-                    for mode in FOLLOW_MODES:
-                        self.rehearsal.follow_mode = mode
-                        outcome = self.rehearsal.rehearse(q, pre, grasp, normal)
-                        if outcome is None:
-                            break
+                    outcome = self.rehearsal.rehearse_modes(q, pre, grasp, normal)
                     if outcome is None:  # it works from there: is there an arm path to it?
                         s.restore()
                         plan = plan_arm_motion(s.checker, s.q(), q, s.config.plan_time, s.config.plan_checks)

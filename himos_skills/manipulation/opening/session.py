@@ -35,8 +35,9 @@ Increment = tuple[BasePose, np.ndarray, float]
 class OpeningSession:
     """One opening's shared state (see the module docstring)."""
 
-    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator) -> None:
+    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None) -> None:
         self.world, self.body, self.config, self.rng = world, body, config, rng
+        self.aim = aim  # where the caller wants the joint at least, if the arm gets it there (see goal_and_increment)
         self.kinematics = ArmKinematics(world.robot)
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
         self.checker = CollisionChecker(world, self.kinematics)
@@ -164,10 +165,16 @@ class OpeningSession:
         return centre + rotation @ self.handle_point_local
 
     def goal_and_increment(self) -> tuple[float, float]:
-        """Where the push aims (past the open threshold, short of the joint's limit) and its step per increment."""
+        """Where the push aims and its step per increment.
+
+        The aim is past the open threshold, or the caller's ``aim`` where that is further (a
+        room door open enough for the navigation planner to pass its doorway), short of the
+        joint's limit. Where the arm cannot follow that far, :meth:`accept_position` decides.
+        """
         config = self.config
         margin, increment = (config.door_margin, config.door_increment) if self.joint.revolute else (config.drawer_margin, config.drawer_increment)
-        return min(self.body.open_threshold + margin, self.joint.upper - JOINT_LIMIT_MARGIN), increment
+        goal = max(self.body.open_threshold + margin, self.aim if self.aim is not None else -math.inf)
+        return min(goal, self.joint.upper - JOINT_LIMIT_MARGIN), increment
 
     def accept_position(self) -> float:
         """The joint position past which a push that the arm cannot continue still counts as done.

@@ -22,6 +22,7 @@ from himos_skills.skills.contract import Contract
 from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal, play_motion
 from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
+from himos_skills.skills.traversability import passable_angle
 
 MAGIC_FAILURE_PROBABILITY = 0.15  # paper supplementary Sec. B
 DOOR_REWARD = 3.0  # paper Sec. IV-C: +3 per door opened
@@ -240,7 +241,10 @@ class OpenInstance(Skill):
         navigation aimed for (driving stops up to 0.3 m off it), then its own candidates.
         """
         rng = np.random.default_rng(int(ctx.rng.integers(1 << 31)))
-        steps = open_physically(ctx.world, body, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),))
+        # a room door is pushed until the planner can pass its doorway beside the leaf (if the
+        # arm gets it there): left at the usual 1.35 rad aim, 5 of 21 unseen doorways stayed shut to it
+        aim = passable_angle(ctx.traversability, body) if isinstance(body, DoorBody) and ctx.traversability is not None else None
+        steps = open_physically(ctx.world, body, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
