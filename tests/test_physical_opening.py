@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from conftest import make_context
 
+from himos_skills.planning.grid_planner import CostField
 from himos_skills.manipulation.opening import OpeningFailure, open_physically, run_opening, step_world
 from himos_skills.sim.episode import ContainerPlacement
 from himos_skills.sim.robot import BasePose
@@ -253,3 +254,7 @@ def test_a_room_door_that_swings_towards_the_robot_is_pulled_open(world) -> None
     assert outcome.status == Status.SUCCESS, outcome.message
     assert door.joint_position > door.open_threshold  # read from the joint
     assert not world.robot_in_collision()
+    # open far enough for the navigation planner to pass the doorway beside the leaf
+    traversable, grid = ctx.traversability.get()
+    centre, normal = np.array(door.spec.center), np.array(door.spec.normal)
+    assert np.isfinite(CostField(traversable, grid, centre + 0.7 * normal).distance_to(centre - 0.7 * normal))
