@@ -7,6 +7,7 @@ traversability map does not know on the planned path; the drive must still arriv
 
 from __future__ import annotations
 
+import numpy as np
 import pybullet as p
 import pytest
 from conftest import make_context
@@ -54,3 +55,17 @@ def test_without_replanning_the_same_drive_is_stuck(two_rooms, monkeypatch: pyte
     with World(two_rooms, robot="tiago") as world:
         _, outcome = _drive_to_plant(world)
         assert not outcome.succeeded and outcome.details.get("drive_stuck")
+
+
+def test_a_replan_narrows_its_margin_where_the_wide_one_closes_a_doorway(two_rooms) -> None:
+    """A contact at the doorway's jamb, kept wide of on a late attempt, would shut the doorway:
+    the replan then keeps a narrower margin and still goes through."""
+    with World(two_rooms, robot="tiago") as world:
+        ctx = make_context(world, start=(2.6, 2.0, 0.0))
+        world.set_open(world.doors[0])
+        ctx.traversability.invalidate()
+        goal = motion.Goal(point=(6.5, 2.0), tolerance=0.1)
+        jamb = np.array([world.doors[0].spec.latch])  # where the base touched the doorway's far jamb
+        replan = motion._replanner(ctx, goal)
+        path = replan(jamb, motion.DRIVE_REPLANS + 1)
+        assert path is not None and path[-1][0] > world.doors[0].spec.center[0]  # through the doorway

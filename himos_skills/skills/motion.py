@@ -265,21 +265,26 @@ def _replanner(ctx: SkillContext, goal: Goal) -> Callable[[np.ndarray, int], np.
 
     The traversability map keeps the robot's centre ``inflation`` from every mapped obstacle;
     a touched point becomes one more obstacle, inflated by that plus ``TOUCH_MARGIN`` per
-    attempt, so the new path keeps clear of it. None if no path is left.
+    attempt, so the new path keeps clear of it. Where that leaves no path (a contact at a
+    doorway's jamb, blocked that wide, closes the doorway), narrower margins are tried, down
+    to the inflation itself: TIAGo Pro's stuck drives ended so, with a path left at a smaller
+    margin. None if no path is left even then.
     """
     assert ctx.traversability is not None
 
     def replan(touched: np.ndarray, attempt: int = 0) -> np.ndarray | None:
         traversable, grid = ctx.traversability.get()  # type: ignore[union-attr]
-        blocked = traversable.copy()
+        points = np.unique(touched, axis=0)  # contacts repeat: one window each
         # the contacts are points on one face of what was touched: each further replan keeps wider of them
-        radius = ctx.traversability.inflation + TOUCH_MARGIN * (1 + attempt)  # type: ignore[union-attr]
-        for px, py in np.unique(touched, axis=0):  # contacts repeat: one window each
-            _block_disk(blocked, grid, float(px), float(py), radius)
-        plan = plan_path(blocked, grid, (ctx.pose.x, ctx.pose.y), goal.point, goal_tolerance=goal.tolerance, snap_radius=goal.snap_radius)
-        if not plan.reached_goal or (goal.reach is not None and math.dist(plan.points[-1], goal.point) > goal.reach):
-            return None
-        return np.vstack([ctx.pose.xy, plan.points])  # from the robot itself: its start cell may have moved off
+        for widening in range(1 + attempt, -1, -1):
+            blocked = traversable.copy()
+            radius = ctx.traversability.inflation + TOUCH_MARGIN * widening  # type: ignore[union-attr]
+            for px, py in points:
+                _block_disk(blocked, grid, float(px), float(py), radius)
+            plan = plan_path(blocked, grid, (ctx.pose.x, ctx.pose.y), goal.point, goal_tolerance=goal.tolerance, snap_radius=goal.snap_radius)
+            if plan.reached_goal and (goal.reach is None or math.dist(plan.points[-1], goal.point) <= goal.reach):
+                return np.vstack([ctx.pose.xy, plan.points])  # from the robot itself: its start cell may have moved off
+        return None
 
     return replan
 
