@@ -41,6 +41,11 @@ def test_the_skill_opens_a_drawer_physically(world) -> None:
     rest = [world.robot.spec.rest_positions[n] for n in world.robot.spec.arm_joints]
     assert np.allclose(arm, rest, atol=1e-3)  # the arm is back in its tuck
     assert not world.robot_in_collision()
+    # what the episode record keeps of the opening (benchmarks/openings_in_episodes.py)
+    details = outcome.details
+    assert (details["opening"], details["stage"], details["kind"], details["opened"]) == ("physical", "opening", "drawer", True)
+    assert details["object"] == world.body_name(drawer.body) and details["joint_position"] == round(drawer.joint_position, 3)
+    assert details["opening_ticks"] > 0 and details["wall_time"] > 0
 
 
 def test_a_handle_out_of_reach_fails_with_a_typed_reason(world) -> None:

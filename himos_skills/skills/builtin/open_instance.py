@@ -193,7 +193,7 @@ class OpenInstance(Skill):
         assert mapped is not None
         body = ctx.registry.body_of(mapped)
         assert body is not None
-        ctx.note(opening=self.config.opening, stage="approach")
+        ctx.note(opening=self.config.opening, stage="approach", object=ctx.world.body_name(body.body))
         approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
         if approach.status != Status.SUCCESS:
             ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
@@ -203,7 +203,12 @@ class OpenInstance(Skill):
         started, ticks = time.perf_counter(), ctx.task.ticks
         result = yield from self._open(ctx, mapped, body)
         # wall_time: like the record's own, the one value that differs between runs of the same episode
-        ctx.note(opened=body.is_open, opening_ticks=ctx.task.ticks - ticks, wall_time=round(time.perf_counter() - started, 3))
+        ctx.note(
+            opened=body.is_open,
+            joint_position=round(body.joint_position, 3),  # a room door left short of its passable angle blocks the planner
+            opening_ticks=ctx.task.ticks - ticks,
+            wall_time=round(time.perf_counter() - started, 3),
+        )
         if result.status != Status.SUCCESS:
             if result.reason != FailureReason.TIMEOUT:
                 # given up, it is released from its slot at the next decision and offered to no
