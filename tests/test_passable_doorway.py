@@ -13,9 +13,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from himos_skills.planning.grid_planner import CostField
 from himos_skills.sim.world import World
-from himos_skills.skills.traversability import PASSABLE_MARGIN, TraversabilityCache, leaf_clear_angle, passable_angle
+from himos_skills.skills.traversability import (
+    BEYOND_THE_LEAF,
+    PASSABLE_MARGIN,
+    PAST_THE_WALL,
+    TraversabilityCache,
+    doorway_ends,
+    doorway_passable,
+    leaf_clear_angle,
+    passable_angle,
+)
 
 
 @pytest.fixture(params=["tiago", "tiago_pro"])
@@ -24,24 +32,39 @@ def world(request, two_rooms):
         yield w
 
 
-def _through(world: World, cache: TraversabilityCache, angle: float) -> bool:
-    """Whether the planner finds a way from 0.7 m before the doorway to 0.7 m behind it with the leaf at ``angle``."""
-    door = world.doors[0]
-    door.set_joint_position(angle)
-    traversable, grid = cache.get()
-    centre, normal = np.array(door.spec.center), np.array(door.spec.normal)
-    return bool(np.isfinite(CostField(traversable, grid, centre + 0.7 * normal).distance_to(centre - 0.7 * normal)))
-
-
 def test_the_planner_passes_the_doorway_at_the_passable_angle_and_not_short_of_it(world) -> None:
     cache = TraversabilityCache(world)
     door = world.doors[0]
     angle = passable_angle(cache, door)
     assert door.joint_position == 0.0  # put back
     assert door.open_threshold < angle < door.magic_open_position
-    assert _through(world, cache, angle)
-    assert not _through(world, cache, angle - PASSABLE_MARGIN - 0.03)  # the bisection's answer is tight
+    for position, passes in ((angle, True), (door.magic_open_position, True), (angle - PASSABLE_MARGIN - 0.03, False), (0.0, False)):
+        door.set_joint_position(position)
+        assert doorway_passable(cache, door) is passes, position
     assert angle <= leaf_clear_angle(door.spec, cache.inflation) + 0.02  # the estimate is conservative
+
+
+def test_the_passage_ends_lie_beyond_the_leaf_on_its_side_and_past_the_wall_on_the_other(world) -> None:
+    cache = TraversabilityCache(world)
+    door = world.doors[0]
+    ends = doorway_ends(cache, door)
+    assert ends is not None
+    door.set_joint_position(door.magic_open_position)
+    traversable, grid = cache.get()
+    centre, normal = np.array(door.spec.center), np.array(door.spec.normal)
+    swing, other = (np.array(grid.cell_to_world(*cell)) for cell in ends)
+    assert (swing - centre) @ normal > 0 and np.linalg.norm(swing - centre) >= door.spec.width + BEYOND_THE_LEAF
+    assert (other - centre) @ normal <= -PAST_THE_WALL
+    assert traversable[ends[0]] and traversable[ends[1]]  # free with the door wide open
+
+
+def test_a_doorway_with_no_way_through_even_wide_open_has_no_ends(world) -> None:
+    cache = TraversabilityCache(world)
+    door = world.doors[0]
+    cache.get()
+    blocked = TraversabilityCache(world, inflation=door.spec.width)  # a robot wider than the doorway
+    assert doorway_ends(blocked, door) is None and doorway_passable(blocked, door) is None
+    assert passable_angle(blocked, door) == leaf_clear_angle(door.spec, door.spec.width)
 
 
 def test_a_wider_robot_or_a_narrower_door_needs_the_door_further_open(two_rooms) -> None:

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from conftest import make_context
 
-from himos_skills.planning.grid_planner import CostField
 from himos_skills.manipulation.opening import OpeningFailure, open_physically, run_opening, step_world
 from himos_skills.sim.episode import ContainerPlacement
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills.builtin import OpenInstance
 from himos_skills.skills.outcome import FailureReason, Status
+from himos_skills.skills.traversability import doorway_passable
 
 DRAWER = ContainerPlacement("drawer", 2.0, 0.31, np.pi / 2)
 
@@ -260,6 +260,4 @@ def test_a_room_door_that_swings_towards_the_robot_is_pulled_open(world) -> None
     assert door.joint_position > door.open_threshold  # read from the joint
     assert not world.robot_in_collision()
     # open far enough for the navigation planner to pass the doorway beside the leaf
-    traversable, grid = ctx.traversability.get()
-    centre, normal = np.array(door.spec.center), np.array(door.spec.normal)
-    assert np.isfinite(CostField(traversable, grid, centre + 0.7 * normal).distance_to(centre - 0.7 * normal))
+    assert doorway_passable(ctx.traversability, door)

@@ -13,10 +13,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import ndimage
 
-from himos_skills.sim.objects import DoorBody, grow_box, target_footprint
-from himos_skills.planning.grid_planner import CostField
 from himos_skills.sim.apartment import Door
+from himos_skills.sim.objects import DoorBody, grow_box, target_footprint
 from himos_skills.sim.occupancy import LEAF_THICKNESS, Grid, door_box, door_leaf_box, rasterize, traversable
 from himos_skills.sim.world import World
 
@@ -65,9 +65,12 @@ class TraversabilityCache:
         return self._traversable, self._grid
 
 
-PASSAGE_CLEARANCE = 0.7  # m before and behind the doorway between which the planner must find a way
+PAST_THE_WALL = 0.3  # m from the doorway's centre line where a passage end lies, at least
+BEYOND_THE_LEAF = 0.15  # m past the leaf's reach (its width) for the end on the side it swings into
+END_SEARCH = 2.0  # m from the doorway's centre within which the ends are looked for
 PASSABLE_BISECTIONS = 6  # halvings of the angle interval: about 0.01 rad between the threshold and the magic opening
 PASSABLE_MARGIN = 0.03  # rad above the planner's own threshold to aim for (the push stops up to half an increment short)
+EIGHT_NEIGHBOURS = np.ones((3, 3), dtype=bool)  # the planner's moves (skimage MCP_Geometric)
 
 
 def leaf_clear_angle(door: Door, inflation: float) -> float:
@@ -85,34 +88,91 @@ def leaf_clear_angle(door: Door, inflation: float) -> float:
     return math.acos(ratio) if ratio > -1.0 else math.pi
 
 
+def _labels(cache: TraversabilityCache, door: DoorBody, angle: float) -> tuple[np.ndarray, Grid]:
+    """The planner's connected regions with the door's leaf at ``angle`` (the leaf is left there)."""
+    door.set_joint_position(angle)
+    cache.invalidate()  # the cache's key rounds joint positions to 0.01 rad
+    traversable, grid = cache.get()
+    labels, _ = ndimage.label(traversable, structure=EIGHT_NEIGHBOURS)
+    return labels, grid
+
+
+def _connects(cache: TraversabilityCache, door: DoorBody, angle: float, ends: tuple[tuple[int, int], tuple[int, int]]) -> bool:
+    labels, _ = _labels(cache, door, angle)
+    return bool(labels[ends[0]] != 0 and labels[ends[0]] == labels[ends[1]])
+
+
+def doorway_ends(cache: TraversabilityCache, door: DoorBody) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    """Two cells, one each side of the doorway, that the planner connects with the door wide open.
+
+    On the side the leaf swings into the cell lies beyond the leaf's reach (a cell beside a
+    leaf at 1.3 rad is reached without passing it), on the other at least ``PAST_THE_WALL``
+    out; of the cells that share a connected region, the ones nearest the doorway. Cells,
+    not fixed offsets: furniture stands 0.7 m inside some bathroom doors, and a doorway can
+    open onto a corridor running along it. None where the planner has no way through even
+    wide open. The leaf is put back.
+    """
+    original = door.joint_position
+    try:
+        labels, grid = _labels(cache, door, door.magic_open_position)
+        centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
+        (r0, c0), (r1, c1) = grid.world_to_cell(*(centre - END_SEARCH)), grid.world_to_cell(*(centre + END_SEARCH))
+        r0, c0 = max(r0, 0), max(c0, 0)
+        r1, c1 = min(r1, labels.shape[0] - 1), min(c1, labels.shape[1] - 1)
+        rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+        x, y = grid.cell_to_world(rows, cols)
+        depth = (x - centre[0]) * normal[0] + (y - centre[1]) * normal[1]
+        distance = np.hypot(x - centre[0], y - centre[1])
+        window = labels[r0 : r1 + 1, c0 : c1 + 1]
+        swing = (window > 0) & (depth >= PAST_THE_WALL) & (distance >= door.spec.width + BEYOND_THE_LEAF) & (distance <= END_SEARCH)
+        other = (window > 0) & (depth <= -PAST_THE_WALL) & (distance <= END_SEARCH)
+        shared = np.intersect1d(window[swing], window[other])
+        if shared.size == 0:
+            return None
+        swing &= np.isin(window, shared)
+        i = int(np.argmin(np.where(swing, distance, np.inf)))
+        other &= window == window.flat[i]
+        j = int(np.argmin(np.where(other, distance, np.inf)))
+        return (int(rows.flat[i]), int(cols.flat[i])), (int(rows.flat[j]), int(cols.flat[j]))
+    finally:
+        door.set_joint_position(original)
+        cache.invalidate()
+
+
+def doorway_passable(cache: TraversabilityCache, door: DoorBody) -> bool | None:
+    """Whether the planner passes the door's doorway with its leaf where it is (None: not even wide open)."""
+    ends = doorway_ends(cache, door)
+    if ends is None:
+        return None
+    original = door.joint_position
+    try:
+        return _connects(cache, door, original, ends)
+    finally:
+        door.set_joint_position(original)
+        cache.invalidate()
+
+
 def passable_angle(cache: TraversabilityCache, door: DoorBody) -> float:
     """The smallest leaf angle at which this map lets the robot through the door's doorway, plus a margin.
 
     A physically opened door stops where the arm stops; left at the usual 1.35 rad aim, 5 of
     the 21 unseen doorways stayed shut to TIAGo's planner, and Greedy lost its k = 2 episodes
-    behind them. The answer is the planner's own (a way from ``PASSAGE_CLEARANCE`` before the
-    doorway to as far behind it, found by bisection between the open threshold and the magic
-    opening, with every other door as it is); where furniture beside the doorway leaves no
-    such way even wide open, :func:`leaf_clear_angle`. The leaf is put back where it was.
+    behind them. The answer is the planner's own: a way between :func:`doorway_ends`, found
+    by bisection between the open threshold and the magic opening, with every other door as
+    it is. Where no such ends exist, :func:`leaf_clear_angle`. The leaf is put back.
     """
+    ends = doorway_ends(cache, door)
+    if ends is None:
+        return leaf_clear_angle(door.spec, cache.inflation)
     original = door.joint_position
-    centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
-
-    def passes(angle: float) -> bool:
-        door.set_joint_position(angle)
-        traversable, grid = cache.get()
-        field = CostField(traversable, grid, centre + PASSAGE_CLEARANCE * normal)
-        return bool(np.isfinite(field.distance_to(centre - PASSAGE_CLEARANCE * normal)))
-
     try:
         low, high = door.open_threshold, door.magic_open_position
-        if not passes(high):
-            return leaf_clear_angle(door.spec, cache.inflation)
-        if passes(low):
+        if _connects(cache, door, low, ends):
             return low
         for _ in range(PASSABLE_BISECTIONS):
             middle = (low + high) / 2
-            low, high = (low, middle) if passes(middle) else (middle, high)
+            low, high = (low, middle) if _connects(cache, door, middle, ends) else (middle, high)
         return min(high + PASSABLE_MARGIN, door.magic_open_position)
     finally:
         door.set_joint_position(original)
+        cache.invalidate()

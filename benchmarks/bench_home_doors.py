@@ -1,0 +1,134 @@
+"""Physical opening of every room door of the shipped homes, from both sides, as an episode meets it.
+
+The two-room benchmark (bench_physical_opening.py) opens one door in open space; in the homes
+doors stand at corridor ends, beside furniture and in cramped bathrooms, and that is where
+openings fail inside episodes. Each attempt stands the robot 1.5 m in front of one side of
+one unlocked door, facing it, with every other door as the home has it (closed) and no
+containers, and runs ``OpenInstance(opening="physical")``: it navigates (teleported, so the
+attempt starts where navigation aims) to the approach pose, then places, grasps and pushes
+or pulls. Success is read from the joint; whether the planner then passes the doorway is
+checked too (a door left short of its passable angle keeps the next room shut to it).
+
+    python benchmarks/bench_home_doors.py --robot tiago --split unseen
+    python benchmarks/bench_home_doors.py --robot tiago_pro --split unseen --csv pro.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import csv
+import math
+import statistics
+import time
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from himos_skills.sim.apartment import apartment_path, list_apartments, load_apartment
+from himos_skills.sim.episode import EpisodeLayout
+from himos_skills.sim.semantics import SemanticClass
+from himos_skills.sim.world import World
+from himos_skills.skills.builtin import OpenInstance
+from himos_skills.skills.builtin.open_instance import opening_kind
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.outcome import Status
+from himos_skills.skills.traversability import doorway_passable, passable_angle
+
+STAND_OFF = 1.5  # m from the doorway's centre where the robot starts
+
+
+@dataclass(frozen=True)
+class DoorAttempt:
+    robot: str
+    scene: str
+    door: str
+    side: str  # "front" or "back" of the door's normal
+    kind: str  # door pushed / door pulled, as the skill records it
+    opened: bool
+    passable: bool | None  # the planner passes the doorway afterwards (None: not even wide open, furniture on both sides)
+    joint_position: float
+    aim: float  # the door's passable angle (what the push aims for at least)
+    seconds: float
+    ticks: int
+    reason: str
+
+
+def attempt(world: World, scene: str, door_index: int, side: float, seed: int) -> DoorAttempt | None:
+    door = world.doors[door_index]
+    centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
+    start = centre + side * STAND_OFF * normal
+    yaw = math.atan2(*(centre - start)[::-1])
+    layout = EpisodeLayout(scene, seed, [], [], (float(start[0]), float(start[1]), yaw), shortest_path=math.inf)
+    try:
+        world.apply_layout(layout)
+    except Exception:  # noqa: BLE001 - a start in furniture: that side has no room to stand
+        return None
+    if world.robot_in_collision():
+        return None
+    ctx = SkillContext.start(world, layout, mode="eval", seed=seed)
+    mapped = [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
+    if not mapped:
+        return None
+    aim = passable_angle(ctx.traversability, door)
+    began, ticks = time.perf_counter(), ctx.task.ticks
+    outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
+    seconds = time.perf_counter() - began
+    kind = str(outcome.details.get("kind", opening_kind(door, ctx.pose)))
+    passable = doorway_passable(ctx.traversability, door)
+    reason = "" if outcome.status == Status.SUCCESS else outcome.message.split(":")[0]
+    return DoorAttempt(
+        world.robot.spec.name, scene, door.spec.name, "front" if side > 0 else "back", kind, door.is_open, passable,
+        round(door.joint_position, 3), round(aim, 3), round(seconds, 2), ctx.task.ticks - ticks, reason,
+    )
+
+
+def table(attempts: list[DoorAttempt]) -> str:
+    groups: dict[tuple[str, str], list[DoorAttempt]] = collections.defaultdict(list)
+    for a in attempts:
+        groups[(a.robot, a.kind)].append(a)
+    lines = ["| robot | kind | attempts | opened | doorway passable after | median s | median ticks | failures |", "|---|---|---|---|---|---|---|---|"]
+    for (robot, kind), group in sorted(groups.items()):
+        n = len(group)
+        opened, passable = sum(a.opened for a in group), sum(bool(a.passable) for a in group if a.opened)
+        checkable = sum(a.passable is not None for a in group if a.opened)
+        reasons = collections.Counter(a.reason for a in group if a.reason)
+        failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
+        lines.append(
+            f"| {robot} | {kind} | {n} | {opened}/{n} ({opened / n:.0%}) | {passable}/{checkable} | {statistics.median(a.seconds for a in group):.1f} "
+            f"| {statistics.median(a.ticks for a in group):.0f} | {failures} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="tiago")
+    parser.add_argument("--split", default="unseen", choices=["seen", "unseen"])
+    parser.add_argument("--scenes", nargs="+", help="these homes instead of the split")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--csv", type=Path, help="write every attempt to this CSV file")
+    args = parser.parse_args()
+    scenes = args.scenes or list_apartments(split=args.split)
+    attempts: list[DoorAttempt] = []
+    for scene in scenes:
+        with World(load_apartment(apartment_path(scene)), robot=args.robot) as world:
+            for i, door in enumerate(world.doors):
+                if door.locked:
+                    continue
+                for side in (1.0, -1.0):
+                    result = attempt(world, scene, i, side, args.seed)
+                    if result is not None:
+                        attempts.append(result)
+                        print(" ".join(f"{k}={v}" for k, v in asdict(result).items()), flush=True)
+    if args.csv:
+        with open(args.csv, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=[f.name for f in fields(DoorAttempt)])
+            writer.writeheader()
+            writer.writerows(asdict(a) for a in attempts)
+    print(table(attempts))
+
+
+if __name__ == "__main__":
+    main()
