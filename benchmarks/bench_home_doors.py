@@ -7,7 +7,8 @@ one unlocked door, facing it, with every other door as the home has it (closed) 
 containers, and runs ``OpenInstance(opening="physical")``: it navigates (teleported, so the
 attempt starts where navigation aims) to the approach pose, then places, grasps and pushes
 or pulls. Success is read from the joint; whether the planner then passes the doorway is
-checked too (a door left short of its passable angle keeps the next room shut to it).
+checked too (a door left short of its passable angle keeps the next room shut to it), and
+whether a door pulled short of it was pushed on from its other face.
 
     python benchmarks/bench_home_doors.py --robot tiago --split unseen
     python benchmarks/bench_home_doors.py --robot tiago_pro --split unseen --csv pro.csv
@@ -52,6 +53,7 @@ class DoorAttempt:
     aim: float  # the door's passable angle (what the push aims for at least)
     seconds: float
     ticks: int
+    push_on: str  # a pulled door pushed on from its other face: pushed, not reached, no further, ... ("" if not tried)
     reason: str
 
 
@@ -80,7 +82,7 @@ def attempt(world: World, scene: str, door_index: int, side: float, seed: int) -
     reason = "" if outcome.status == Status.SUCCESS else outcome.message.split(":")[0]
     return DoorAttempt(
         world.robot.spec.name, scene, door.spec.name, "front" if side > 0 else "back", kind, door.is_open, passable,
-        round(door.joint_position, 3), round(aim, 3), round(seconds, 2), ctx.task.ticks - ticks, reason,
+        round(door.joint_position, 3), round(aim, 3), round(seconds, 2), ctx.task.ticks - ticks, str(outcome.details.get("push_on", "")), reason,
     )
 
 
@@ -88,7 +90,7 @@ def table(attempts: list[DoorAttempt]) -> str:
     groups: dict[tuple[str, str], list[DoorAttempt]] = collections.defaultdict(list)
     for a in attempts:
         groups[(a.robot, a.kind)].append(a)
-    lines = ["| robot | kind | attempts | opened | doorway passable after | median s | median ticks | failures |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| robot | kind | attempts | opened | doorway passable after | pushed on | median s | median ticks | failures |", "|---|---|---|---|---|---|---|---|---|"]
     for (robot, kind), group in sorted(groups.items()):
         n = len(group)
         opened, passable = sum(a.opened for a in group), sum(bool(a.passable) for a in group if a.opened)
@@ -96,7 +98,8 @@ def table(attempts: list[DoorAttempt]) -> str:
         reasons = collections.Counter(a.reason for a in group if a.reason)
         failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
         lines.append(
-            f"| {robot} | {kind} | {n} | {opened}/{n} ({opened / n:.0%}) | {passable}/{checkable} | {statistics.median(a.seconds for a in group):.1f} "
+            f"| {robot} | {kind} | {n} | {opened}/{n} ({opened / n:.0%}) | {passable}/{checkable} | {sum(a.push_on == 'pushed' for a in group)}/{sum(bool(a.push_on) for a in group)} "
+            f"| {statistics.median(a.seconds for a in group):.1f} "
             f"| {statistics.median(a.ticks for a in group):.0f} | {failures} |"
         )
     return "\n".join(lines)

@@ -3,7 +3,8 @@
 ``tests/test_physical_opening.py`` checks whole openings; these check what each phase promises
 the next: the grasp normal faces the robot, placement offers reachable poses, a rehearsal
 leaves the world as it found it and ends where the push may stop, a locked door is found
-within a few ticks of pushing, and the way back offers the moves each base can make.
+within a few ticks of pushing, the way back offers the moves each base can make, and a door
+pulled part of the way is pushed on from its other face.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import numpy as np
 import pytest
 from conftest import make_context
 
-from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, PhysicalOpening, grasp_geometry, run_opening, step_world
+from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, PhysicalOpening, grasp_geometry, push_on_pose, run_opening, step_world
+from himos_skills.manipulation.opening.geometry import handle_frame, opening_tangent
 from himos_skills.manipulation.opening.placement import REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
 from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout
 from himos_skills.sim.world import World
@@ -115,3 +117,24 @@ def test_the_way_back_offers_the_moves_each_base_can_make(world) -> None:
         assert len(moves) == 3  # back, and a turn either way: it cannot step sideways
     else:
         assert len(moves) == 5
+
+
+def test_a_door_pulled_part_of_the_way_is_pushed_on_from_its_other_face(world) -> None:
+    """A pull stops where the arm cannot follow the handle round (about 1.2 rad); from the face
+    the handle moves away from, the rest of the arc is a push (the skill's push-on)."""
+    make_context(world, start=(5.4, 2.0, math.pi))  # in the room the door swings into
+    door = world.doors[0]
+    world.set_open(door, 1.2)
+    opening = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0), aim=1.6, push=True)
+    opening.session.set_leaf_wall_contacts(False)  # as the pull left them: the leaf overlaps the wall end
+    joint = opening.session.joint
+    pose = push_on_pose(world, door, joint)
+    handle, _ = handle_frame(world, door)
+    _, normal = grasp_geometry(world, door, joint, push=True)
+    assert np.allclose(normal, -opening_tangent(joint, handle))  # the face the handle moves away from, wherever the robot is
+    assert float(np.dot(pose.xy - handle[:2], normal[:2])) > 0  # the pose stands on that face
+    world.robot.set_pose(pose)
+    assert not world.robot_in_collision()
+    result = run_opening(opening.run((pose,)), lambda: step_world(world))
+    assert result.opened and result.arm_tucked, result.message
+    assert door.joint_position >= 1.6 - 0.03  # pushed on to the aim

@@ -261,3 +261,20 @@ def test_a_room_door_that_swings_towards_the_robot_is_pulled_open(world) -> None
     assert not world.robot_in_collision()
     # open far enough for the navigation planner to pass the doorway beside the leaf
     assert doorway_passable(ctx.traversability, door)
+
+
+def test_a_door_pulled_short_of_its_passable_angle_is_pushed_on_from_its_other_face(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The skill pushes a pulled door on when its doorway needs more than the pull gave (here 1.6 rad is asked for)."""
+    from himos_skills.sim.world import World
+    from himos_skills.skills.builtin import open_instance
+
+    monkeypatch.setattr(open_instance, "passable_angle", lambda cache, door: 1.6)
+    with World(two_rooms, robot="tiago") as world:
+        ctx = make_context(world, start=(5.4, 2.0, math.pi))
+        slot = next(m.slot for m in ctx.registry.mapped(SemanticClass.DOOR))
+        outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=slot)
+        door = world.doors[0]
+        assert outcome.status == Status.SUCCESS, outcome.message
+        assert outcome.details["kind"] == "door pulled" and outcome.details["push_on"] == "pushed"
+        assert door.joint_position >= 1.6 - 0.03 and outcome.details["joint_position"] == round(door.joint_position, 3)
+        assert not world.robot_in_collision()

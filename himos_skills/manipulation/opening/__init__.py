@@ -29,7 +29,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from himos_skills.manipulation.opening.geometry import ObjectJoint, grasp_geometry
+from himos_skills.manipulation.opening.geometry import ObjectJoint, grasp_geometry, push_on_pose
 from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningResult, OpeningSteps
 from himos_skills.manipulation.opening.routine import PhysicalOpening
 from himos_skills.sim.objects import Articulated
@@ -45,6 +45,7 @@ __all__ = [
     "PhysicalOpening",
     "grasp_geometry",
     "open_physically",
+    "push_on_pose",
     "run_opening",
     "step_world",
 ]
@@ -72,14 +73,17 @@ def open_physically(
     rng: np.random.Generator | None = None,
     preferred: tuple[BasePose, ...] = (),
     aim: float | None = None,
+    push: bool = False,
 ) -> OpeningSteps:
     """The physical opening of a door, cabinet or drawer from where the robot stands (a generator).
 
     ``preferred``: base poses to try right after the one the robot stands at (the skill passes
     the approach pose its navigation aimed for). ``aim``: the joint position to push to at least,
     where it lies past the usual aim and the arm can follow (the skill passes a room door's
-    :func:`~himos_skills.skills.traversability.passable_angle`). Yields after every low-level step (the base
+    :func:`~himos_skills.skills.traversability.passable_angle`). ``push``: grasp a hinged part
+    on the face its handle moves away from (the skill's push-on after a pull, see
+    :func:`.geometry.push_on_pose`). Yields after every low-level step (the base
     distance moved in it); the caller advances the world once per yield. Returns an
     :class:`OpeningResult` read from the object's joint.
     """
-    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0), aim).run(preferred)
+    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0), aim, push).run(preferred)

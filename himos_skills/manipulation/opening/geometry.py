@@ -9,6 +9,7 @@ import numpy as np
 import pybullet as p
 
 from himos_skills.sim.objects import Articulated
+from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
 
 HANDLE_INSET = 0.015  # m inside the handle's outer face where the grasp point lies
@@ -71,12 +72,24 @@ def part_frame(world: World, body: Articulated) -> tuple[np.ndarray, np.ndarray]
     return np.array(state[0]), np.array(world.client.getMatrixFromQuaternion(state[1])).reshape(3, 3)
 
 
-def grasp_geometry(world: World, body: Articulated, joint: ObjectJoint) -> tuple[np.ndarray, np.ndarray]:
+def opening_tangent(joint: ObjectJoint, point: np.ndarray) -> np.ndarray:
+    """The horizontal unit direction in which ``point`` on a hinged part moves as the part opens."""
+    origin, _ = joint.frame()
+    radial = point - origin
+    radial[2] = 0.0
+    tangent = np.cross(joint.axis(), radial)
+    tangent[2] = 0.0
+    return tangent / np.linalg.norm(tangent)
+
+
+def grasp_geometry(world: World, body: Articulated, joint: ObjectJoint, push: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """The grasp point on the handle and the handle's outward normal on the robot's side.
 
     Drawers: the normal is the slide axis. Hinged parts: the normal of the plane through
     the hinge axis and the handle. Its sign faces the robot; the grasp point sits just
     inside the handle's outer face along it (a door's handle sticks out of both faces).
+    With ``push`` (a hinged part), the face the handle moves away from as it opens, wherever
+    the robot stands: a door pulled part of the way is pushed on from its other face.
     """
     centre, _ = handle_frame(world, body)
     robot_xy = world.robot.pose.xy
@@ -90,7 +103,9 @@ def grasp_geometry(world: World, body: Articulated, joint: ObjectJoint) -> tuple
         normal = joint.axis().copy()
         normal[2] = 0.0
     normal /= np.linalg.norm(normal)
-    if float(np.dot(robot_xy - centre[:2], normal[:2])) < 0:
+    if push and joint.revolute:
+        normal = -opening_tangent(joint, centre)
+    elif float(np.dot(robot_xy - centre[:2], normal[:2])) < 0:
         normal = -normal
     lo, hi = (np.array(v) for v in world.client.getAABB(body.body, body.handle_link))
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
@@ -104,3 +119,19 @@ def grasp_geometry(world: World, body: Articulated, joint: ObjectJoint) -> tuple
         if float(along.max() - along.min()) > LEVER_MIN_LENGTH:
             grasp = grasp + inward * max(0.0, float(along.max()) - LEVER_END_INSET)
     return grasp, normal
+
+
+PUSH_ON_STANDOFF = 0.7  # m from the handle, against its opening direction, where the base stands to push on
+
+
+def push_on_pose(world: World, body: Articulated, joint: ObjectJoint) -> BasePose:
+    """Where to stand to push a hinged part further open from the face its handle moves away from.
+
+    ``PUSH_ON_STANDOFF`` back from the handle against its opening direction, facing along it.
+    A room door pulled towards the robot stops at about 1.2 rad, where the arm cannot follow
+    the handle round; from its other face the rest of the arc is a push.
+    """
+    centre, _ = handle_frame(world, body)
+    tangent = opening_tangent(joint, centre)
+    xy = centre[:2] - PUSH_ON_STANDOFF * tangent[:2]
+    return BasePose(float(xy[0]), float(xy[1]), math.atan2(float(tangent[1]), float(tangent[0])))

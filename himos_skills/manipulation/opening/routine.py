@@ -57,8 +57,10 @@ Choice = tuple[BasePose, np.ndarray, list[Increment]]
 class PhysicalOpening:
     """One physical opening of a door, cabinet or drawer from where the robot stands."""
 
-    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None) -> None:
-        self.session = session = OpeningSession(world, body, config, rng, aim)
+    def __init__(
+        self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None, push: bool = False
+    ) -> None:
+        self.session = session = OpeningSession(world, body, config, rng, aim, push)
         self.placement = BasePlacement(session)
         self.rehearsal = Rehearsal(session)
         self.grasp = Grasp(session)
@@ -137,7 +139,7 @@ class PhysicalOpening:
         for attempt in range(EXECUTION_ATTEMPTS):
             # the handle as it is now: a failed push may have moved the object part of the way
             s.normal_joint = s.body.joint_position
-            grasp, normal = grasp_geometry(s.world, s.body, s.joint)
+            grasp, normal = grasp_geometry(s.world, s.body, s.joint, push=s.push)
             pre = grasp + normal * s.config.pregrasp_distance
             chosen = self.choose(pre, grasp, normal, preferred, tuple(tried))
             if isinstance(chosen[0], OpeningFailure):

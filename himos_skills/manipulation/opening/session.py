@@ -35,9 +35,12 @@ Increment = tuple[BasePose, np.ndarray, float]
 class OpeningSession:
     """One opening's shared state (see the module docstring)."""
 
-    def __init__(self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None) -> None:
+    def __init__(
+        self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None, push: bool = False
+    ) -> None:
         self.world, self.body, self.config, self.rng = world, body, config, rng
         self.aim = aim  # where the caller wants the joint at least, if the arm gets it there (see goal_and_increment)
+        self.push = push  # grasp a hinged part on the face its handle moves away from (geometry.grasp_geometry)
         self.kinematics = ArmKinematics(world.robot)
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
         self.checker = CollisionChecker(world, self.kinematics)

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Generator
 from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
 
-from himos_skills.manipulation.opening import OpeningFailure, open_physically
+from himos_skills.manipulation.opening import ObjectJoint, OpeningFailure, open_physically, push_on_pose
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
@@ -35,6 +36,7 @@ PHYSICAL_FAILURES = {
     OpeningFailure.JOINT_LIMIT: FailureReason.EXECUTION,
 }
 CLEARANCE = 0.01  # m: the opening stops before the moving part would touch the robot
+PUSH_ON_SHORTFALL = 0.05  # rad short of a door's passable angle that is worth a push-on from the other face
 SWING_BACKOFF = 0.1  # m the base backs away per step when the part would hit it
 SWING_BACKOFF_STEPS = 5
 SWEEP_SAMPLES = 8  # positions checked along an opening's sweep
@@ -260,7 +262,35 @@ class OpenInstance(Skill):
             reason = outcome.failure or OpeningFailure.JOINT_LIMIT
             ctx.note(failure=reason.value)
             return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}{out}")
+        if isinstance(body, DoorBody) and aim is not None and body.joint_position < aim - PUSH_ON_SHORTFALL:
+            timeout = yield from self._push_on(ctx, body, aim, rng)
+            if timeout is not None:
+                return timeout
         return Execution.success(f"opened the {_kind_of(body)} physically to {_joint_text(body)}")
+
+    def _push_on(self, ctx: SkillContext, body: DoorBody, aim: float, rng: np.random.Generator) -> Generator[None, None, Execution | None]:
+        """Push an open door on towards its passable angle from the face its handle moves away from.
+
+        A pulled room door stops where the arm cannot follow the handle round (about 1.2
+        rad, against passable angles up to 1.68): the robot goes to stand against the
+        handle's opening direction (:func:`push_on_pose`) and pushes the leaf on from its
+        other face. The door is open either way: a push-on that cannot be reached or fails
+        only leaves it where it was (noted as ``push_on``). Returns the timeout if the
+        episode ran out of steps, else None.
+        """
+        before = body.joint_position
+        pose = push_on_pose(ctx.world, body, ObjectJoint(ctx.world, body))
+        ahead = (pose.x + math.cos(pose.yaw), pose.y + math.sin(pose.yaw))
+        moved = yield from go_to(ctx, Goal((pose.x, pose.y), GOAL_TOLERANCE, ahead), self.config.navigation, self.config.max_navigation_steps)
+        if moved.status != Status.SUCCESS:
+            ctx.note(push_on="not reached")
+            return moved if moved.reason == FailureReason.TIMEOUT else None
+        steps = open_physically(ctx.world, body, rng=rng, preferred=(pose,), aim=aim, push=True)
+        outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
+        if timeout is not None:
+            return timeout
+        ctx.note(push_on="pushed" if body.joint_position > before + PUSH_ON_SHORTFALL else (outcome.failure.value if outcome.failure else "no further"))
+        return None
 
     def _magic_open(self, ctx: SkillContext, body: Articulated, failed: bool) -> StepGenerator:
         """Raise the joint over the configured steps to its largest collision-free value."""
