@@ -92,7 +92,7 @@ def test_every_shipped_tree_explores_frontiers_as_the_authors_code_does() -> Non
     assert checked >= 10
 
 
-@pytest.mark.parametrize("name", ["greedy", "himos"])
+@pytest.mark.parametrize("name", ["greedy", "sgolam", "himos"])
 def test_a_physical_tree_is_its_magic_tree_with_every_motion_physical(name: str) -> None:
     """trees/X_physical.yaml: the same selector; the base drives every path, the arm opens."""
     magic, physical = load_tree(TREES_DIR / f"{name}.yaml").root, load_tree(TREES_DIR / f"{name}_physical.yaml").root
@@ -102,6 +102,7 @@ def test_a_physical_tree_is_its_magic_tree_with_every_motion_physical(name: str)
     assert actions.navigate.config.mode == "drive"
     assert actions.open.config.opening == "physical" and actions.open.config.navigation == "drive"
     assert magic.actions.open.config.opening == "magic" and magic.actions.navigate.config.mode == "teleport"
+    assert load_tree(TREES_DIR / f"{name}_physical.yaml").accounting == "paper"  # the paper's test-time count
 
 
 def test_shipped_tree_by_name() -> None:
