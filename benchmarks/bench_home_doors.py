@@ -7,7 +7,7 @@ one unlocked door, facing it, with every other door as the home has it (closed) 
 containers, and runs ``OpenInstance(opening="physical")``: it navigates (teleported, so the
 attempt starts where navigation aims) to the approach pose, then places, grasps and pushes
 or pulls. Success is read from the joint; whether the planner then passes the doorway is
-checked too (a door left short of its passable angle keeps the next room shut to it), and
+checked too (a door left short of its clear position can keep the next room shut to it), and
 whether a door pulled short of it was pushed on from its other face.
 
     python benchmarks/bench_home_doors.py --robot tiago --split unseen
@@ -35,7 +35,7 @@ from himos_skills.skills.builtin import OpenInstance
 from himos_skills.skills.builtin.open_instance import opening_kind
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import Status
-from himos_skills.skills.traversability import doorway_passable, passable_angle
+from himos_skills.skills.traversability import clear_position, keeps_connections
 
 STAND_OFF = 1.5  # m from the doorway's centre where the robot starts
 
@@ -48,13 +48,14 @@ class DoorAttempt:
     side: str  # "front" or "back" of the door's normal
     kind: str  # door pushed / door pulled, as the skill records it
     opened: bool
-    passable: bool | None  # the planner passes the doorway afterwards (None: not even wide open, furniture on both sides)
+    passable: bool  # the door cuts no way the planner has with it wide open (skills.traversability.keeps_connections)
     joint_position: float
-    aim: float  # the door's passable angle (what the push aims for at least)
+    aim: float  # the door's clear position (what the push aims for at least)
     seconds: float
     ticks: int
     push_on: str  # a pulled door pushed on from its other face: pushed, not reached, no further, ... ("" if not tried)
     reason: str
+    message: str  # the skill's whole message on failure
 
 
 def attempt(world: World, scene: str, door_index: int, side: float, seed: int) -> DoorAttempt | None:
@@ -73,16 +74,17 @@ def attempt(world: World, scene: str, door_index: int, side: float, seed: int) -
     mapped = [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
     if not mapped:
         return None
-    aim = passable_angle(ctx.traversability, door)
+    aim = clear_position(ctx.traversability, door)
     began, ticks = time.perf_counter(), ctx.task.ticks
     outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
     seconds = time.perf_counter() - began
     kind = str(outcome.details.get("kind", opening_kind(door, ctx.pose)))
-    passable = doorway_passable(ctx.traversability, door)
+    passable = keeps_connections(ctx.traversability, door)
     reason = "" if outcome.status == Status.SUCCESS else outcome.message.split(":")[0]
     return DoorAttempt(
         world.robot.spec.name, scene, door.spec.name, "front" if side > 0 else "back", kind, door.is_open, passable,
         round(door.joint_position, 3), round(aim, 3), round(seconds, 2), ctx.task.ticks - ticks, str(outcome.details.get("push_on", "")), reason,
+        "" if outcome.status == Status.SUCCESS else outcome.message,
     )
 
 
@@ -90,15 +92,14 @@ def table(attempts: list[DoorAttempt]) -> str:
     groups: dict[tuple[str, str], list[DoorAttempt]] = collections.defaultdict(list)
     for a in attempts:
         groups[(a.robot, a.kind)].append(a)
-    lines = ["| robot | kind | attempts | opened | doorway passable after | pushed on | median s | median ticks | failures |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| robot | kind | attempts | opened | no way cut after | pushed on | median s | median ticks | failures |", "|---|---|---|---|---|---|---|---|---|"]
     for (robot, kind), group in sorted(groups.items()):
         n = len(group)
-        opened, passable = sum(a.opened for a in group), sum(bool(a.passable) for a in group if a.opened)
-        checkable = sum(a.passable is not None for a in group if a.opened)
+        opened, passable = sum(a.opened for a in group), sum(a.passable for a in group if a.opened)
         reasons = collections.Counter(a.reason for a in group if a.reason)
         failures = "; ".join(f"{r} x{c}" for r, c in reasons.most_common(3)) or "-"
         lines.append(
-            f"| {robot} | {kind} | {n} | {opened}/{n} ({opened / n:.0%}) | {passable}/{checkable} | {sum(a.push_on == 'pushed' for a in group)}/{sum(bool(a.push_on) for a in group)} "
+            f"| {robot} | {kind} | {n} | {opened}/{n} ({opened / n:.0%}) | {passable}/{opened} | {sum(a.push_on == 'pushed' for a in group)}/{sum(bool(a.push_on) for a in group)} "
             f"| {statistics.median(a.seconds for a in group):.1f} "
             f"| {statistics.median(a.ticks for a in group):.0f} | {failures} |"
         )

@@ -16,7 +16,7 @@ from himos_skills.sim.robot import BasePose
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills.builtin import OpenInstance
 from himos_skills.skills.outcome import FailureReason, Status
-from himos_skills.skills.traversability import doorway_passable
+from himos_skills.skills.traversability import keeps_connections
 
 DRAWER = ContainerPlacement("drawer", 2.0, 0.31, np.pi / 2)
 
@@ -260,15 +260,15 @@ def test_a_room_door_that_swings_towards_the_robot_is_pulled_open(world) -> None
     assert door.joint_position > door.open_threshold  # read from the joint
     assert not world.robot_in_collision()
     # open far enough for the navigation planner to pass the doorway beside the leaf
-    assert doorway_passable(ctx.traversability, door)
+    assert keeps_connections(ctx.traversability, door)
 
 
-def test_a_door_pulled_short_of_its_passable_angle_is_pushed_on_from_its_other_face(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The skill pushes a pulled door on when its doorway needs more than the pull gave (here 1.6 rad is asked for)."""
+def test_a_door_pulled_short_of_its_clear_position_is_pushed_on_from_its_other_face(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The skill pushes a pulled door on when its clear position lies beyond what the pull gave (here 1.6 rad is asked for)."""
     from himos_skills.sim.world import World
     from himos_skills.skills.builtin import open_instance
 
-    monkeypatch.setattr(open_instance, "passable_angle", lambda cache, door: 1.6)
+    monkeypatch.setattr(open_instance, "clear_position", lambda cache, door: 1.6)
     with World(two_rooms, robot="tiago") as world:
         ctx = make_context(world, start=(5.4, 2.0, math.pi))
         slot = next(m.slot for m in ctx.registry.mapped(SemanticClass.DOOR))

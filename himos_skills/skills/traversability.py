@@ -10,14 +10,11 @@ navigation until it is opened. The inflation is the robot's own radius where tha
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy import ndimage
 
-from himos_skills.sim.apartment import Door
-from himos_skills.sim.objects import DoorBody, grow_box, target_footprint
-from himos_skills.sim.occupancy import LEAF_THICKNESS, Grid, door_box, door_leaf_box, rasterize, traversable
+from himos_skills.sim.objects import Articulated, ContainerBody, DoorBody, grow_box, target_footprint
+from himos_skills.sim.occupancy import Grid, door_box, door_leaf_box, rasterize, traversable
 from himos_skills.sim.world import World
 
 LEAF_MOVED = 0.05  # rad or m: a door leaf or container part moved out this far is an obstacle of its own
@@ -65,114 +62,83 @@ class TraversabilityCache:
         return self._traversable, self._grid
 
 
-PAST_THE_WALL = 0.3  # m from the doorway's centre line where a passage end lies, at least
-BEYOND_THE_LEAF = 0.15  # m past the leaf's reach (its width) for the end on the side it swings into
-END_SEARCH = 2.0  # m from the doorway's centre within which the ends are looked for
-PASSABLE_BISECTIONS = 6  # halvings of the angle interval: about 0.01 rad between the threshold and the magic opening
-PASSABLE_MARGIN = 0.03  # rad above the planner's own threshold to aim for (the push stops up to half an increment short)
+CLEARANCE_REACH = 1.0  # m beyond a moving part's width (around its door or container) where connections are compared
+CLEAR_BISECTIONS = 6  # halvings of the joint interval: about 0.01 rad between the open threshold and the magic opening
+CLEAR_MARGIN = 0.03  # rad (m) above the planner's own threshold to aim for (the push stops up to half an increment short)
 EIGHT_NEIGHBOURS = np.ones((3, 3), dtype=bool)  # the planner's moves (skimage MCP_Geometric)
 
 
-def leaf_clear_angle(door: Door, inflation: float) -> float:
-    """A conservative leaf angle (rad) at which a disk of ``inflation`` passes straight through the doorway.
-
-    A leaf swung ``a`` open stands ``width * cos(a)`` into the doorway at its tip; the disk
-    must pass between that tip (the leaf drawn half its thickness wide, then grown half a
-    cell) and the far jamb, with another half cell for the raster. A robot that can veer
-    round the tip needs less (:func:`passable_angle` asks the planner); on every shipped home
-    and both robots, each doorway the planner passes at the magic 1.7 rad it passes at this
-    angle plus 0.02 rad. ``pi`` where no angle lets the disk through.
-    """
-    needed = 2.0 * inflation + LEAF_THICKNESS / 2 + RESOLUTION
-    ratio = 1.0 - needed / door.width
-    return math.acos(ratio) if ratio > -1.0 else math.pi
-
-
-def _labels(cache: TraversabilityCache, door: DoorBody, angle: float) -> tuple[np.ndarray, Grid]:
-    """The planner's connected regions with the door's leaf at ``angle`` (the leaf is left there)."""
-    door.set_joint_position(angle)
-    cache.invalidate()  # the cache's key rounds joint positions to 0.01 rad
+def _regions(cache: TraversabilityCache, body: Articulated, position: float) -> tuple[np.ndarray, Grid]:
+    """The planner's connected regions (labels, 0 where untraversable) with ``body``'s joint at ``position`` (left there)."""
+    body.set_joint_position(position)
+    cache.invalidate()  # the cache's key rounds joint positions to 0.01
     traversable, grid = cache.get()
     labels, _ = ndimage.label(traversable, structure=EIGHT_NEIGHBOURS)
     return labels, grid
 
 
-def _connects(cache: TraversabilityCache, door: DoorBody, angle: float, ends: tuple[tuple[int, int], tuple[int, int]]) -> bool:
-    labels, _ = _labels(cache, door, angle)
-    return bool(labels[ends[0]] != 0 and labels[ends[0]] == labels[ends[1]])
+def _window(body: Articulated, grid: Grid, shape: tuple[int, ...]) -> tuple[slice, slice]:
+    """The cells around the object within its moving part's reach plus ``CLEARANCE_REACH``."""
+    if isinstance(body, DoorBody):
+        centre, reach = np.asarray(body.spec.center, dtype=float), body.spec.width
+    else:
+        assert isinstance(body, ContainerBody)
+        centre, reach = np.asarray(body.pose[:2], dtype=float), max(body.model.width, body.model.depth)
+    radius = reach + CLEARANCE_REACH
+    (r0, c0), (r1, c1) = grid.world_to_cell(*(centre - radius)), grid.world_to_cell(*(centre + radius))
+    return slice(max(r0, 0), min(r1, shape[0] - 1) + 1), slice(max(c0, 0), min(c1, shape[1] - 1) + 1)
 
 
-def doorway_ends(cache: TraversabilityCache, door: DoorBody) -> tuple[tuple[int, int], tuple[int, int]] | None:
-    """Two cells, one each side of the doorway, that the planner connects with the door wide open.
+def _cuts(reference: np.ndarray, labels: np.ndarray) -> bool:
+    """Whether ``labels`` splits a region of ``reference`` among the cells traversable in both."""
+    both = (reference > 0) & (labels > 0)
+    pairs = np.unique(np.stack([reference[both], labels[both]]), axis=1)
+    return bool(pairs.shape[1] > np.unique(pairs[0]).size)
 
-    On the side the leaf swings into the cell lies beyond the leaf's reach (a cell beside a
-    leaf at 1.3 rad is reached without passing it), on the other at least ``PAST_THE_WALL``
-    out; of the cells that share a connected region, the ones nearest the doorway. Cells,
-    not fixed offsets: furniture stands 0.7 m inside some bathroom doors, and a doorway can
-    open onto a corridor running along it. None where the planner has no way through even
-    wide open. The leaf is put back.
+
+def keeps_connections(cache: TraversabilityCache, body: Articulated) -> bool:
+    """Whether the moving part where it is now cuts no way the planner has with it at its magic opening.
+
+    Compared over the cells around the object (:func:`_window`) that are traversable both
+    ways: two of them connected with the part wide open must still be connected. A room door
+    left at 1.35 rad shut 5 of the 21 unseen doorways to TIAGo's planner; a cabinet door
+    pulled to 1.24 rad (magic: 1.57) closed the corridor past it in unseen_04. The part is
+    put back where it was.
     """
-    original = door.joint_position
+    position = body.joint_position
     try:
-        labels, grid = _labels(cache, door, door.magic_open_position)
-        centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
-        (r0, c0), (r1, c1) = grid.world_to_cell(*(centre - END_SEARCH)), grid.world_to_cell(*(centre + END_SEARCH))
-        r0, c0 = max(r0, 0), max(c0, 0)
-        r1, c1 = min(r1, labels.shape[0] - 1), min(c1, labels.shape[1] - 1)
-        rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
-        x, y = grid.cell_to_world(rows, cols)
-        depth = (x - centre[0]) * normal[0] + (y - centre[1]) * normal[1]
-        distance = np.hypot(x - centre[0], y - centre[1])
-        window = labels[r0 : r1 + 1, c0 : c1 + 1]
-        swing = (window > 0) & (depth >= PAST_THE_WALL) & (distance >= door.spec.width + BEYOND_THE_LEAF) & (distance <= END_SEARCH)
-        other = (window > 0) & (depth <= -PAST_THE_WALL) & (distance <= END_SEARCH)
-        shared = np.intersect1d(window[swing], window[other])
-        if shared.size == 0:
-            return None
-        swing &= np.isin(window, shared)
-        i = int(np.argmin(np.where(swing, distance, np.inf)))
-        other &= window == window.flat[i]
-        j = int(np.argmin(np.where(other, distance, np.inf)))
-        return (int(rows.flat[i]), int(cols.flat[i])), (int(rows.flat[j]), int(cols.flat[j]))
+        reference, grid = _regions(cache, body, body.magic_open_position)
+        window = _window(body, grid, reference.shape)
+        labels, _ = _regions(cache, body, position)
+        return not _cuts(reference[window], labels[window])
     finally:
-        door.set_joint_position(original)
+        body.set_joint_position(position)
         cache.invalidate()
 
 
-def doorway_passable(cache: TraversabilityCache, door: DoorBody) -> bool | None:
-    """Whether the planner passes the door's doorway with its leaf where it is (None: not even wide open)."""
-    ends = doorway_ends(cache, door)
-    if ends is None:
-        return None
-    original = door.joint_position
-    try:
-        return _connects(cache, door, original, ends)
-    finally:
-        door.set_joint_position(original)
-        cache.invalidate()
+def clear_position(cache: TraversabilityCache, body: Articulated) -> float:
+    """The smallest joint position past the open threshold at which the part cuts no way (:func:`keeps_connections`), plus a margin.
 
-
-def passable_angle(cache: TraversabilityCache, door: DoorBody) -> float:
-    """The smallest leaf angle at which this map lets the robot through the door's doorway, plus a margin.
-
-    A physically opened door stops where the arm stops; left at the usual 1.35 rad aim, 5 of
-    the 21 unseen doorways stayed shut to TIAGo's planner, and Greedy lost its k = 2 episodes
-    behind them. The answer is the planner's own: a way between :func:`doorway_ends`, found
-    by bisection between the open threshold and the magic opening, with every other door as
-    it is. Where no such ends exist, :func:`leaf_clear_angle`. The leaf is put back.
+    The planner's own answer, by bisection between the open threshold and the magic opening,
+    with everything else as it is; the physical opening aims for it where the arm can follow
+    (its usual aim is the threshold plus 0.25 rad). The part is put back where it was.
     """
-    ends = doorway_ends(cache, door)
-    if ends is None:
-        return leaf_clear_angle(door.spec, cache.inflation)
-    original = door.joint_position
+    position = body.joint_position
     try:
-        low, high = door.open_threshold, door.magic_open_position
-        if _connects(cache, door, low, ends):
+        reference, grid = _regions(cache, body, body.magic_open_position)
+        window = _window(body, grid, reference.shape)
+
+        def clear(at: float) -> bool:
+            labels, _ = _regions(cache, body, at)
+            return not _cuts(reference[window], labels[window])
+
+        low, high = body.open_threshold, body.magic_open_position
+        if clear(low):
             return low
-        for _ in range(PASSABLE_BISECTIONS):
+        for _ in range(CLEAR_BISECTIONS):
             middle = (low + high) / 2
-            low, high = (low, middle) if _connects(cache, door, middle, ends) else (middle, high)
-        return min(high + PASSABLE_MARGIN, door.magic_open_position)
+            low, high = (low, middle) if clear(middle) else (middle, high)
+        return min(high + CLEAR_MARGIN, body.magic_open_position)
     finally:
-        door.set_joint_position(original)
+        body.set_joint_position(position)
         cache.invalidate()

@@ -79,8 +79,8 @@ def open_physically(
 
     ``preferred``: base poses to try right after the one the robot stands at (the skill passes
     the approach pose its navigation aimed for). ``aim``: the joint position to push to at least,
-    where it lies past the usual aim and the arm can follow (the skill passes a room door's
-    :func:`~himos_skills.skills.traversability.passable_angle`). ``push``: grasp a hinged part
+    where it lies past the usual aim and the arm can follow (the skill passes a hinged part's
+    :func:`~himos_skills.skills.traversability.clear_position`). ``push``: grasp a hinged part
     on the face its handle moves away from (the skill's push-on after a pull, see
     :func:`.geometry.push_on_pose`). Yields after every low-level step (the base
     distance moved in it); the caller advances the world once per yield. Returns an

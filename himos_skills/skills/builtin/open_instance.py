@@ -12,7 +12,7 @@ from pydantic import Field
 
 from himos_skills.manipulation.opening import ObjectJoint, OpeningFailure, open_physically, push_on_pose
 from himos_skills.mapping.instances import MappedInstance
-from himos_skills.sim.objects import Articulated, DoorBody
+from himos_skills.sim.objects import Articulated, ContainerBody, DoorBody
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
 from himos_skills.sim.semantics import SemanticClass
@@ -23,7 +23,7 @@ from himos_skills.skills.contract import Contract
 from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal, play_motion
 from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
-from himos_skills.skills.traversability import passable_angle
+from himos_skills.skills.traversability import clear_position
 
 MAGIC_FAILURE_PROBABILITY = 0.15  # paper supplementary Sec. B
 DOOR_REWARD = 3.0  # paper Sec. IV-C: +3 per door opened
@@ -36,7 +36,7 @@ PHYSICAL_FAILURES = {
     OpeningFailure.JOINT_LIMIT: FailureReason.EXECUTION,
 }
 CLEARANCE = 0.01  # m: the opening stops before the moving part would touch the robot
-PUSH_ON_SHORTFALL = 0.05  # rad short of a door's passable angle that is worth a push-on from the other face
+PUSH_ON_SHORTFALL = 0.05  # rad short of a door's clear position that is worth a push-on from the other face
 SWING_BACKOFF = 0.1  # m the base backs away per step when the part would hit it
 SWING_BACKOFF_STEPS = 5
 SWEEP_SAMPLES = 8  # positions checked along an opening's sweep
@@ -207,7 +207,7 @@ class OpenInstance(Skill):
         # wall_time: like the record's own, the one value that differs between runs of the same episode
         ctx.note(
             opened=body.is_open,
-            joint_position=round(body.joint_position, 3),  # a room door left short of its passable angle blocks the planner
+            joint_position=round(body.joint_position, 3),  # a part left short of its clear position can block the planner
             opening_ticks=ctx.task.ticks - ticks,
             wall_time=round(time.perf_counter() - started, 3),
         )
@@ -248,9 +248,11 @@ class OpenInstance(Skill):
         navigation aimed for (driving stops up to 0.3 m off it), then its own candidates.
         """
         rng = np.random.default_rng(int(ctx.rng.integers(1 << 31)))
-        # a room door is pushed until the planner can pass its doorway beside the leaf (if the
-        # arm gets it there): left at the usual 1.35 rad aim, 5 of 21 unseen doorways stayed shut to it
-        aim = passable_angle(ctx.traversability, body) if isinstance(body, DoorBody) and ctx.traversability is not None else None
+        # a hinged part is pushed or pulled on until it cuts no way the planner has with it
+        # wide open (if the arm gets it there): room doors left at the usual 1.35 rad aim kept
+        # 5 of 21 unseen doorways shut, a cabinet door at 1.24 rad a corridor
+        hinged = isinstance(body, DoorBody) or (isinstance(body, ContainerBody) and body.kind == "cabinet")
+        aim = clear_position(ctx.traversability, body) if hinged and ctx.traversability is not None else None
         steps = open_physically(ctx.world, body, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
@@ -262,17 +264,17 @@ class OpenInstance(Skill):
             reason = outcome.failure or OpeningFailure.JOINT_LIMIT
             ctx.note(failure=reason.value)
             return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}{out}")
-        if isinstance(body, DoorBody) and aim is not None and body.joint_position < aim - PUSH_ON_SHORTFALL:
+        if isinstance(body, DoorBody) and aim is not None and body.joint_position < aim - PUSH_ON_SHORTFALL:  # a cabinet's handle is on one face only
             timeout = yield from self._push_on(ctx, body, aim, rng)
             if timeout is not None:
                 return timeout
         return Execution.success(f"opened the {_kind_of(body)} physically to {_joint_text(body)}")
 
     def _push_on(self, ctx: SkillContext, body: DoorBody, aim: float, rng: np.random.Generator) -> Generator[None, None, Execution | None]:
-        """Push an open door on towards its passable angle from the face its handle moves away from.
+        """Push an open door on towards its clear position from the face its handle moves away from.
 
         A pulled room door stops where the arm cannot follow the handle round (about 1.2
-        rad, against passable angles up to 1.68): the robot goes to stand against the
+        rad, against clear positions up to 1.68): the robot goes to stand against the
         handle's opening direction (:func:`push_on_pose`) and pushes the leaf on from its
         other face. The door is open either way: a push-on that cannot be reached or fails
         only leaves it where it was (noted as ``push_on``). Returns the timeout if the
