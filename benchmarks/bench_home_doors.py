@@ -2,7 +2,7 @@
 
 The two-room benchmark (bench_physical_opening.py) opens one door in open space; in the homes
 doors stand at corridor ends, beside furniture and in cramped bathrooms, and that is where
-openings fail inside episodes. Each attempt stands the robot 1.5 m in front of one side of
+openings fail inside episodes. Each attempt stands the robot 1.5 m (else 1.2, 1.8, 1.0, 0.8 m) in front of one side of
 one unlocked door, facing it, with every other door as the home has it (closed) and no
 containers, and runs ``OpenInstance(opening="physical")``: it navigates (teleported, so the
 attempt starts where navigation aims) to the approach pose, then places, grasps and pushes
@@ -37,7 +37,7 @@ from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import Status
 from himos_skills.skills.traversability import clear_position, keeps_connections
 
-STAND_OFF = 1.5  # m from the doorway's centre where the robot starts
+STAND_OFFS = (1.5, 1.2, 1.8, 1.0, 0.8)  # m from the doorway's centre where the robot starts, the first that is free (corridors are narrow)
 
 
 @dataclass(frozen=True)
@@ -61,18 +61,21 @@ class DoorAttempt:
 def attempt(world: World, scene: str, door_index: int, side: float, seed: int) -> DoorAttempt | None:
     door = world.doors[door_index]
     centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
-    start = centre + side * STAND_OFF * normal
-    yaw = math.atan2(*(centre - start)[::-1])
-    layout = EpisodeLayout(scene, seed, [], [], (float(start[0]), float(start[1]), yaw), shortest_path=math.inf)
-    try:
-        world.apply_layout(layout)
-    except Exception:  # noqa: BLE001 - a start in furniture: that side has no room to stand
-        return None
-    if world.robot_in_collision():
-        return None
-    ctx = SkillContext.start(world, layout, mode="eval", seed=seed)
-    mapped = [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
-    if not mapped:
+    for stand_off in STAND_OFFS:  # the first from which the robot stands free and sees the door
+        start = centre + side * stand_off * normal
+        yaw = math.atan2(*(centre - start)[::-1])
+        layout = EpisodeLayout(scene, seed, [], [], (float(start[0]), float(start[1]), yaw), shortest_path=math.inf)
+        try:
+            world.apply_layout(layout)
+        except Exception:  # noqa: BLE001 - a start in furniture or outside: try nearer
+            continue
+        if world.robot_in_collision():
+            continue
+        ctx = SkillContext.start(world, layout, mode="eval", seed=seed)
+        mapped = [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
+        if mapped:
+            break
+    else:
         return None
     aim = clear_position(ctx.traversability, door)
     began, ticks = time.perf_counter(), ctx.task.ticks

@@ -138,3 +138,28 @@ def test_a_door_pulled_part_of_the_way_is_pushed_on_from_its_other_face(world) -
     result = run_opening(opening.run((pose,)), lambda: step_world(world))
     assert result.opened and result.arm_tucked, result.message
     assert door.joint_position >= 1.6 - 0.03  # pushed on to the aim
+
+
+def test_the_wrist_is_kept_where_it_grasped_only_when_turning_it_with_the_part_fails(world, monkeypatch: pytest.MonkeyPatch) -> None:
+    """With the gripper's axis turning with a door, TIAGo's wrist met a corridor door's latch-side
+    jamb at 0.36 rad; the rehearsal then tries the axis kept where it grasped, and keeps what got furthest."""
+    door = world.doors[0]
+    make_context(world, start=(3.25, 1.85, 0.0))
+    opening = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0))
+    rehearsal = opening.rehearsal
+    tried = []
+
+    def rehearse(q_pre, pre, grasp, normal):
+        tried.append((rehearsal.follow_mode, rehearsal.wrist_mode))
+        if rehearsal.wrist_mode == "with_part":
+            return (OpeningFailure.COLLISION, "pushing on at 0.36 would hit a wall")
+        rehearsal.increments = [(world.robot.pose, np.zeros(1), 1.0 if rehearsal.follow_mode == "straight" else 1.2)]
+        return None
+
+    monkeypatch.setattr(rehearsal, "rehearse", rehearse)
+    assert rehearsal.rehearse_modes(np.zeros(1), np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0])) is None
+    assert tried == [("straight", "with_part"), ("turn", "with_part"), ("straight", "kept"), ("turn", "kept")]
+    assert (rehearsal.follow_mode, rehearsal.wrist_mode, rehearsal.increments[-1][2]) == ("turn", "kept", 1.2)  # the furthest
+    tried.clear()
+    monkeypatch.setattr(rehearsal, "rehearse", lambda *a: tried.append(1) or (OpeningFailure.COLLISION, f"failure {len(tried)}"))
+    assert rehearsal.rehearse_modes(np.zeros(1), np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0])) == (OpeningFailure.COLLISION, "failure 1")  # the usual mode's reason

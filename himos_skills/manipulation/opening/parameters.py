@@ -16,6 +16,10 @@ APPROACH_STEP = 0.01  # m per IK solve on the straight approach to the handle (a
 APPROACH_STEPS_PER_TICK = 3  # IK solves per low-level step on the approach (3 cm per 0.1 s)
 GOAL_TOLERANCE = 0.5  # of an increment: the object lags the gripper a little, this close is there
 FOLLOW_MODES = ("straight", "turn")  # how the base follows the handle, rehearsed in this order (rehearsal.Rehearsal.follow)
+# how the gripper's axis follows a hinged part's handle: turning with the part (first), or
+# kept where it grasped; with the axis turning, TIAGo's wrist met the latch-side jamb of a
+# corridor door at 0.36 rad in every rehearsal (unseen_06); kept, it pushed the door open
+WRIST_MODES = ("with_part", "kept")
 
 
 class OpeningFailure(enum.Enum):

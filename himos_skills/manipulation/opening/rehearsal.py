@@ -17,7 +17,7 @@ import numpy as np
 
 from himos_skills.manipulation.kinematics import IKResult
 from himos_skills.manipulation.opening.geometry import part_frame
-from himos_skills.manipulation.opening.parameters import APPROACH_STEP, FOLLOW_MODES, GOAL_TOLERANCE, OpeningFailure, Reason
+from himos_skills.manipulation.opening.parameters import APPROACH_STEP, FOLLOW_MODES, GOAL_TOLERANCE, WRIST_MODES, OpeningFailure, Reason
 from himos_skills.manipulation.opening.session import Increment, OpeningSession
 from himos_skills.sim.robot import BasePose
 
@@ -33,6 +33,7 @@ class Rehearsal:
     def __init__(self, session: OpeningSession) -> None:
         self.session = session
         self.follow_mode = FOLLOW_MODES[0]
+        self.wrist_mode = WRIST_MODES[0]
         self.increments: list[Increment] = []
 
     # ----------------------------------------------------------------- base moves while following
@@ -165,30 +166,38 @@ class Rehearsal:
 
     # ----------------------------------------------------------------- the whole opening
     def rehearse_modes(self, q_pre: np.ndarray, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Reason | None:
-        """Rehearse each follow mode in turn; keep the one whose push gets furthest (None if any works).
+        """Rehearse each follow mode and wrist mode in turn; keep the one whose push gets furthest (None if any works).
 
         A mode "works" when its push passes the accept position (:meth:`OpeningSession.accept_position`),
         which may be short of the aim: pushing a room door on to where the planner passes its
         doorway, TIAGo's arm left the reach of the "straight" mode at 1.28 rad where the
         "turn" mode carried the handle to 1.42. The next mode is tried only while the aim is
-        not reached. ``follow_mode`` and ``increments`` are left as the kept mode's.
+        not reached; the wrist kept where it grasped (``WRIST_MODES``) only after both base modes
+        with the wrist turning. ``follow_mode``, ``wrist_mode`` and ``increments`` are left as
+        the kept combination's.
         """
         goal, increment = self.session.goal_and_increment()
-        best: tuple[float, str, list[Increment]] | None = None
+        best: tuple[float, str, str, list[Increment]] | None = None
         outcome: Reason | None = None
-        for mode in FOLLOW_MODES:
-            self.follow_mode = mode
-            outcome = self.rehearse(q_pre, pre, grasp, normal)
-            if outcome is not None:
-                continue
-            reached = self.increments[-1][2] if self.increments else self.session.body.joint_position
-            if best is None or reached > best[0]:
-                best = (reached, mode, list(self.increments))
-            if reached >= goal - GOAL_TOLERANCE * increment:
+        first: Reason | None = None  # the usual mode's failure says most about why none worked
+        wrists = WRIST_MODES if self.session.joint.revolute else WRIST_MODES[:1]
+        for wrist in wrists:
+            for mode in FOLLOW_MODES:
+                self.follow_mode, self.wrist_mode = mode, wrist
+                outcome = self.rehearse(q_pre, pre, grasp, normal)
+                if outcome is not None:
+                    first = first or outcome
+                    continue
+                reached = self.increments[-1][2] if self.increments else self.session.body.joint_position
+                if best is None or reached > best[0]:
+                    best = (reached, mode, wrist, list(self.increments))
+                if reached >= goal - GOAL_TOLERANCE * increment:
+                    break
+            if best is not None and best[0] >= goal - GOAL_TOLERANCE * increment:
                 break
         if best is None:
-            return outcome
-        _, self.follow_mode, self.increments = best
+            return first
+        _, self.follow_mode, self.wrist_mode, self.increments = best
         return None
 
     def rehearse(self, q_pre: np.ndarray | None, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Reason | None:
@@ -227,7 +236,8 @@ class Rehearsal:
                 centre, rotation = part_frame(s.world, s.body)
                 handle = centre + rotation @ local
                 target = s.joint.move_point(handle, delta)
-                wanted = s.joint.move_direction(-normal, position - s.normal_joint + delta)
+                turned = position - s.normal_joint + delta if self.wrist_mode == "with_part" else 0.0
+                wanted = s.joint.move_direction(-normal, turned)
                 solution, _, failure = self.follow(handle, target, wanted, position, delta)
                 if solution is None:
                     # the execution stops there too and counts an open object as opened
