@@ -264,11 +264,16 @@ def test_a_room_door_that_swings_towards_the_robot_is_pulled_open(world) -> None
 
 
 def test_a_door_pulled_short_of_its_clear_position_is_pushed_on_from_its_other_face(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The skill pushes a pulled door on when its clear position lies beyond what the pull gave (here 1.6 rad is asked for)."""
+    """The skill pushes a pulled door on when its clear position lies beyond what the pull gave.
+
+    In the open two-room doorway the pull itself follows the handle to 1.72 rad; here it is
+    held to its usual aim (1.35 rad, as where the arm cannot follow further), and 1.6 rad is asked for."""
     from himos_skills.sim.world import World
     from himos_skills.skills.builtin import open_instance
 
     monkeypatch.setattr(open_instance, "clear_position", lambda cache, door: 1.6)
+    opening = open_instance.open_physically
+    monkeypatch.setattr(open_instance, "open_physically", lambda *a, aim=None, push=False, **k: opening(*a, aim=aim if push else None, push=push, **k))
     with World(two_rooms, robot="tiago") as world:
         ctx = make_context(world, start=(5.4, 2.0, math.pi))
         slot = next(m.slot for m in ctx.registry.mapped(SemanticClass.DOOR))

@@ -95,8 +95,11 @@ class PhysicalOpening:
                     break
                 if any(not _apart(pose, tried) for tried in exclude):
                     continue
-                if i > 0 and not s.try_base(pose):
-                    continue
+                if i > 0:  # only poses the base can drive to from where it stands (execute drives there)
+                    s.world.robot.set_pose(start)
+                    s.restore()
+                    if not (s.can_drive_to(pose) and s.try_base(pose)):
+                        continue
                 rehearsed: list[Reason] = []
                 plans: list[tuple[np.ndarray, list[Increment]]] = []
                 allowed = REHEARSALS_AT_START if i == 0 else REHEARSALS_AT_PREFERRED if i <= len(preferred) else REHEARSALS_PER_POSE

@@ -147,6 +147,27 @@ class OpeningSession:
             return True
         return (yield from self._drive_straight(goal))
 
+    def can_drive_to(self, goal: BasePose) -> bool:
+        """Whether :meth:`drive_base` would get the base from where it is to ``goal``: the same checked steps, played kinematically.
+
+        A pose that is free may still lie past something the straight steps there meet (a
+        pulled door's handle-anchored pose behind a bed's corner: the base stopped halfway and
+        the opening failed after its rehearsal passed). The base, the clock and the travel are
+        put back.
+        """
+        start, ticks, travel = self.base(), self.ticks, self.base_travel
+        steps = self.drive_base(goal)
+        try:
+            while True:
+                next(steps)
+        except StopIteration as stop:
+            return bool(stop.value)
+        finally:
+            steps.close()
+            self.world.robot.set_pose(start)
+            self.restore()
+            self.ticks, self.base_travel = ticks, travel
+
     def _drive_straight(self, goal: BasePose) -> Generator[float, None, bool]:
         """Interpolate the base pose from where it is to ``goal``, each step collision-checked."""
         start = self.base()
