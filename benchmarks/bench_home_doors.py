@@ -2,7 +2,7 @@
 
 The two-room benchmark (bench_physical_opening.py) opens one door in open space; in the homes
 doors stand at corridor ends, beside furniture and in cramped bathrooms, and that is where
-openings fail inside episodes. Each attempt stands the robot 1.5 m (else 1.2, 1.8, 1.0, 0.8 m) in front of one side of
+openings fail inside episodes. Each attempt stands the robot 1.5 m (else 1.2, 1.8, 1.0, 0.8, 0.6 m) in front of one side of
 one unlocked door, facing it, with every other door as the home has it (closed) and no
 containers, and runs ``OpenInstance(opening="physical")``: it navigates (teleported, so the
 attempt starts where navigation aims) to the approach pose, then places, grasps and pushes
@@ -37,7 +37,7 @@ from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import Status
 from himos_skills.skills.traversability import clear_position, keeps_connections
 
-STAND_OFFS = (1.5, 1.2, 1.8, 1.0, 0.8)  # m from the doorway's centre where the robot starts, the first that is free (corridors are narrow)
+STAND_OFFS = (1.5, 1.2, 1.8, 1.0, 0.8, 0.6)  # m from the doorway's centre where the robot starts, the first that is free (corridors are narrow)
 
 
 @dataclass(frozen=True)
