@@ -274,9 +274,10 @@ class OpenInstance(Skill):
         """Push an open door on towards its clear position from the face its handle moves away from.
 
         A pulled room door stops where the arm cannot follow the handle round (about 1.2
-        rad, against clear positions up to 1.68): the robot goes to stand against the
-        handle's opening direction (:func:`push_on_pose`) and pushes the leaf on from its
-        other face. The door is open either way: a push-on that cannot be reached or fails
+        rad, against clear positions up to 1.56 in the unseen homes): the robot goes to stand
+        against the handle's opening direction (:func:`push_on_pose`) and pushes the leaf on
+        from its other face. A pushed door left short is pushed on the same way, from nearer
+        (its handle moves away from the side the robot is on). The door is open either way: a push-on that cannot be reached or fails
         only leaves it where it was (noted as ``push_on``). Returns the timeout if the
         episode ran out of steps, else None.
         """
