@@ -101,3 +101,24 @@ def test_path_runs_keep_a_turn_inside_the_run_it_interrupts() -> None:
     assert [kind for kind, _ in runs] == [TELEPORTED, DRIVEN]
     assert runs[0][1].tolist() == [[0.0, 0.0], [0.5, 0.0], [0.5, 0.0], [1.0, 0.0]]
     assert runs[1][1].tolist() == [[1.0, 0.0], [1.1, 0.0], [1.2, 0.0]]
+
+
+def test_under_paper_accounting_the_arm_s_ticks_are_in_the_gif(ctx) -> None:
+    """An interaction's ticks are not steps under ``paper``; frames follow the control ticks,
+    so a physical opening is in the GIF although the step counter stands still."""
+    import dataclasses
+
+    from himos_skills.skills.motion import play_motion
+
+    ctx.task.config = dataclasses.replace(ctx.task.config, accounting="paper")
+    recorder = EpisodeRecorder(gif=True, every=2)
+    recorder.attach(ctx)
+    steps, frames = ctx.steps, len(recorder.frames)
+
+    def arm_motion():
+        for _ in range(6):
+            yield 0.0
+
+    list(play_motion(ctx, arm_motion(), "moving the arm"))
+    assert ctx.steps == steps  # interaction time, not steps
+    assert len(recorder.frames) == frames + 3  # a frame every 2 of its 6 ticks

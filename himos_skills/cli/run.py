@@ -19,7 +19,7 @@ from himos_skills.evaluation.episode import EpisodeResult, EpisodeSpec, WorldCac
 from himos_skills.skills.context import SkillContext
 from himos_skills.tree.skill_tree import SkillTree
 
-GIF_EVERY = 5  # low-level steps between GIF frames (a 1000-step episode gives 200 frames)
+GIF_EVERY = 5  # control ticks between GIF frames (a 1000-tick episode gives 200 frames)
 GIF_HEIGHT = 192  # pixels of each GIF frame (map and camera are scaled to it)
 GIF_FRAME_MS = 100
 PICTURE_DPI = 120
@@ -141,7 +141,9 @@ class EpisodeRecorder:
     def step(self, ctx: SkillContext) -> None:
         self.poses.append((ctx.pose.x, ctx.pose.y))
         self.moves.append(step_kind(ctx))
-        if self.gif and ctx.steps % self.every == 0:
+        # every few control ticks, not counted steps: under paper accounting the arm's ticks
+        # are not steps, and a physical opening would not be in the GIF at all
+        if self.gif and ctx.task.ticks % self.every == 0:
             self.frames.append(self.frame(ctx))
 
     def frame(self, ctx: SkillContext) -> np.ndarray:
