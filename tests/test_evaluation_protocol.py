@@ -207,19 +207,31 @@ def test_a_corrupt_line_that_is_not_the_last_is_an_error(reference: Path, tmp_pa
 def test_ctrl_c_keeps_the_finished_episodes_says_so_and_exits_130(reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     """A real interrupt (KeyboardInterrupt in the main thread) while `himos eval` runs an episode."""
     import _thread
+    import signal
     import sys
     import threading
     import time
 
     from himos_skills.cli.main import main
 
+    from himos_skills.evaluation import protocol
+
     first = (reference / EPISODES_FILE).read_bytes().splitlines(keepends=True)[0]
     out = _killed_copy(reference, tmp_path, first)
     main_thread = threading.main_thread().ident
+    real_episode = protocol.run_episode
+
+    def slow_episode(*args, **kwargs):  # type: ignore[no-untyped-def]
+        # an episode that lasts long enough for the interrupt to land in it: a warm v2 episode
+        # ended within the 10 ms the interrupt used to wait, and the run finished with 0
+        time.sleep(5.0)
+        return real_episode(*args, **kwargs)
+
+    monkeypatch.setattr(protocol, "run_episode", slow_episode)
 
     def running_episodes() -> bool:
         frame = sys._current_frames().get(main_thread)  # type: ignore[arg-type]
-        while frame is not None and frame.f_code.co_name != "_run_into":
+        while frame is not None and frame.f_code.co_name != "slow_episode":
             frame = frame.f_back
         return frame is not None
 
@@ -227,14 +239,19 @@ def test_ctrl_c_keeps_the_finished_episodes_says_so_and_exits_130(reference: Pat
         deadline = time.monotonic() + 120
         while not running_episodes() and time.monotonic() < deadline:
             time.sleep(0.005)
-        time.sleep(0.01)  # into the episode (a v2 episode may end within 0.2 s)
         _thread.interrupt_main()
 
     args = ["himos", "eval", str(GREEDY), "--out", str(out), "--split", "seen", "--objects", "1,2", "--episodes", "1", "--seeds", "1", "--scenes", "seen_01", "--quiet"]
     monkeypatch.setattr(sys, "argv", args)
-    threading.Thread(target=interrupt_once_episodes_run, daemon=True).start()
-    with pytest.raises(SystemExit) as exit_:
-        main()
+    # Python's own Ctrl-C handler, as a fresh `himos eval` process has it (whatever an earlier
+    # test in this worker process installed)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Thread(target=interrupt_once_episodes_run, daemon=True).start()
+        with pytest.raises(SystemExit) as exit_:
+            main()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert exit_.value.code == 130
     assert f"interrupted: 1 of 2 episodes kept in {out}; run the same command again to resume" in capsys.readouterr().err
     assert lines(out) == [json.loads(first)]
