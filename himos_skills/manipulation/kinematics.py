@@ -20,6 +20,7 @@ from functools import cache
 import numpy as np
 import pinocchio as pin
 import pybullet as p
+from scipy.linalg import lapack
 
 from himos_skills.sim.robot import BasePose, Robot
 from himos_skills.sim.robots import RobotSpec, resolved_urdf
@@ -33,6 +34,8 @@ IK_AXIS_TOLERANCE = math.radians(8.0)  # approach axis within 8 degrees counts a
 IK_STALL_ITERATIONS = 15  # iterations without progress after which a solve gives up
 IK_PROGRESS = 1e-4  # m of residual that counts as progress
 IK_AXIS_METRES = 0.1  # m of residual one radian of axis error counts as (for the progress test)
+_EYE3 = np.eye(3)
+_DAMPING = {rows: IK_DAMPING**2 * np.eye(rows) for rows in (3, 6)}  # the damping term per task size (position only; with the axis)
 GRASP_DEPTH = 0.03  # m the grasp point lies inside the gripper's outermost extent (between the fingers)
 
 
@@ -93,6 +96,7 @@ class ArmKinematics:
         if sorted(order) != list(range(len(self.joint_names))):
             raise ValueError(f"robot '{spec.name}': torso and arm joints do not form the reduced model")
         self._q_index = np.array(order)  # q (our order) -> pinocchio's q
+        self._natural_order = order == list(range(len(order)))  # then q is pinocchio's q as it is
         self.lower = self.model.lowerPositionLimit[self._q_index].copy()
         self.upper = self.model.upperPositionLimit[self._q_index].copy()
         self._middle, self._half_range = (self.lower + self.upper) / 2, np.maximum((self.upper - self.lower) / 2, 1e-3)
@@ -206,29 +210,37 @@ class ArmKinematics:
         rotation = _yaw_rotation(base.yaw)
         target = rotation.T @ (np.asarray(point, dtype=float) - np.array([base.x, base.y, 0.0]))
         wanted = None if axis is None else rotation.T @ (np.asarray(axis, dtype=float) / np.linalg.norm(axis))
+        lower, upper = self.lower, self.upper
         q = self.clip(np.asarray(q0, dtype=float).copy())
-        model, data = self.model, self.data
+        model, data, frame, index = self.model, self.data, self.frame, self._q_index
+        grasp_offset = self.grasp_offset * self.approach_axis
         position_error, axis_error = math.inf, 0.0
         best, since_best = math.inf, 0
+        # the loop runs hundreds of times per opening: numpy's convenience wrappers (norm,
+        # clip, eye, vstack, linalg.solve) cost more than the arithmetic, so it uses the plain
+        # operations they reduce to (the results are the same to the bit)
         for _ in range(iterations):
-            pq = self.to_pinocchio(q)
+            pq = q if self._natural_order else self.to_pinocchio(q)
             pin.computeJointJacobians(model, data, pq)
-            pin.updateFramePlacements(model, data)
-            placement = data.oMf[self.frame]
-            offset = placement.rotation @ (self.grasp_offset * self.approach_axis)
+            placement = pin.updateFramePlacement(model, data, frame)
+            frame_rotation = placement.rotation
+            offset = frame_rotation @ grasp_offset
             current = placement.translation + offset
             error_p = target - current
-            jacobian = pin.getFrameJacobian(model, data, self.frame, pin.LOCAL_WORLD_ALIGNED)[:, self._q_index]
+            jacobian = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+            if not self._natural_order:
+                jacobian = jacobian[:, index]
             j_point = jacobian[:3] - pin.skew(offset) @ jacobian[3:]
-            position_error = float(np.linalg.norm(error_p))
+            position_error = math.sqrt(float(error_p.dot(error_p)))
             if wanted is not None:
-                current_axis = placement.rotation @ self.approach_axis
-                axis_error = math.acos(float(np.clip(current_axis @ wanted, -1.0, 1.0)))
+                current_axis = frame_rotation @ self.approach_axis
+                axis_error = math.acos(min(max(float(current_axis @ wanted), -1.0), 1.0))
                 error_o = _cross(current_axis, wanted)
-                if np.linalg.norm(error_o) > 1e-9:
-                    error_o *= axis_error / np.linalg.norm(error_o)  # the rotation vector, not its sine
-                projector = np.eye(3) - np.outer(current_axis, current_axis)
-                j_stack = np.vstack([j_point, axis_weight * projector @ jacobian[3:]])
+                sine = math.sqrt(float(error_o.dot(error_o)))
+                if sine > 1e-9:
+                    error_o *= axis_error / sine  # the rotation vector, not its sine
+                projector = _EYE3 - np.multiply.outer(current_axis, current_axis)
+                j_stack = np.concatenate([j_point, axis_weight * projector @ jacobian[3:]])
                 e_stack = np.concatenate([error_p, axis_weight * error_o])
             else:
                 j_stack, e_stack = j_point, error_p
@@ -244,7 +256,7 @@ class ArmKinematics:
             step = self._step(j_stack, e_stack)
             # joints on a limit that the step pushes further out are frozen and the step is
             # solved again without them: clipping alone would undo part of every step and stall
-            blocked = ((q <= self.lower + 1e-6) & (step < 0)) | ((q >= self.upper - 1e-6) & (step > 0))
+            blocked = ((q <= lower + 1e-6) & (step < 0)) | ((q >= upper - 1e-6) & (step > 0))
             if blocked.any() and not blocked.all():
                 j_stack = j_stack * ~blocked
                 step = self._step(j_stack, e_stack)
@@ -252,10 +264,10 @@ class ArmKinematics:
                 pull = centring * (self._middle - q) / self._half_range
                 pull -= self._step(j_stack, j_stack @ pull)  # its null-space part only
                 step = step + pull
-            norm = np.linalg.norm(step)
+            norm = math.sqrt(float(step.dot(step)))
             if norm > IK_MAX_STEP:
                 step *= IK_MAX_STEP / norm
-            q = self.clip(q + step)
+            q = np.minimum(np.maximum(q + step, lower), upper)
         ok = position_error < IK_POSITION_TOLERANCE and (wanted is None or not require_axis or axis_error < IK_AXIS_TOLERANCE)
         at_limit = bool(np.any(np.isclose(q, self.lower, atol=1e-4) | np.isclose(q, self.upper, atol=1e-4)))
         return IKResult(q=q, success=ok, position_error=position_error, axis_error=axis_error, at_limit=at_limit)
@@ -263,7 +275,9 @@ class ArmKinematics:
     @staticmethod
     def _step(jacobian: np.ndarray, error: np.ndarray) -> np.ndarray:
         """One damped-least-squares step."""
-        return jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + IK_DAMPING**2 * np.eye(len(error)), error)
+        rows = len(error)
+        solution = lapack.dgesv(jacobian @ jacobian.T + _DAMPING[rows], error)[2]  # what np.linalg.solve calls, without its checks
+        return jacobian.T @ solution
 
     def solve_with_restarts(
         self,
