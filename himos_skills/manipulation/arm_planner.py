@@ -39,6 +39,10 @@ SELF_MARGIN = 0.0  # m: robot links collide with each other only when they inter
 REST_CONTACT_MARGIN = 0.001  # m: pairs this close in the rest configuration are never checked (the tuck)
 ADJACENCY_HOPS = 2  # links this close in the kinematic tree overlap at their joints by design
 PADDING_MARKER = "safety"  # robot links with this in their name are padding volumes (TIAGo's hand_safety_box), no real geometry
+# an obstacle whose bounding box overlaps more robot links' than this is queried against the whole
+# robot at once (one call, pruned in C++: ~40-110 us) instead of link by link (~7 us a call); a
+# wall body's box spans the whole room and overlaps every link
+PER_LINK_QUERIES = 6
 EXECUTION_STEP = 0.12  # rad (or m) at most per joint per low-level step of execution (~1.2 rad/s at 10 Hz)
 
 try:  # OMPL's console logging drowns test output; warnings and errors still show
@@ -177,7 +181,8 @@ class CollisionChecker:
     def collisions(self, q: np.ndarray | None = None, check_base: bool = False, first_only: bool = True) -> list[str]:
         """What the robot touches at arm configuration ``q`` (set in PyBullet): readable names.
 
-        Bounding boxes prune first (vectorised), exact distances run only on overlapping pairs.
+        Bounding boxes prune first (vectorised), exact distances run only on overlapping pairs:
+        link by link, or for an obstacle near many links in one query (``PER_LINK_QUERIES``).
         """
         self.checks += 1
         if q is not None:
@@ -195,15 +200,18 @@ class CollisionChecker:
             if other not in obstacles:
                 continue
             olo, ohi = (np.array(v) for v in p.getAABB(other, other_link, physicsClientId=cid))
-            near = np.all(boxes[rows, :3] - WORLD_MARGIN <= ohi, axis=1) & np.all(boxes[rows, 3:] + WORLD_MARGIN >= olo, axis=1)
-            for link in links[near]:
-                link = int(link)
-                if (link, other) in self.ignored or (link in self.gripper and (-1, other) in self.ignored):
-                    continue
-                if p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexA=link, linkIndexB=other_link, physicsClientId=cid):
-                    found.append(f"{self.world.body_name(other)} (robot link {link})")
-                    if first_only:
-                        return found
+            near = links[np.all(boxes[rows, :3] - WORLD_MARGIN <= ohi, axis=1) & np.all(boxes[rows, 3:] + WORLD_MARGIN >= olo, axis=1)]
+            near = [int(link) for link in near if (int(link), other) not in self.ignored and not (link in self.gripper and (-1, other) in self.ignored)]
+            if len(near) <= PER_LINK_QUERIES:
+                touching = [link for link in near if p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexA=link, linkIndexB=other_link, physicsClientId=cid)]
+            else:  # one query against every robot link, pruned in C++, the contacts of the near links kept
+                candidates = set(near)
+                points = p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexB=other_link, physicsClientId=cid)
+                touching = sorted({point[3] for point in points if point[3] in candidates})
+            for link in touching:
+                found.append(f"{self.world.body_name(other)} (robot link {link})")
+                if first_only:
+                    return found
         a, b = boxes[self._pair_rows[:, 0]], boxes[self._pair_rows[:, 1]]
         overlap = np.all(a[:, :3] <= b[:, 3:], axis=1) & np.all(b[:, :3] <= a[:, 3:], axis=1)
         if self.ignore_padding:
