@@ -3,7 +3,7 @@
 The two-room benchmark (bench_physical_opening.py) opens one door in open space; in the homes
 doors stand at corridor ends, beside furniture and in cramped bathrooms, and that is where
 openings fail inside episodes. Each attempt stands the robot 1.5 m (else 1.2, 1.8, 1.0, 0.8, 0.6 m) in front of one side of
-one unlocked door, facing it, with every other door as the home has it (closed) and no
+one unlocked door, facing it, inside the home, with every other door as the home has it (closed) and no
 containers, and runs ``OpenInstance(opening="physical")``: it navigates (teleported, so the
 attempt starts where navigation aims) to the approach pose, then places, grasps and pushes
 or pulls. Success is read from the joint; whether the planner then passes the doorway is
@@ -64,6 +64,8 @@ def attempt(world: World, scene: str, door_index: int, side: float, seed: int) -
     for stand_off in STAND_OFFS:  # the first from which the robot stands free and sees the door
         start = centre + side * stand_off * normal
         yaw = math.atan2(*(centre - start)[::-1])
+        if not any(room.contains(float(start[0]), float(start[1])) for room in world.apartment.rooms):
+            continue  # beyond an exterior wall (a small bathroom's far wall is nearer than 1.8 m)
         layout = EpisodeLayout(scene, seed, [], [], (float(start[0]), float(start[1]), yaw), shortest_path=math.inf)
         try:
             world.apply_layout(layout)
