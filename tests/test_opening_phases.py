@@ -17,7 +17,8 @@ from conftest import make_context
 
 from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, PhysicalOpening, grasp_geometry, push_on_pose, run_opening, step_world
 from himos_skills.manipulation.opening.geometry import handle_frame, opening_tangent
-from himos_skills.manipulation.opening.placement import REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
+from himos_skills.manipulation.opening.placement import PUSH_REACHES, REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
+from himos_skills.sim.apartment import apartment_path, load_apartment
 from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout
 from himos_skills.sim.world import World
 
@@ -62,6 +63,41 @@ def test_placement_offers_distinct_poses_from_which_the_arm_reaches_the_pre_gras
     for pose in candidates:
         reach = float(np.linalg.norm(pre[:2] - opening.session.kinematics.shoulder(pose)[:2]))
         assert REPOSITION_MIN_REACH <= reach <= REPOSITION_MAX_REACH
+
+
+def test_a_door_pushed_from_a_narrow_corridor_is_offered_free_poses_around_its_handle_from_which_the_arm_reaches_it() -> None:
+    """unseen_07: from where navigation stops in its 1 m corridor, the handle lies 0.3 m to the left of TIAGo's (right) arm.
+
+    Every IK solution for the pre-grasp there touches the robot itself or the jamb, and so did
+    those from every move near the arrival pose; the poses laid out around the handle stand
+    free and one of the first reaches it.
+    """
+    with World(load_apartment(apartment_path("unseen_07")), robot="tiago") as world:
+        world.apply_layout(EpisodeLayout("unseen_07", 0, [], [], (10.2, 2.8, math.pi / 2), shortest_path=math.inf))
+        door = next(d for d in world.doors if d.spec.name == "door_corridor_bathroom_2")
+        opening = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0))
+        s = opening.session
+        grasp, normal = grasp_geometry(world, door, s.joint)
+        pre = grasp + normal * OpeningConfig().pregrasp_distance
+        start = s.base()
+
+        def reaches_from(pose) -> bool:  # a collision-free IK solution for the pre-grasp, the robot standing there
+            world.robot.set_pose(pose)
+            s.restore()
+            return s.kinematics.solve_with_restarts(s.q(), pre, -normal, pose, np.random.default_rng(0), 32, accept=s.checker.valid).success
+
+        assert not reaches_from(start)
+        candidates = opening.placement.push_candidates(pre, normal)
+        assert candidates and s.base() == start  # the base is put back
+        for pose in candidates:
+            world.robot.set_pose(pose)
+            s.restore()
+            assert not s.checker.collisions(check_base=True)
+            reach = float(np.linalg.norm(pre[:2] - s.kinematics.shoulder(pose)[:2]))
+            assert min(PUSH_REACHES) - 1e-6 <= reach <= max(PUSH_REACHES) + 1e-6
+        world.robot.set_pose(start)
+        s.restore()
+        assert any(reaches_from(pose) for pose in candidates[:4])
 
 
 def test_a_rehearsal_leaves_the_world_as_it_was_and_ends_where_the_push_may_stop(world) -> None:

@@ -41,6 +41,23 @@ HINGE_FORWARD = 0.1  # m forward along the heading that it prefers with it
 PULL_STANDOFFS = (0.8, 0.7, 0.9)  # m from the grasp point out along the handle's normal, in order of preference
 PULL_HINGE_OFFSETS = (0.4, 0.3, 0.5, 0.2)  # m from the grasp point towards the hinge
 PULL_TURNS = (0.0, 0.35, -0.35)  # rad the base's heading turns away from the hinge (from facing the leaf)
+# A room door pushed away from the robot: navigation stops in front of the doorway's centre, and
+# in a corridor the handle can lie well to the side of the arm (TIAGo's arm is on its right: a
+# handle 0.3 m to its left, beside the latch-side jamb of a door in a 1 m corridor, was out of
+# every collision-free IK solution's reach from the arrival pose and every move near it,
+# unseen_07). These poses are laid out around the handle instead: the pre-grasp point at one of
+# PUSH_REACHES from the shoulder, at one of PUSH_BEARINGS off its straight ahead, the heading
+# turned by one of PUSH_TURNS from facing the leaf, ranked by how far that is from the arm's
+# sweet spot and from where the robot stands (PUSH_*_COST)
+PUSH_REACHES = (0.55, 0.45, 0.65, 0.4, 0.7)  # m, shoulder to pre-grasp point (horizontal)
+PUSH_BEARINGS = (0.0, 0.25, -0.25, 0.5, -0.5)  # rad of the pre-grasp point off the shoulder's straight ahead
+PUSH_TURNS = (0.0, 0.3, -0.3, 0.6, -0.6)  # rad the base's heading turns from facing the leaf
+PUSH_BEARING_COST = 0.3  # m of ranking cost per radian of bearing
+PUSH_TURN_COST = 0.15  # m per radian the heading turns from facing the leaf
+PUSH_TRAVEL_COST = 0.3  # per metre and radian of the move from where the robot stands
+# of them tried at most, on top of REPOSITION_CANDIDATES (interleaved with them, first): in
+# place of some of those, a door that opened from a pose near the arrival pose no longer did
+PUSH_CANDIDATES = 20
 SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
 
 
@@ -73,7 +90,43 @@ class BasePlacement:
             candidates.append(BasePose(float(xy[0]), float(xy[1]), facing - hinge_turn * turn))
         return candidates
 
-    def candidates(self, point: np.ndarray, arc: list[np.ndarray], pull: list[BasePose] | None = None) -> list[BasePose]:
+    def push_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+        """Base poses around the handle from which a room door that swings away can be pushed, best first.
+
+        The pre-grasp ``point`` lies at one of ``PUSH_REACHES`` from the shoulder and one of
+        ``PUSH_BEARINGS`` off its straight ahead, the heading turned by one of ``PUSH_TURNS``
+        from facing the leaf; ranked by the distance from the comfortable reach
+        (``SWEET_REACH``), the bearing, the turn and the move from where the robot stands.
+        Only poses where the robot stands collision-free are returned: in a corridor most are
+        not, and the caller tries a limited number.
+        """
+        pose = self.session.base()
+        shoulder = self.session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
+        facing = math.atan2(-normal[1], -normal[0])
+        scored = []
+        for reach, bearing, turn in itertools.product(PUSH_REACHES, PUSH_BEARINGS, PUSH_TURNS):
+            yaw = facing + turn
+            c, sn = math.cos(yaw), math.sin(yaw)
+            mount = np.array([c * shoulder[0] - sn * shoulder[1], sn * shoulder[0] + c * shoulder[1]])
+            xy = point[:2] - reach * np.array([math.cos(yaw + bearing), math.sin(yaw + bearing)]) - mount
+            turned = math.remainder(yaw - pose.yaw, math.tau)
+            travel = float(np.linalg.norm(xy - pose.xy)) + REPOSITION_TURN_COST * abs(turned)
+            cost = abs(reach - SWEET_REACH) + PUSH_BEARING_COST * abs(bearing) + PUSH_TURN_COST * abs(turn) + PUSH_TRAVEL_COST * travel
+            scored.append((cost, BasePose(float(xy[0]), float(xy[1]), pose.yaw + turned)))
+        return [candidate for _, candidate in sorted(scored, key=lambda item: item[0]) if self._free(candidate)]
+
+    def _free(self, pose: BasePose) -> bool:
+        """Whether the robot, arm as it is, stands collision-free at ``pose`` (the base is put back)."""
+        session = self.session
+        before = session.base()
+        free = session.try_base(pose)
+        session.world.robot.set_pose(before)
+        session.restore()
+        return free
+
+    def candidates(
+        self, point: np.ndarray, arc: list[np.ndarray], pull: list[BasePose] | None = None, push: list[BasePose] | None = None
+    ) -> list[BasePose]:
         """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
 
         The differential TIAGo drives along its heading, turns on the spot, and steps
@@ -86,6 +139,8 @@ class BasePlacement:
         robot's side, where TIAGo's shoulder meets its torso column; TIAGo follows it only
         from a pose 0.1-0.5 m towards the hinge (a grid of base poses, rehearsed: see
         docs/dev/physical_door_opening.md), which neither reach-based ranking ever reaches.
+        ``pull`` and ``push`` are handle-anchored poses for a room door (:meth:`pull_candidates`,
+        :meth:`push_candidates`), interleaved first.
         """
         session = self.session
         pose = session.base()
@@ -128,11 +183,13 @@ class BasePlacement:
         # reach-based rankings' best poses fail the same way the start pose did (a pushed room
         # door has no hinge ranking: its base has to follow it through the doorway instead)
         # a room door pulled towards the robot: the handle-anchored poses (``pull``) stand in
-        # for the hinge ranking, which steps sideways from where navigation left the robot
-        for ranks in itertools.zip_longest(pull or by_hinge, by_point, by_arc):
+        # for the hinge ranking, which steps sideways from where navigation left the robot; a
+        # room door pushed away gets its handle-anchored poses (``push``) on top
+        anchored = (push or [])[:PUSH_CANDIDATES]
+        for ranks in itertools.zip_longest(anchored, pull or by_hinge, by_point, by_arc):
             for candidate in ranks:
                 if candidate is None:
                     continue
-                if candidate not in chosen and len(chosen) < REPOSITION_CANDIDATES:
+                if candidate not in chosen and len(chosen) < REPOSITION_CANDIDATES + len(anchored):
                     chosen.append(candidate)
         return chosen

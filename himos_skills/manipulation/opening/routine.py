@@ -87,9 +87,10 @@ class PhysicalOpening:
         arc = [pre, s.joint.move_point(grasp, travel / 2), s.joint.move_point(grasp, travel)]
         pulled_door = isinstance(s.body, DoorBody) and float((arc[-1][:2] - arc[0][:2]) @ (start.xy - arc[0][:2])) > 0.0
         pull = self.placement.pull_candidates(grasp, normal) if pulled_door else None
+        push = self.placement.push_candidates(pre, normal) if isinstance(s.body, DoorBody) and not pulled_door else None
         try:
             preferred = tuple(pose for pose in preferred if _apart(pose, start))
-            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull)]
+            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull, push)]
             for i, pose in enumerate(poses):
                 if budget[0] <= 0:
                     break
