@@ -17,10 +17,12 @@ from conftest import make_context
 
 from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, PhysicalOpening, grasp_geometry, push_on_pose, run_opening, step_world
 from himos_skills.manipulation.opening.geometry import handle_frame, opening_tangent
-from himos_skills.manipulation.opening.placement import PUSH_REACHES, REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
+from himos_skills.manipulation.opening.placement import PUSH_REACHES, BasePlacement, REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
 from himos_skills.sim.apartment import apartment_path, load_apartment
 from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout
 from himos_skills.sim.world import World
+from himos_skills.skills.context import SkillContext
+from himos_skills.skills.motion import planned_route
 
 DRAWER = ContainerPlacement("drawer", 2.0, 0.31, np.pi / 2)
 CABINET = ContainerPlacement("cabinet", 2.0, 0.31, np.pi / 2)
@@ -100,6 +102,23 @@ def test_a_door_pushed_from_a_narrow_corridor_is_offered_free_poses_around_its_h
         assert any(reaches_from(pose) for pose in candidates[:4])
 
 
+def test_a_pose_behind_furniture_is_driven_to_along_a_planned_route() -> None:
+    """unseen_01's bathroom: navigation left the robot beside the washbasin, and no straight drive reached the poses in front of the handle."""
+    with World(load_apartment(apartment_path("unseen_01")), robot="tiago") as world:
+        layout = EpisodeLayout("unseen_01", 0, [], [], (1.505, 7.005, -0.275), shortest_path=math.inf)
+        ctx = SkillContext.start(world, layout, mode="eval", seed=0)
+        door = next(d for d in world.doors if d.spec.name == "door_bathroom_corridor")
+        straight = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0)).session
+        routed = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0), route=planned_route(ctx)).session
+        grasp, normal = grasp_geometry(world, door, straight.joint)
+        goals = BasePlacement(straight).pull_candidates(grasp, normal)
+        start = straight.base()
+        assert not any(straight.can_drive_to(goal) for goal in goals)
+        reached = [goal for goal in goals if routed.legs_to(goal)]  # a non-empty way round
+        assert reached and routed.base() == start  # the base is put back
+        assert all(routed.can_drive_via(goal, routed.legs_to(goal) or ()) for goal in reached)
+
+
 def test_a_rehearsal_leaves_the_world_as_it_was_and_ends_where_the_push_may_stop(world) -> None:
     drawer = _with(world, DRAWER)
     opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))
@@ -109,7 +128,7 @@ def test_a_rehearsal_leaves_the_world_as_it_was_and_ends_where_the_push_may_stop
     before = (world.robot.pose, drawer.joint_position, s.q())
     chosen = opening.choose(pre, grasp, normal)
     assert not isinstance(chosen[0], OpeningFailure), chosen
-    _, path, increments = chosen
+    _, _, path, increments = chosen
     assert (world.robot.pose, drawer.joint_position) == before[:2] and np.allclose(s.q(), before[2])
     assert len(path) >= 2 and increments and increments[-1][2] >= s.accept_position()
     positions = [position for *_, position in increments]

@@ -60,6 +60,9 @@ DRIVE_REPLANS = 3  # replans per driven navigation
 TOUCH_MARGIN = 0.05  # m beyond the planner's inflation that a touched point keeps the robot's centre away, per replan
 BACK_OFF_TICKS = 2  # ticks the base backs away from what it touched before the replan
 BACK_OFF_SPEED = 0.5  # of the base's top speed
+# a physical opening's way round to a base pose it cannot drive to straight (planned_route):
+ROUTE_SPACING = 0.25  # m between its poses (each leg is driven straight, collision-checked)
+ROUTE_SNAP = 0.5  # m its end may lie from the pose it leads to (beside a door, inside the planner's inflated band)
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,35 @@ def _door_goal(centre: np.ndarray, normal: np.ndarray, side: float, offsets: Doo
     """In front of a doorway, on the swing side (``side`` +1, further off) or the other (-1)."""
     point = centre + side * (offsets.swing_side if side > 0 else offsets.other_side) * normal
     return Goal((float(point[0]), float(point[1])), GOAL_TOLERANCE, (float(centre[0]), float(centre[1])), DOOR_APPROACH_SNAP)
+
+
+def planned_route(ctx: SkillContext) -> Callable[[BasePose, BasePose], list[BasePose] | None]:
+    """The way round for a physical opening's base moves: a shortest path on the traversability map as it is then.
+
+    Returns a function of (start, goal) giving the poses every ``ROUTE_SPACING`` along the
+    path, each facing the way it goes (the opening drives each leg straight and checked, then
+    the last leg to the goal itself), or None where the planner finds no path.
+    """
+
+    swept: list = [None, None, None]  # the map, the start and their sweep: one serves every goal tried from there
+
+    def route(start: BasePose, goal: BasePose) -> list[BasePose] | None:
+        assert ctx.traversability is not None
+        traversable, grid = ctx.traversability.get()
+        if swept[0] is not traversable or swept[1] != (start.x, start.y):
+            swept[:] = [traversable, (start.x, start.y), CostField(traversable, grid, (start.x, start.y))]
+        plan = swept[2].path_to((goal.x, goal.y), snap_radius=ROUTE_SNAP)
+        if not plan.reached_goal:
+            return None
+        poses, previous = [], start.xy
+        for point in waypoints(plan.points, ROUTE_SPACING):
+            if float(np.linalg.norm(point - previous)) < 1e-6:
+                continue
+            poses.append(BasePose(float(point[0]), float(point[1]), math.atan2(float(point[1] - previous[1]), float(point[0] - previous[0]))))
+            previous = point
+        return poses
+
+    return route
 
 
 def _reachable(ctx: SkillContext, goal: Goal) -> bool:

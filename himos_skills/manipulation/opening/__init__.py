@@ -32,6 +32,7 @@ import numpy as np
 from himos_skills.manipulation.opening.geometry import ObjectJoint, grasp_geometry, push_on_pose
 from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningResult, OpeningSteps
 from himos_skills.manipulation.opening.routine import PhysicalOpening
+from himos_skills.manipulation.opening.session import Route
 from himos_skills.sim.objects import Articulated
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
@@ -43,6 +44,7 @@ __all__ = [
     "OpeningResult",
     "OpeningSteps",
     "PhysicalOpening",
+    "Route",
     "grasp_geometry",
     "open_physically",
     "push_on_pose",
@@ -74,6 +76,7 @@ def open_physically(
     preferred: tuple[BasePose, ...] = (),
     aim: float | None = None,
     push: bool = False,
+    route: Route | None = None,
 ) -> OpeningSteps:
     """The physical opening of a door, cabinet or drawer from where the robot stands (a generator).
 
@@ -82,8 +85,9 @@ def open_physically(
     where it lies past the usual aim and the arm can follow (the skill passes a hinged part's
     :func:`~himos_skills.skills.traversability.clear_position`). ``push``: grasp a hinged part
     on the face its handle moves away from (the skill's push-on after a pull, see
-    :func:`.geometry.push_on_pose`). Yields after every low-level step (the base
+    :func:`.geometry.push_on_pose`). ``route``: the way round to a base pose that the base cannot
+    drive to straight (the skill plans it on its traversability map). Yields after every low-level step (the base
     distance moved in it); the caller advances the world once per yield. Returns an
     :class:`OpeningResult` read from the object's joint.
     """
-    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0), aim, push).run(preferred)
+    return PhysicalOpening(world, body, config, rng if rng is not None else np.random.default_rng(0), aim, push, route).run(preferred)

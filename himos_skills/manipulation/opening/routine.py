@@ -27,7 +27,7 @@ from himos_skills.manipulation.opening.placement import BasePlacement
 from himos_skills.manipulation.opening.push import PushPull
 from himos_skills.manipulation.opening.rehearsal import Rehearsal
 from himos_skills.manipulation.opening.release import Release
-from himos_skills.manipulation.opening.session import Increment, OpeningSession
+from himos_skills.manipulation.opening.session import Increment, OpeningSession, Route
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
@@ -50,17 +50,25 @@ REHEARSALS_AT_PREFERRED = 4
 EXECUTION_ATTEMPTS = 2
 LOCKED_MOTION = 0.02  # rad or m: a grasped object that moved less under the push is locked or blocked (no retry helps)
 
-# a chosen base pose, the arm's path to the pre-grasp pose from the tuck, and the rehearsed push
-Choice = tuple[BasePose, np.ndarray, list[Increment]]
+# a chosen base pose, the poses the drive there passes (none: straight there), the arm's path
+# to the pre-grasp pose from the tuck, and the rehearsed push
+Choice = tuple[BasePose, tuple[BasePose, ...], np.ndarray, list[Increment]]
 
 
 class PhysicalOpening:
     """One physical opening of a door, cabinet or drawer from where the robot stands."""
 
     def __init__(
-        self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None, push: bool = False
+        self,
+        world: World,
+        body: Articulated,
+        config: OpeningConfig,
+        rng: np.random.Generator,
+        aim: float | None = None,
+        push: bool = False,
+        route: Route | None = None,
     ) -> None:
-        self.session = session = OpeningSession(world, body, config, rng, aim, push)
+        self.session = session = OpeningSession(world, body, config, rng, aim, push, route)
         self.placement = BasePlacement(session)
         self.rehearsal = Rehearsal(session)
         self.grasp = Grasp(session)
@@ -96,10 +104,12 @@ class PhysicalOpening:
                     break
                 if any(not _apart(pose, tried) for tried in exclude):
                     continue
+                legs: tuple[BasePose, ...] | None = ()
                 if i > 0:  # only poses the base can drive to from where it stands (execute drives there)
                     s.world.robot.set_pose(start)
                     s.restore()
-                    if not (s.can_drive_to(pose) and s.try_base(pose)):
+                    legs = s.legs_to(pose)
+                    if legs is None or not s.try_base(pose):
                         continue
                 rehearsed: list[Reason] = []
                 plans: list[tuple[np.ndarray, list[Increment]]] = []
@@ -124,7 +134,7 @@ class PhysicalOpening:
                 solution = s.kinematics.solve_with_restarts(s.q(), pre, -normal, pose, s.rng, restarts, accept=accept)
                 s.restore()  # accept() left its last test configuration set
                 if solution.success and plans:
-                    return pose, plans[-1][0], plans[-1][1]
+                    return pose, legs, plans[-1][0], plans[-1][1]
                 if rehearsed:
                     failure, why = rehearsed[-1][0], rehearsed[-1][1]
                     if failure != OpeningFailure.NO_PLAN:
@@ -173,10 +183,10 @@ class PhysicalOpening:
     def execute(self, chosen: Choice, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Generator[float, None, Reason | None]:
         """Phases 2-4 from a chosen pose: go there, reach, grasp, push or pull. None if the push ended with the object open."""
         s = self.session
-        goal, path, s.motion = chosen
+        goal, legs, path, s.motion = chosen
         # 2. the base to the chosen pose, the arm along its path to the pre-grasp pose
         if goal != s.base():
-            moved = yield from s.drive_base(goal)
+            moved = yield from s.drive_base(goal, legs)
             if not moved:
                 return (OpeningFailure.COLLISION, "the base could not move to where the arm reaches the handle")
         for q in interpolate(path)[1:]:

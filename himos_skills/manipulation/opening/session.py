@@ -10,7 +10,7 @@ one :meth:`OpeningSession.tick`, which yields to whoever drives the opening (the
 from __future__ import annotations
 
 import math
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 
 import numpy as np
 
@@ -27,6 +27,11 @@ JOINT_LIMIT_MARGIN = 0.02  # rad or m below the object's upper joint limit where
 IK_CENTRING = 0.02  # rad per IK iteration towards mid-range, in the null space, while following the handle
 DRIVE_TURN_STEP = 0.1  # rad the base turns at most per step of a kinematic base move
 
+# the way round to a base pose when the straight drive there is blocked: the poses between the
+# base and the goal along a planned path (the skill plans it on its traversability map), or
+# None where there is none
+Route = Callable[[BasePose, BasePose], "list[BasePose] | None"]
+
 # one increment of a rehearsed or replayed push: the base pose, the arm configuration and
 # where the object's joint is then
 Increment = tuple[BasePose, np.ndarray, float]
@@ -36,9 +41,17 @@ class OpeningSession:
     """One opening's shared state (see the module docstring)."""
 
     def __init__(
-        self, world: World, body: Articulated, config: OpeningConfig, rng: np.random.Generator, aim: float | None = None, push: bool = False
+        self,
+        world: World,
+        body: Articulated,
+        config: OpeningConfig,
+        rng: np.random.Generator,
+        aim: float | None = None,
+        push: bool = False,
+        route: Route | None = None,
     ) -> None:
         self.world, self.body, self.config, self.rng = world, body, config, rng
+        self.route = route  # the way round where a straight drive is blocked (see legs_to)
         self.aim = aim  # where the caller wants the joint at least, if the arm gets it there (see goal_and_increment)
         self.push = push  # grasp a hinged part on the face its handle moves away from (geometry.grasp_geometry)
         self.kinematics = ArmKinematics(world.robot)
@@ -124,13 +137,20 @@ class OpeningSession:
             return False
         return True
 
-    def drive_base(self, goal: BasePose) -> Generator[float, None, bool]:
-        """Move the base to ``goal`` in steps of at most ``base_step`` (and turns of 0.1 rad), each collision-checked.
+    def drive_base(self, goal: BasePose, via: tuple[BasePose, ...] = ()) -> Generator[float, None, bool]:
+        """Move the base to ``goal`` (through the poses ``via`` first) in steps of at most ``base_step`` (and turns of 0.1 rad), each collision-checked.
 
         The differential base cannot step sideways: a goal off its heading is reached by
         turning towards it (forwards or backwards, whichever turns less), driving straight and
         turning to the goal's heading. The omnidirectional one moves straight there.
         """
+        for leg in (*via, goal):
+            moved = yield from self._drive_leg(leg)
+            if not moved:
+                return False
+        return True
+
+    def _drive_leg(self, goal: BasePose) -> Generator[float, None, bool]:
         start = self.base()
         offset = goal.xy - start.xy
         heading = np.array([math.cos(start.yaw), math.sin(start.yaw)])
@@ -147,8 +167,29 @@ class OpeningSession:
             return True
         return (yield from self._drive_straight(goal))
 
+    def legs_to(self, goal: BasePose) -> tuple[BasePose, ...] | None:
+        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else those of the route; None if neither gets there.
+
+        Checked with :meth:`can_drive_via`. A handle-anchored pose for a pulled door in a small
+        bathroom lay behind the washbasin from where navigation left the robot (it had
+        snapped the approach point 0.6 m away from the furniture it fell on): no straight
+        drive got to any of them, a planned one does.
+        """
+        if self.can_drive_via(goal, ()):
+            return ()
+        if self.route is None:
+            return None
+        via = self.route(self.base(), goal)
+        if via is None or not self.can_drive_via(goal, tuple(via)):
+            return None
+        return tuple(via)
+
     def can_drive_to(self, goal: BasePose) -> bool:
-        """Whether :meth:`drive_base` would get the base from where it is to ``goal``: the same checked steps, played kinematically.
+        """Whether the base can drive from where it is to ``goal``, straight or along the route (see :meth:`legs_to`)."""
+        return self.legs_to(goal) is not None
+
+    def can_drive_via(self, goal: BasePose, via: tuple[BasePose, ...]) -> bool:
+        """Whether :meth:`drive_base` would get the base from where it is to ``goal`` through ``via``: the same checked steps, played kinematically.
 
         A pose that is free may still lie past something the straight steps there meet (a
         pulled door's handle-anchored pose behind a bed's corner: the base stopped halfway and
@@ -156,7 +197,7 @@ class OpeningSession:
         put back.
         """
         start, ticks, travel = self.base(), self.ticks, self.base_travel
-        steps = self.drive_base(goal)
+        steps = self.drive_base(goal, via)
         try:
             while True:
                 next(steps)

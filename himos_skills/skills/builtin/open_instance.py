@@ -20,7 +20,7 @@ from himos_skills.skills import conditions as C
 from himos_skills.skills.builtin.navigate_to_instance import SLOT
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract
-from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal, play_motion
+from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal, planned_route, play_motion
 from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 from himos_skills.skills.traversability import clear_position
@@ -253,7 +253,9 @@ class OpenInstance(Skill):
         # 5 of 21 unseen doorways shut, a cabinet door at 1.24 rad a corridor
         hinged = isinstance(body, DoorBody) or (isinstance(body, ContainerBody) and body.kind == "cabinet")
         aim = clear_position(ctx.traversability, body) if hinged and ctx.traversability is not None else None
-        steps = open_physically(ctx.world, body, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim)
+        # poses the base cannot drive to straight are driven to round what stands between (planned)
+        route = planned_route(ctx) if ctx.traversability is not None else None
+        steps = open_physically(ctx.world, body, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim, route=route)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
@@ -288,7 +290,8 @@ class OpenInstance(Skill):
         if moved.status != Status.SUCCESS:
             ctx.note(push_on="not reached")
             return moved if moved.reason == FailureReason.TIMEOUT else None
-        steps = open_physically(ctx.world, body, rng=rng, preferred=(pose,), aim=aim, push=True)
+        route = planned_route(ctx) if ctx.traversability is not None else None
+        steps = open_physically(ctx.world, body, rng=rng, preferred=(pose,), aim=aim, push=True, route=route)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
