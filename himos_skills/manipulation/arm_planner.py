@@ -6,6 +6,9 @@ is valid when, with those joints set in PyBullet, no moving robot link comes wit
 are checked at ``CHECK_RESOLUTION`` of the space's extent (design.md section 6: coarser
 checks let the executed path clip through thin panels). Queries use ``getClosestPoints``
 between link pairs whose bounding boxes overlap, which keeps one check near a millisecond.
+A query whose straight joint-space segment is free takes that segment, checked at
+``CHECK_RESOLUTION`` (RRTConnect's shortcutting ended on it anyway); the others go to
+RRTConnect.
 """
 
 from __future__ import annotations
@@ -254,7 +257,7 @@ def plan_arm_motion(
     time_limit: float = PLAN_TIME_LIMIT,
     max_checks: int = PLAN_CHECK_BUDGET,
 ) -> ArmPlan:
-    """RRTConnect from ``start`` to ``goal`` (joint vectors), simplified; the PyBullet joints end at ``start``.
+    """The straight segment from ``start`` to ``goal`` (joint vectors) if it is free, else RRTConnect, simplified; the PyBullet joints end at ``start``.
 
     Only an exact solution counts: an approximate one stops short of the handle. The search
     stops after ``max_checks`` validity checks (load-independent) or ``time_limit`` seconds.
@@ -271,6 +274,15 @@ def plan_arm_motion(
     if blocked:  # OMPL would search until its budget ran out (minutes beside a training job) and say "Invalid goal"
         kinematics.write_pybullet(start)
         return ArmPlan(path=None, status=f"the goal configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=2)
+    # the straight joint-space segment first: from the tuck to a pre-grasp pose and back it is
+    # free in most queries (15 of 19 in the two-room benchmark), where RRTConnect and its
+    # shortcutting spent 290-1200 checks to end on that same segment; checking it costs
+    # 100-190, and a blocked one is usually found within a few dozen
+    extent = float(np.sqrt(np.sum((kinematics.upper - kinematics.lower) ** 2)))  # OMPL's maximum extent of the space
+    if segment_valid(checker, start, goal, CHECK_RESOLUTION * extent):
+        kinematics.write_pybullet(start)
+        path = np.array([np.asarray(start, dtype=float), np.asarray(goal, dtype=float)])
+        return ArmPlan(path=path, status="direct: the straight segment is free", seconds=time.perf_counter() - began, checks=checker.checks - checks_before)
     for resolution in (SEARCH_RESOLUTION, CHECK_RESOLUTION):
         path, status, extent = _rrt_connect(checker, start, goal, time_limit, max_checks, resolution)
         if path is None:
