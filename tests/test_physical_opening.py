@@ -32,6 +32,8 @@ def world(request, two_rooms):
 def test_the_skill_opens_a_drawer_physically(world) -> None:
     ctx = make_context(world, containers=[DRAWER], start=(2.0, 1.6, -np.pi / 2))
     slot = next(m.slot for m in ctx.registry.mapped(SemanticClass.CONTAINER))
+    arrival: list = []
+    ctx.on_step.append(lambda c: arrival.append(c.pose) if c.last_step == "wait" and not arrival else None)  # the opening's first tick
     outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=slot)
     drawer = world.containers[0]
     assert outcome.status == Status.SUCCESS, outcome.message
@@ -46,6 +48,7 @@ def test_the_skill_opens_a_drawer_physically(world) -> None:
     assert (details["opening"], details["stage"], details["kind"], details["opened"]) == ("physical", "opening", "drawer", True)
     assert details["object"] == world.body_name(drawer.body) and details["joint_position"] == round(drawer.joint_position, 3)
     assert details["opening_ticks"] > 0 and details["wall_time"] > 0
+    assert np.allclose(details["base_pose"][:2], arrival[0].xy, atol=0.06)  # where it stood when the opening began
 
 
 def test_a_handle_out_of_reach_fails_with_a_typed_reason(world) -> None:

@@ -201,7 +201,10 @@ class OpenInstance(Skill):
             ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
             return approach
         # what the episode records keep of each opening (benchmarks/openings_in_episodes.py)
-        ctx.note(stage="opening", kind=opening_kind(body, ctx.pose))
+        # ... and where the robot stood when it began (x, y, yaw): an opening that fails from
+        # an arrival pose can be tried again from there (benchmarks/bench_home_doors.py)
+        pose = ctx.pose
+        ctx.note(stage="opening", kind=opening_kind(body, pose), base_pose=[round(pose.x, 3), round(pose.y, 3), round(pose.yaw, 3)])
         started, ticks = time.perf_counter(), ctx.task.ticks
         result = yield from self._open(ctx, mapped, body)
         # wall_time: like the record's own, the one value that differs between runs of the same episode
