@@ -12,6 +12,7 @@ whether a door pulled short of it was pushed on from its other face.
 
     python benchmarks/bench_home_doors.py --robot tiago --split unseen
     python benchmarks/bench_home_doors.py --robot tiago_pro --split unseen --csv pro.csv
+    python benchmarks/bench_home_doors.py --scenes unseen_02 --door door_bathroom_1_corridor --pose 3.1 3.9 0.0  # from an episode's base_pose
 """
 
 from __future__ import annotations
@@ -58,12 +59,17 @@ class DoorAttempt:
     message: str  # the skill's whole message on failure
 
 
-def attempt(world: World, scene: str, door_index: int, side: float, seed: int) -> DoorAttempt | None:
+def attempt(world: World, scene: str, door_index: int, side: float, seed: int, pose: tuple[float, float, float] | None = None) -> DoorAttempt | None:
+    """One door from one side; ``pose`` (x, y, yaw): start exactly there instead (an episode record's ``base_pose``)."""
     door = world.doors[door_index]
     centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
+    starts = [(np.array(pose[:2]), pose[2])] if pose is not None else []
+    if pose is not None:
+        side = 1.0 if float((np.array(pose[:2]) - centre) @ normal) > 0 else -1.0
     for stand_off in STAND_OFFS:  # the first from which the robot stands free and sees the door
         start = centre + side * stand_off * normal
-        yaw = math.atan2(*(centre - start)[::-1])
+        starts.append((start, math.atan2(*(centre - start)[::-1])))
+    for start, yaw in starts[:1] if pose is not None else starts:
         if not any(room.contains(float(start[0]), float(start[1])) for room in world.apartment.rooms):
             continue  # beyond an exterior wall (a small bathroom's far wall is nearer than 1.8 m)
         layout = EpisodeLayout(scene, seed, [], [], (float(start[0]), float(start[1]), yaw), shortest_path=math.inf)
@@ -118,16 +124,20 @@ def main() -> None:
     parser.add_argument("--scenes", nargs="+", help="these homes instead of the split")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--csv", type=Path, help="write every attempt to this CSV file")
+    parser.add_argument("--door", help="only this door (its name in the home's file)")
+    parser.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "YAW"), help="with --door and one scene: start there (an episode record's base_pose)")
     args = parser.parse_args()
     scenes = args.scenes or list_apartments(split=args.split)
+    if args.pose is not None and (args.door is None or len(scenes) != 1):
+        parser.error("--pose needs --door and exactly one scene in --scenes")
     attempts: list[DoorAttempt] = []
     for scene in scenes:
         with World(load_apartment(apartment_path(scene)), robot=args.robot) as world:
             for i, door in enumerate(world.doors):
-                if door.locked:
+                if door.locked or (args.door is not None and door.spec.name != args.door):
                     continue
-                for side in (1.0, -1.0):
-                    result = attempt(world, scene, i, side, args.seed)
+                for side in (1.0,) if args.pose is not None else (1.0, -1.0):
+                    result = attempt(world, scene, i, side, args.seed, tuple(args.pose) if args.pose is not None else None)
                     if result is not None:
                         attempts.append(result)
                         print(" ".join(f"{k}={v}" for k, v in asdict(result).items()), flush=True)
