@@ -102,6 +102,32 @@ def test_a_door_pushed_from_a_narrow_corridor_is_offered_free_poses_around_its_h
         assert any(reaches_from(pose) for pose in candidates[:4])
 
 
+@pytest.mark.parametrize(
+    "start, pulled",
+    [((3.074, 3.849, 2.834), False), ((1.6, 3.0, 0.5), True)],
+    ids=["pushed from the corridor", "pulled from the bathroom"],
+)
+def test_a_closed_door_is_pushed_from_towards_its_hinge_and_pulled_from_beyond_its_latch(start, pulled) -> None:
+    """unseen_02's bathroom door, which failed from every pose tried in episodes: from the corridor
+    (where an episode's drive stopped) every IK solution near the arrival pose self-collided,
+    and the bathroom was too cramped for the poses in the leaf's sweep. The first poses laid out
+    around the handle stand where such doors open, and one of them opens it (rehearsed)."""
+    with World(load_apartment(apartment_path("unseen_02")), robot="tiago") as world:
+        ctx = SkillContext.start(world, EpisodeLayout("unseen_02", 0, [], [], start, shortest_path=math.inf), mode="eval", seed=0)
+        door = next(d for d in world.doors if d.spec.name == "door_bathroom_1_corridor")
+        opening = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0), route=planned_route(ctx))
+        s = opening.session
+        grasp, normal = grasp_geometry(world, door, s.joint)
+        pre = grasp + normal * OpeningConfig().pregrasp_distance
+        candidates = opening.placement.latch_side_candidates(pre, normal) if pulled else opening.placement.push_candidates(pre, normal)
+        centre, hinge = np.asarray(door.spec.center), np.asarray(door.spec.hinge)
+        towards_hinge = (hinge - centre) / np.linalg.norm(hinge - centre)
+        side = [float((pose.xy - centre) @ towards_hinge) for pose in candidates[:5]]
+        assert all(-0.9 <= x <= -0.5 for x in side) if pulled else all(0.1 <= x <= 0.5 for x in side)
+        chosen = opening.choose(pre, grasp, normal)
+        assert not isinstance(chosen[0], OpeningFailure), chosen
+
+
 def test_a_pose_behind_furniture_is_driven_to_along_a_planned_route() -> None:
     """unseen_01's bathroom: navigation left the robot beside the washbasin, and no straight drive reached the poses in front of the handle."""
     with World(load_apartment(apartment_path("unseen_01")), robot="tiago") as world:

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from himos_skills.manipulation.opening.session import OpeningSession
+from himos_skills.sim.objects import DoorBody
 from himos_skills.sim.robot import BasePose
 
 REPOSITION_BACK = 0.4  # m the base may back off along its heading to reach the pre-grasp pose
@@ -48,7 +49,21 @@ PULL_TURNS = (0.0, 0.35, -0.35)  # rad the base's heading turns away from the hi
 # unseen_07). These poses are laid out around the handle instead: the pre-grasp point at one of
 # PUSH_REACHES from the shoulder, at one of PUSH_BEARINGS off its straight ahead, the heading
 # turned by one of PUSH_TURNS from facing the leaf, ranked by how far that is from the arm's
-# sweet spot and from where the robot stands (PUSH_*_COST)
+# sweet spot and from where the robot stands (PUSH_*_COST), and by how far the base stands from
+# PUSH_HINGE_SIDE: in front of the doorway, that far from its centre towards the hinge. Over a
+# grid of 187-307 free poses in front of each of three corridor doors (unseen_02, _06, _07) the
+# pushes that worked stood there (0.2-0.3 m towards the hinge: 86 of 105 poses opened; the
+# other 694 poses 63): the handle then swings across the front of the arm and the base follows
+# it straight in. Ranked without it, the first 5 of the PUSH_* poses held 0-1 that opened, with it 5
+PUSH_HINGE_SIDE = 0.3  # m from the doorway's centre towards the hinge
+DOORWAY_SIDE_COST = 1.0  # m of ranking cost per metre off that line (a closed door; not the push-on)
+# The same grid around the handle of a closed door pulled towards the robot (three doors, in a
+# corridor and two bathrooms, where the handle-anchored PULL_* poses in the leaf's sweep failed):
+# the pulls that worked stood beyond the latch-side jamb, 0.5-0.9 m from the doorway's centre
+# (131 of 330 poses opened; the other poses 0 of 312 in the corridor and the first bathroom, 53
+# of 223 in the second), the base backing away along the wall while the leaf comes round, out
+# of its sweep; the first 5 ranked with it held 4-5 that opened, without it 1-5
+PULL_LATCH_SIDE = -0.7  # m from the doorway's centre towards the hinge (negative: beyond the latch)
 PUSH_REACHES = (0.55, 0.45, 0.65, 0.4, 0.7)  # m, shoulder to pre-grasp point (horizontal)
 PUSH_BEARINGS = (0.0, 0.25, -0.25, 0.5, -0.5)  # rad of the pre-grasp point off the shoulder's straight ahead
 PUSH_TURNS = (0.0, 0.3, -0.3, 0.6, -0.6)  # rad the base's heading turns from facing the leaf
@@ -57,7 +72,7 @@ PUSH_TURN_COST = 0.15  # m per radian the heading turns from facing the leaf
 PUSH_TRAVEL_COST = 0.3  # per metre and radian of the move from where the robot stands
 # of them tried at most, on top of REPOSITION_CANDIDATES (interleaved with them, first): in
 # place of some of those, a door that opened from a pose near the arrival pose no longer did
-PUSH_CANDIDATES = 20
+AROUND_HANDLE_CANDIDATES = 20
 SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
 
 
@@ -91,18 +106,34 @@ class BasePlacement:
         return candidates
 
     def push_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
-        """Base poses around the handle from which a room door that swings away can be pushed, best first.
+        """Base poses around the handle from which a room door that swings away can be pushed, best first (see :meth:`around_handle`)."""
+        return self.around_handle(point, normal, PUSH_HINGE_SIDE)
+
+    def latch_side_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+        """Base poses around the handle, beyond the latch-side jamb, from which a closed room door that swings towards the robot can be pulled."""
+        return self.around_handle(point, normal, PULL_LATCH_SIDE)
+
+    def around_handle(self, point: np.ndarray, normal: np.ndarray, side: float) -> list[BasePose]:
+        """Base poses laid out around a room door's handle, best first.
 
         The pre-grasp ``point`` lies at one of ``PUSH_REACHES`` from the shoulder and one of
         ``PUSH_BEARINGS`` off its straight ahead, the heading turned by one of ``PUSH_TURNS``
         from facing the leaf; ranked by the distance from the comfortable reach
-        (``SWEET_REACH``), the bearing, the turn and the move from where the robot stands.
-        Only poses where the robot stands collision-free are returned: in a corridor most are
+        (``SWEET_REACH``), the bearing, the turn, the move from where the robot stands and,
+        for a closed door, how far the base stands from the line ``side`` metres from the
+        doorway's centre towards the hinge (``PUSH_HINGE_SIDE`` for a push, ``PULL_LATCH_SIDE``
+        for a pull: where the openings of a grid of poses around three doors worked). Only poses where the robot stands collision-free are returned: in a corridor most are
         not, and the caller tries a limited number.
         """
-        pose = self.session.base()
-        shoulder = self.session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
+        session = self.session
+        pose = session.base()
+        shoulder = session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
         facing = math.atan2(-normal[1], -normal[0])
+        door = session.body.spec if isinstance(session.body, DoorBody) and not session.push else None
+        if door is not None:
+            centre = np.asarray(door.center, dtype=float)
+            towards_hinge = np.asarray(door.hinge, dtype=float) - np.asarray(door.latch, dtype=float)
+            towards_hinge /= float(np.linalg.norm(towards_hinge))
         scored = []
         for reach, bearing, turn in itertools.product(PUSH_REACHES, PUSH_BEARINGS, PUSH_TURNS):
             yaw = facing + turn
@@ -112,6 +143,8 @@ class BasePlacement:
             turned = math.remainder(yaw - pose.yaw, math.tau)
             travel = float(np.linalg.norm(xy - pose.xy)) + REPOSITION_TURN_COST * abs(turned)
             cost = abs(reach - SWEET_REACH) + PUSH_BEARING_COST * abs(bearing) + PUSH_TURN_COST * abs(turn) + PUSH_TRAVEL_COST * travel
+            if door is not None:
+                cost += DOORWAY_SIDE_COST * abs(float((xy - centre) @ towards_hinge) - side)
             scored.append((cost, BasePose(float(xy[0]), float(xy[1]), pose.yaw + turned)))
         return [candidate for _, candidate in sorted(scored, key=lambda item: item[0]) if self._free(candidate)]
 
@@ -125,7 +158,7 @@ class BasePlacement:
         return free
 
     def candidates(
-        self, point: np.ndarray, arc: list[np.ndarray], pull: list[BasePose] | None = None, push: list[BasePose] | None = None
+        self, point: np.ndarray, arc: list[np.ndarray], pull: list[BasePose] | None = None, anchored: list[BasePose] | None = None
     ) -> list[BasePose]:
         """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
 
@@ -139,8 +172,8 @@ class BasePlacement:
         robot's side, where TIAGo's shoulder meets its torso column; TIAGo follows it only
         from a pose 0.1-0.5 m towards the hinge (a grid of base poses, rehearsed: see
         docs/dev/physical_door_opening.md), which neither reach-based ranking ever reaches.
-        ``pull`` and ``push`` are handle-anchored poses for a room door (:meth:`pull_candidates`,
-        :meth:`push_candidates`), interleaved first.
+        ``pull`` and ``anchored`` are handle-anchored poses for a room door (:meth:`pull_candidates`;
+        :meth:`push_candidates` or :meth:`latch_side_candidates`), interleaved first (``pull`` before ``anchored``).
         """
         session = self.session
         pose = session.base()
@@ -184,9 +217,13 @@ class BasePlacement:
         # door has no hinge ranking: its base has to follow it through the doorway instead)
         # a room door pulled towards the robot: the handle-anchored poses (``pull``) stand in
         # for the hinge ranking, which steps sideways from where navigation left the robot; a
-        # room door pushed away gets its handle-anchored poses (``push``) on top
-        anchored = (push or [])[:PUSH_CANDIDATES]
-        for ranks in itertools.zip_longest(anchored, pull or by_hinge, by_point, by_arc):
+        # room door gets its poses laid out around the handle (``anchored``) on top, first for a
+        # push, after ``pull`` for a pull: where a pose in the leaf's sweep works it costs about
+        # 40 ticks fewer than one beyond the latch (median 144 against 183 over the unseen homes'
+        # pulled doors in the door benchmark, the same 18 of 21 opened)
+        anchored = (anchored or [])[:AROUND_HANDLE_CANDIDATES]
+        rankings = (pull, anchored, by_point, by_arc) if pull else (anchored, by_hinge, by_point, by_arc)
+        for ranks in itertools.zip_longest(*rankings):
             for candidate in ranks:
                 if candidate is None:
                     continue

@@ -95,10 +95,14 @@ class PhysicalOpening:
         arc = [pre, s.joint.move_point(grasp, travel / 2), s.joint.move_point(grasp, travel)]
         pulled_door = isinstance(s.body, DoorBody) and float((arc[-1][:2] - arc[0][:2]) @ (start.xy - arc[0][:2])) > 0.0
         pull = self.placement.pull_candidates(grasp, normal) if pulled_door else None
-        push = self.placement.push_candidates(pre, normal) if isinstance(s.body, DoorBody) and not pulled_door else None
+        # a room door's poses laid out around its handle: in front of the doorway towards the
+        # hinge for a push, beyond the latch-side jamb for a pull
+        anchored = None
+        if isinstance(s.body, DoorBody):
+            anchored = self.placement.latch_side_candidates(pre, normal) if pulled_door else self.placement.push_candidates(pre, normal)
         try:
             preferred = tuple(pose for pose in preferred if _apart(pose, start))
-            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull, push)]
+            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull, anchored)]
             for i, pose in enumerate(poses):
                 if budget[0] <= 0:
                     break
