@@ -22,7 +22,7 @@ import numpy as np
 from himos_skills.manipulation.arm_planner import interpolate, plan_arm_motion
 from himos_skills.manipulation.opening.geometry import grasp_geometry
 from himos_skills.manipulation.opening.grasp import Grasp
-from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningSteps, Reason
+from himos_skills.manipulation.opening.parameters import GOAL_TOLERANCE, OpeningConfig, OpeningFailure, OpeningSteps, Reason
 from himos_skills.manipulation.opening.placement import BasePlacement
 from himos_skills.manipulation.opening.push import PushPull
 from himos_skills.manipulation.opening.rehearsal import Rehearsal
@@ -49,6 +49,11 @@ REHEARSALS_AT_PREFERRED = 4
 # retry a failed grasp within one action (their env.py: up to 5 tries)
 EXECUTION_ATTEMPTS = 2
 LOCKED_MOTION = 0.02  # rad or m: a grasped object that moved less under the push is locked or blocked (no retry helps)
+# base poses still tried after one whose rehearsed push passes the accept position but stops
+# short of the caller's aim (a room door's clear position): TIAGo Pro pushed two unseen bathroom
+# doors to 1.20-1.32 rad from the first such pose, short of the 1.26-1.45 their doorways need,
+# where other poses push them there; the short one is taken if none of these does better
+SHORT_EXTRA_POSES = 4
 
 # a chosen base pose, the poses the drive there passes (none: straight there), the arm's path
 # to the pre-grasp pose from the tuck, and the rehearsed push
@@ -82,15 +87,21 @@ class PhysicalOpening:
 
         Each pose gets IK restarts for the pre-grasp pose; each collision-free solution is
         rehearsed (both follow modes) until one works and OMPL finds an arm path to it, within
-        ``REHEARSALS`` rehearsals in all. Poses in ``exclude`` (tried already) are skipped. The
-        base is put back where it was.
+        ``REHEARSALS`` rehearsals in all. One that stops short of the caller's aim (past the
+        accept position) is taken only if none of the next ``SHORT_EXTRA_POSES`` poses gets
+        further. Poses in ``exclude`` (tried already) are skipped. The base is put back where it was.
         """
         s = self.session
         start = s.base()
         why = "no collision-free arm configuration in front of the handle"
         failure = OpeningFailure.IK_FAILURE
         budget = [REHEARSALS]
-        goal, _ = s.goal_and_increment()
+        goal, increment = s.goal_and_increment()
+        # a rehearsal that stops past the accept position but short of the aim is kept while
+        # a few more poses are tried for one that gets there
+        wanted = s.aim - GOAL_TOLERANCE * increment if s.aim is not None else -math.inf
+        short: list[Choice] = []
+        short_at = [0]
         travel = goal - s.body.joint_position
         arc = [pre, s.joint.move_point(grasp, travel / 2), s.joint.move_point(grasp, travel)]
         pulled_door = isinstance(s.body, DoorBody) and float((arc[-1][:2] - arc[0][:2]) @ (start.xy - arc[0][:2])) > 0.0
@@ -104,7 +115,7 @@ class PhysicalOpening:
             preferred = tuple(pose for pose in preferred if _apart(pose, start))
             poses = [start, *preferred, *self.placement.candidates(pre, arc, pull, anchored)]
             for i, pose in enumerate(poses):
-                if budget[0] <= 0:
+                if budget[0] <= 0 or (short and i > short_at[0] + SHORT_EXTRA_POSES):
                     break
                 if any(not _apart(pose, tried) for tried in exclude):
                     continue
@@ -128,7 +139,14 @@ class PhysicalOpening:
                         s.restore()
                         plan = plan_arm_motion(s.checker, s.q(), q, s.config.plan_time, s.config.plan_checks)
                         if plan.found:
-                            plans.append((plan.path, list(self.rehearsal.increments)))
+                            increments = list(self.rehearsal.increments)
+                            if increments and increments[-1][2] < wanted:  # past the accept position, short of the aim
+                                if not short or increments[-1][2] > short[0][3][-1][2]:
+                                    short[:] = [(pose, legs, plan.path, increments)]
+                                    short_at[0] = i
+                                rehearsed.append((OpeningFailure.JOINT_LIMIT, f"the push stops at {increments[-1][2]:.2f}, short of {s.aim:.2f}"))
+                                return False
+                            plans.append((plan.path, increments))
                             return True
                         outcome = (OpeningFailure.NO_PLAN, f"no arm path to the pre-grasp pose ({plan.status})")
                     rehearsed.append(outcome)
@@ -143,6 +161,8 @@ class PhysicalOpening:
                     failure, why = rehearsed[-1][0], rehearsed[-1][1]
                     if failure != OpeningFailure.NO_PLAN:
                         why = f"no rehearsal of the opening succeeded ({why})"
+            if short:
+                return short[0]
             return failure, why
         finally:
             s.world.robot.set_pose(start)
