@@ -7,6 +7,7 @@ and a locked door fail with typed reasons.
 import math
 
 import numpy as np
+import pybullet
 import pytest
 from conftest import make_context
 
@@ -286,3 +287,32 @@ def test_a_door_pulled_short_of_its_clear_position_is_pushed_on_from_its_other_f
         assert outcome.details["kind"] == "door pulled" and outcome.details["push_on"] == "pushed"
         assert door.joint_position >= 1.6 - 0.03 and outcome.details["joint_position"] == round(door.joint_position, 3)
         assert not world.robot_in_collision()
+
+
+def test_an_opening_ended_mid_pull_lets_go_and_the_next_episode_starts_untethered(world) -> None:
+    """An episode that ends while the arm holds a handle (every target found, or out of steps) closes the opening.
+
+    Its grasp constraint used to outlive the episode: the pooled drawer or cabinet stayed
+    tethered to where the gripper had been, and the next episode that placed it could not open
+    it past that point (a cabinet door stopped at 0.68 rad three times, where it opens alone).
+    """
+    world.apply_layout(_layout())
+    drawer = world.containers[0]
+    world.robot.set_pose(BasePose(2.0, 1.6, -math.pi / 2))
+    steps = open_physically(world, drawer)
+    while world.client.getNumConstraints() == 0:  # up to the grasp
+        next(steps)
+        step_world(world)
+    for _ in range(3):  # into the pull
+        next(steps)
+        step_world(world)
+    steps.close()  # what an episode's end does to a running skill
+    assert world.client.getNumConstraints() == 0
+    held = drawer.joint_position
+    for _ in range(20):
+        step_world(world)
+    assert drawer.joint_position == pytest.approx(held, abs=1e-3)  # let go and held where it was
+    # a constraint some other skill left behind does not outlive the episode either
+    world.client.createConstraint(drawer.body, drawer.joint, -1, -1, pybullet.JOINT_POINT2POINT, [0, 0, 0], [0, 0, 0], [2.0, 0.8, 0.4])
+    world.apply_layout(_layout())
+    assert world.client.getNumConstraints() == 0

@@ -182,7 +182,14 @@ class World:
 
     # ----------------------------------------------------------------- episodes
     def apply_layout(self, layout: "EpisodeLayout") -> None:
-        """Place this episode's containers, targets and robot; close every door."""
+        """Place this episode's containers, targets and robot; close every door; drop any grasp left over.
+
+        The world makes no constraints of its own; a skill's grasp (a point constraint from the
+        gripper to a handle) that an earlier episode left behind would tether a pooled object
+        to where that gripper had been, so every constraint goes.
+        """
+        for index in reversed(range(self.client.getNumConstraints())):
+            self.client.removeConstraint(self.client.getConstraintUniqueId(index))
         for door in self.doors:
             door.set_joint_position(0.0)
         for container in self.container_pool:

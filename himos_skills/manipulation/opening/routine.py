@@ -169,7 +169,20 @@ class PhysicalOpening:
             s.restore()
 
     def run(self, preferred: tuple[BasePose, ...] = ()) -> OpeningSteps:
-        """All phases; a failed execution is retried once from the next pose (see ``EXECUTION_ATTEMPTS``)."""
+        """All phases; a failed execution is retried once from the next pose (see ``EXECUTION_ATTEMPTS``).
+
+        Closed part-way (the episode ended while the arm held the handle), it lets go: the grasp
+        constraint outlived an episode cut short mid-pull, the pooled cabinet stayed tethered to
+        where the gripper had been, and in the next episode that placed it its door stopped at
+        0.68 rad three times (HIMOS, unseen_07, k = 2 after k = 1; run alone, it opened).
+        """
+        try:
+            return (yield from self._phases(preferred))
+        finally:
+            if self.session.constraint is not None:
+                self.release.release()
+
+    def _phases(self, preferred: tuple[BasePose, ...]) -> OpeningSteps:
         s = self.session
         s.start = s.base()
         tried: list[BasePose] = []
