@@ -17,6 +17,7 @@ from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.world import World
 from himos_skills.skills import motion
 from himos_skills.skills.builtin import NavigateToInstance
+from himos_skills.skills.outcome import Status
 
 PILLAR_XY = (5.6, 2.0)  # on the straight path through the doorway to the plant
 PILLAR_HALF = 0.08  # m
@@ -69,3 +70,28 @@ def test_a_replan_narrows_its_margin_where_the_wide_one_closes_a_doorway(two_roo
         replan = motion._replanner(ctx, goal)
         path = replan(jamb, motion.DRIVE_REPLANS + 1)
         assert path is not None and path[-1][0] > world.doors[0].spec.center[0]  # through the doorway
+
+
+def test_the_omnidirectional_base_along_a_wall_moves_off_it_before_it_turns(two_rooms) -> None:
+    """TIAGo Pro's long side 3 cm from a wall: turning in place swings a corner into it.
+
+    The follower translates and turns in one command; where that move is refused, the drive
+    takes the part of it that is free (the translation away from the wall, then the turn)
+    instead of refusing the whole command tick after tick.
+    """
+    with World(two_rooms, robot="tiago_pro") as world:
+        ctx = make_context(world, start=(1.5, 0.36, 0.0))
+        assert not world.robot_in_collision() and world.base_move_collides(np.array([0.0, 0.0, 1.0]))  # a turn in place hits the wall
+        before = ctx.task.collisions
+        outcome = _run(motion.go_to(ctx, motion.Goal((1.5, 2.0), 0.15), "drive", 200))
+        assert outcome.status == Status.SUCCESS, outcome.message
+        assert ctx.task.collisions == before  # no move refused: none replanned around
+        assert ctx.pose.y > 1.8
+
+
+def _run(steps):
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value

@@ -302,6 +302,14 @@ class World:
             return BaseStep(moved=0.0, collided=True)
         return BaseStep(moved=math.hypot(after.x - before.x, after.y - before.y), collided=False)
 
+    def base_move_collides(self, command: np.ndarray) -> bool:
+        """Whether one control step of ``command`` would be refused by :meth:`move_base` (nothing moves)."""
+        before = self.robot.pose
+        self.robot.set_pose(self.robot.integrate(command, self.config.control_dt))
+        collides = self.robot_in_collision()
+        self.robot.set_pose(before)
+        return collides
+
     def teleport_base(self, pose: BasePose) -> bool:
         """Put the base at a pose if it is collision-free there (training-mode navigation)."""
         before = self.robot.pose
