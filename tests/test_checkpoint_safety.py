@@ -283,7 +283,11 @@ def test_the_shipped_local_explorer_acts_as_it_did_under_sb3s_loader() -> None:
     space = policy.model.observation_space
     space.seed(123)
     action = policy.predict(space.sample())
-    assert action.tobytes().hex() == "0cc60f3f9b2cc23e"  # recorded with DirectionAwarePPO.load
+    # recorded with DirectionAwarePPO.load; the same to a few float32 ulps (an AMD EPYC machine
+    # gave 0bc60f3f9d2cc23e where the one that recorded it gave these bytes: torch's kernels
+    # round differently per CPU), far closer than another model's action would be
+    recorded = np.frombuffer(bytes.fromhex("0cc60f3f9b2cc23e"), dtype=action.dtype)
+    np.testing.assert_allclose(action, recorded, rtol=1e-5, atol=1e-6)
 
 
 def test_a_device_this_machine_lacks_is_a_load_error_naming_the_key(selector_zip: Path, tmp_path: Path) -> None:
