@@ -82,3 +82,30 @@ def test_a_door_is_approached_from_the_side_the_robot_can_reach() -> None:
         assert bedroom.is_open
     finally:
         worlds.close()
+
+
+def test_a_door_is_not_approached_from_behind_a_wall_of_the_room_it_opens_into() -> None:
+    """unseen_02: the small bathroom's door (between it and the living room's alcove) swings into
+    the bathroom. A robot in the main living room, south of the bathroom, is on the bathroom's side
+    of the door's line; the swing-side approach point inside the closed bathroom used to snap to
+    the living room behind the bathroom's wall, and every physical opening from there failed (7
+    of 70 pulled doors in the protocol run). The approach is the alcove's side, and it opens."""
+    worlds = WorldCache()
+    try:
+        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_02", 1, 0, 0), worlds, mode="eval")
+        world = ctx.world
+        index = next(i for i, d in enumerate(world.doors) if d.spec.name == "door_living_room_bathroom_2")
+        door = world.doors[index]
+        assert world.teleport_base(BasePose(0.58, 9.29, 0.96))  # where the openings of the protocol run began
+        for _ in range(3):
+            ctx.wait()  # the living room round it mapped, the bathroom not
+        centre, normal = np.array(door.spec.center), np.array(door.spec.normal)
+        assert np.dot(ctx.pose.xy - centre, normal) > 0  # the case: the robot's half-plane is the bathroom's
+        mapped = _map_door(ctx, index)
+        goal = instance_goal(ctx, mapped).point
+        assert np.dot(np.array(goal) - centre, normal) < 0 and goal[1] > 9.8  # the alcove's side
+        outcome = OpenInstance(opening="physical", navigation="drive").run(ctx, slot=mapped.slot)
+        assert outcome.succeeded, outcome.message
+        assert door.is_open
+    finally:
+        worlds.close()

@@ -26,6 +26,7 @@ from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset, tuck_arm
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.planning.grid_planner import CostField, plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
+from himos_skills.sim.apartment_check import segments_distance
 from himos_skills.sim.occupancy import Grid
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.robots import DoorApproach
@@ -51,6 +52,7 @@ APPROACH_SNAP = 0.3  # as the episode sampler guarantees (himos_skills.sim.episo
 # Reachable cells lie on the robot's side (the door is closed); the opening skill then clears
 # the swing or stands elsewhere around the door if the leaf would hit the robot.
 DOOR_APPROACH_SNAP = 1.0
+DOORWAY_FRONT = 0.1  # m off a doorway's centre, on one side: what a door's approach cell must see with no wall between
 TARGET_STANDOFF = 0.2  # m inside the 1.3 m found radius where navigation to a target stops
 DRIVE_STEPS_PER_METRE = 40  # driving budget: generous for a 0.6 m/s base at 10 Hz
 DRIVE_STUCK_COLLISIONS = 8  # consecutive collisions after which driving gives up
@@ -91,7 +93,7 @@ def instance_goal(ctx: SkillContext, mapped: MappedInstance) -> Goal:
         offsets = world.robot.spec.approach.doors
         for side in (facing, -facing):
             goal = _door_goal(c, n, side, offsets)
-            if _reachable(ctx, goal):
+            if _reachable_at_the_door(ctx, goal, c + side * DOORWAY_FRONT * n):
                 return goal
         return _door_goal(c, n, facing, offsets)
     if mapped.kind == SemanticClass.CONTAINER:
@@ -143,12 +145,29 @@ def planned_route(ctx: SkillContext) -> Callable[[BasePose, BasePose], list[Base
     return route
 
 
-def _reachable(ctx: SkillContext, goal: Goal) -> bool:
-    """Whether :func:`go_to` would find a path to the goal now (the same planner and snapping)."""
+def _reachable_at_the_door(ctx: SkillContext, goal: Goal, front: np.ndarray) -> bool:
+    """Whether :func:`go_to` would find a path to a door's approach point now, and end on the door's side of every wall.
+
+    The planner moves an untraversable goal up to ``DOOR_APPROACH_SNAP`` to the nearest
+    reachable cell; where the approach point lies in a closed room, that cell can lie in the
+    next room behind a wall (unseen_02: the swing-side point inside the small bathroom moved to
+    the living room behind the bathroom's south wall, from where no pose reached the handle,
+    while the door's other side was an open alcove). A cell from which the segment to
+    ``front`` (just off the doorway, on that side) crosses a wall of the apartment does not count.
+    """
     assert ctx.traversability is not None
     traversable, grid = ctx.traversability.get()
     field = CostField(traversable, grid, (ctx.pose.x, ctx.pose.y), stop_at=goal.point)
-    return field.goal_cell(goal.point, goal.tolerance, goal.snap_radius) is not None
+    cell = field.goal_cell(goal.point, goal.tolerance, goal.snap_radius)
+    if cell is None:
+        return False
+    walls = ctx.world.apartment.walls
+    if not walls:
+        return True
+    x, y = grid.cell_to_world(*cell)
+    starts = np.array([wall.start for wall in walls], dtype=float)
+    ends = np.array([wall.end for wall in walls], dtype=float)
+    return bool(np.all(segments_distance(np.array([float(x), float(y)]), np.asarray(front, dtype=float), starts, ends) > 0.0))
 
 
 def _face(ctx: SkillContext, look_at: tuple[float, float] | None) -> StepGenerator:
