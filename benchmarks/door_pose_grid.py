@@ -51,8 +51,6 @@ def main() -> None:
     with World(load_apartment(apartment_path(args.scene)), robot=args.robot) as world:
         door = next(d for d in world.doors if d.spec.name == args.door)
         centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
-        towards_hinge = np.asarray(door.spec.hinge, dtype=float) - np.asarray(door.spec.latch, dtype=float)
-        towards_hinge /= float(np.linalg.norm(towards_hinge))
         start = centre + (1.0 if args.side == "pulled" else -1.0) * START_OFF * normal  # the normal points where the leaf swings
         layout = EpisodeLayout(args.scene, args.seed, [], [], (float(start[0]), float(start[1]), math.atan2(*(centre - start)[::-1])), shortest_path=math.inf)
         world.apply_layout(layout)
@@ -67,10 +65,7 @@ def main() -> None:
         bands: dict[float, list[int]] = collections.defaultdict(lambda: [0, 0])
         began = time.perf_counter()
         for reach, bearing, turn in itertools.product(REACHES, BEARINGS, TURNS):
-            yaw = facing + turn
-            c, sn = math.cos(yaw), math.sin(yaw)
-            mount = np.array([c * shoulder[0] - sn * shoulder[1], sn * shoulder[0] + c * shoulder[1]])
-            xy = pre[:2] - reach * np.array([math.cos(yaw + bearing), math.sin(yaw + bearing)]) - mount
+            xy, yaw = placement.pose_around_handle(pre, facing, shoulder, reach, bearing, turn)
             pose = BasePose(float(xy[0]), float(xy[1]), yaw)
             world.robot.set_pose(pose)
             s.restore()
@@ -81,7 +76,7 @@ def main() -> None:
             s.rng = np.random.default_rng(args.seed)
             chosen = opening.choose(pre, grasp, handle_normal)
             opened = not isinstance(chosen[0], OpeningFailure)
-            side = float((xy - centre) @ towards_hinge)
+            side = placement.towards_hinge(door.spec, xy)
             bands[round(side, 1)][opened] += 1
             outcome = f"opens (rehearsed to {chosen[3][-1][2]:.2f})" if opened else str(chosen[1])
             print(f"reach {reach:.2f} bearing {bearing:+.2f} turn {turn:+.2f} pose ({pose.x:.2f}, {pose.y:.2f}, {pose.yaw:.2f}) towards hinge {side:+.2f}: {outcome}", flush=True)

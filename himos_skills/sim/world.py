@@ -10,6 +10,7 @@ loaded and placed or parked per episode, which keeps a reset well under 0.5 s.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -75,6 +76,7 @@ class BaseStep:
 
     moved: float  # metres the base travelled
     collided: bool
+    command: np.ndarray | None = None  # the command taken (one of the fallbacks where the first was refused); None if none was
 
 
 class World:
@@ -292,15 +294,21 @@ class World:
             self.robot.set_pose(before)
         return np.array(points, dtype=float).reshape(-1, 2)
 
-    def move_base(self, command: np.ndarray) -> BaseStep:
-        """Drive the base for one control step; a colliding move is not taken."""
+    def move_base(self, command: np.ndarray, fallbacks: Sequence[np.ndarray] = ()) -> BaseStep:
+        """Drive the base for one control step; a colliding move is not taken.
+
+        ``fallbacks``: commands tried in turn, in the same step, where ``command`` would collide
+        (driven navigation passes the parts of TIAGo Pro's translate-and-turn command). The
+        step collides only if every one of them does.
+        """
         before = self.robot.pose
-        after = self.robot.integrate(command, self.config.control_dt)
-        self.robot.set_pose(after)
-        if self.robot_in_collision():
+        for candidate in (command, *fallbacks):
+            after = self.robot.integrate(candidate, self.config.control_dt)  # from the pose it had (restored below)
+            self.robot.set_pose(after)
+            if not self.robot_in_collision():
+                return BaseStep(moved=math.hypot(after.x - before.x, after.y - before.y), collided=False, command=candidate)
             self.robot.set_pose(before)
-            return BaseStep(moved=0.0, collided=True)
-        return BaseStep(moved=math.hypot(after.x - before.x, after.y - before.y), collided=False)
+        return BaseStep(moved=0.0, collided=True)
 
     def base_move_collides(self, command: np.ndarray) -> bool:
         """Whether one control step of ``command`` would be refused by :meth:`move_base` (nothing moves)."""

@@ -11,7 +11,7 @@ running), and the step's rewards go to the running skill's ledger.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -181,15 +181,19 @@ class SkillContext:
             self._ledger.outcome.rewards[component] += value
 
     # ----------------------------------------------------------------- steps
-    def drive(self, command: np.ndarray, kind: TickKind = "step") -> BaseStep:
+    def drive(self, command: np.ndarray, kind: TickKind = "step", fallbacks: Sequence[np.ndarray] = ()) -> BaseStep:
         """One low-level step of a base velocity command in [-1, 1]; returns a ``BaseStep``:
         ``moved`` (metres) and ``collided`` (the move was not taken; the collision penalty is
         booked). ``kind="drive"``: a tick of navigation driving a planned path, which ``paper``
-        accounting counts by waypoints (:meth:`count_waypoint`) instead."""
+        accounting counts by waypoints (:meth:`count_waypoint`) instead. ``fallbacks``: commands
+        taken instead where ``command`` would collide (:meth:`World.move_base`)."""
         command = np.clip(np.asarray(command, dtype=np.float32), -1.0, 1.0)
-        result = self.world.move_base(command)
+        alternatives = [np.clip(np.asarray(c, dtype=np.float32), -1.0, 1.0) for c in fallbacks]
+        result = self.world.move_base(command, alternatives)
         if result.collided:
             self.reward(RewardComponent.COLLISION, self.task.config.reward_collision)
+        else:
+            command = result.command if result.command is not None else command
         self.last_action = command
         self.last_command = np.zeros_like(command) if result.collided else command
         self.last_step = "drive"

@@ -381,8 +381,8 @@ def _drive_along(
             return Execution.failure(FailureReason.TIMEOUT, f"did not arrive within {budget} ticks")
         if ctx.steps_left == 0:
             return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while driving")
-        command = _free_part(ctx, follower.command(ctx.pose, path))
-        result = ctx.drive(command, kind="drive")
+        command = follower.command(ctx.pose, path)
+        result = ctx.drive(command, kind="drive", fallbacks=_parts(ctx, command))
         ticks += 1
         yield
         stuck = stuck + 1 if result.collided else 0
@@ -417,21 +417,19 @@ def _drive_along(
     return Execution.success()
 
 
-def _free_part(ctx: SkillContext, command: np.ndarray) -> np.ndarray:
-    """The omnidirectional base's command, or the part of it that moves free: its translation, else its turn.
+def _parts(ctx: SkillContext, command: np.ndarray) -> list[np.ndarray]:
+    """What the omnidirectional base takes where its whole command is refused: its translation, else its turn.
 
     The follower translates towards the path and turns to face along it in the same tick;
     TIAGo Pro's 0.77 by 0.55 m base standing along a wall swings a corner into it turning, and
     the whole move is refused, tick after tick (from where local exploration left it, 43 of
-    205 driven calls stuck "after 0 of N waypoints"). A differential base's command is
-    returned as it is: its turn and its drive do not separate so.
+    205 driven calls stuck "after 0 of N waypoints"). A differential base gets none: its turn
+    and its drive do not separate so.
     """
-    if ctx.world.robot.spec.drive != "omnidirectional" or not ctx.world.base_move_collides(command):
-        return command
-    for part in (np.array([command[0], command[1], 0.0]), np.array([0.0, 0.0, command[2]])):
-        if np.any(part) and not ctx.world.base_move_collides(part):
-            return part
-    return command
+    if ctx.world.robot.spec.drive != "omnidirectional":
+        return []
+    parts = (np.array([command[0], command[1], 0.0]), np.array([0.0, 0.0, command[2]]))
+    return [part for part in parts if np.any(part)]
 
 
 def _back_off(ctx: SkillContext, touched: np.ndarray) -> Generator[None, None, int]:

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from himos_skills.manipulation.opening.session import OpeningSession
+from himos_skills.sim.apartment import Door
 from himos_skills.sim.objects import DoorBody
 from himos_skills.sim.robot import BasePose
 
@@ -76,6 +77,25 @@ AROUND_HANDLE_CANDIDATES = 20
 SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
 
 
+def pose_around_handle(point: np.ndarray, facing: float, shoulder: np.ndarray, reach: float, bearing: float, turn: float) -> tuple[np.ndarray, float]:
+    """The base position and heading from which ``point`` lies ``reach`` from the shoulder, ``bearing`` off its straight ahead.
+
+    ``facing`` is the heading towards the leaf, turned by ``turn``; ``shoulder`` the
+    shoulder's (x, y) in the base frame (``ArmKinematics.shoulder`` at the origin).
+    """
+    yaw = facing + turn
+    c, s = math.cos(yaw), math.sin(yaw)
+    mount = np.array([c * shoulder[0] - s * shoulder[1], s * shoulder[0] + c * shoulder[1]])
+    return point[:2] - reach * np.array([math.cos(yaw + bearing), math.sin(yaw + bearing)]) - mount, yaw
+
+
+def towards_hinge(door: Door, xy: np.ndarray) -> float:
+    """How far ``xy`` lies from the doorway's centre along it, towards the hinge (negative: towards the latch)."""
+    direction = np.asarray(door.hinge, dtype=float) - np.asarray(door.latch, dtype=float)
+    direction /= float(np.linalg.norm(direction))
+    return float((xy - np.asarray(door.center, dtype=float)) @ direction)
+
+
 class BasePlacement:
     """Candidate base poses for one opening (collision checks are the caller's)."""
 
@@ -130,21 +150,14 @@ class BasePlacement:
         shoulder = session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
         facing = math.atan2(-normal[1], -normal[0])
         door = session.body.spec if isinstance(session.body, DoorBody) and not session.push else None
-        if door is not None:
-            centre = np.asarray(door.center, dtype=float)
-            towards_hinge = np.asarray(door.hinge, dtype=float) - np.asarray(door.latch, dtype=float)
-            towards_hinge /= float(np.linalg.norm(towards_hinge))
         scored = []
         for reach, bearing, turn in itertools.product(PUSH_REACHES, PUSH_BEARINGS, PUSH_TURNS):
-            yaw = facing + turn
-            c, sn = math.cos(yaw), math.sin(yaw)
-            mount = np.array([c * shoulder[0] - sn * shoulder[1], sn * shoulder[0] + c * shoulder[1]])
-            xy = point[:2] - reach * np.array([math.cos(yaw + bearing), math.sin(yaw + bearing)]) - mount
+            xy, yaw = pose_around_handle(point, facing, shoulder, reach, bearing, turn)
             turned = math.remainder(yaw - pose.yaw, math.tau)
             travel = float(np.linalg.norm(xy - pose.xy)) + REPOSITION_TURN_COST * abs(turned)
             cost = abs(reach - SWEET_REACH) + PUSH_BEARING_COST * abs(bearing) + PUSH_TURN_COST * abs(turn) + PUSH_TRAVEL_COST * travel
             if door is not None:
-                cost += DOORWAY_SIDE_COST * abs(float((xy - centre) @ towards_hinge) - side)
+                cost += DOORWAY_SIDE_COST * abs(towards_hinge(door, xy) - side)
             scored.append((cost, BasePose(float(xy[0]), float(xy[1]), pose.yaw + turned)))
         return [candidate for _, candidate in sorted(scored, key=lambda item: item[0]) if self._free(candidate)]
 
