@@ -112,8 +112,20 @@ def test_folders_of_one_tree_on_different_splits_share_a_row_and_overlapping_one
     assert list(combined) == ["greedy"]
     assert combined["greedy"].cell("seen", 1).episodes == 1 and combined["greedy"].cell("unseen", 1).episodes == 3
     assert combined["greedy"].cell("unseen", 1).spl == pytest.approx(0.4)
-    apart = combine_summaries([unseen, again])  # the same split twice: two protocols, two rows
+    apart = combine_summaries([unseen, again])  # episode unseen/x/k1/e0/s0 twice: two rows
     assert list(apart) == ["greedy", "greedy (g_again)"] and apart["greedy (g_again)"].cell("unseen", 1).success == 0.0
+
+
+def test_folders_of_one_tree_with_other_seeds_of_a_split_share_a_row_unless_their_robots_differ(tmp_path: Path) -> None:
+    from himos_skills.evaluation.summary import combine_summaries
+
+    first = _folder(tmp_path / "g_s0", "greedy", [record("unseen", 1, 0, True, 0.4, seed=0)])
+    later = _folder(tmp_path / "g_s12", "greedy", [record("unseen", 1, 0, False, 0.0, seed=s) for s in (1, 2)])
+    combined = combine_summaries([first, later])
+    assert list(combined) == ["greedy"] and combined["greedy"].cell("unseen", 1).episodes == 3
+    assert combined["greedy"].cell("unseen", 1).success == pytest.approx(1 / 3)
+    other_robot = _folder(tmp_path / "g_pro", "greedy", [{**record("unseen", 1, 0, True, 0.5, seed=s), "robot": "tiago_pro"} for s in (1, 2)])
+    assert list(combine_summaries([first, other_robot])) == ["greedy", "greedy (g_pro)"]
 
 
 def test_a_validation_table_shows_only_validation_and_beside_the_paper_splits_comes_last() -> None:

@@ -110,7 +110,7 @@ def eval_table_command(
     out: Annotated[Path | None, typer.Option(help="also write the table to this markdown file")] = None,
     plot: Annotated[Path | None, typer.Option(help="also plot success and SPL against k for all trees (PNG)")] = None,
 ) -> None:
-    """Combine several evaluation folders into one Table I, a row per tree (folders of one tree covering different splits share its row)."""
+    """Combine several evaluation folders into one Table I, a row per tree (folders of one tree and robot holding different episodes, say other splits or seeds, share its row)."""
     summaries = combine_summaries(dirs)
     table = markdown_table(summaries)
     typer.echo(table)

@@ -337,11 +337,13 @@ def accounting_of(out_dir: Path) -> str:
 
 
 def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
-    """Summaries by tree name for ``eval-table``: folders of one tree that cover different
-    splits (say 3 seeds on unseen, 1 on seen) become one row, summarised from all their
-    episodes; folders of one tree that overlap in a split stay separate rows, named after
-    their folder, so no cell silently mixes two protocols. Folders of one tree with
-    another step accounting than strict are rows of their own, named with it."""
+    """Summaries by tree name for ``eval-table``: folders of one tree that hold different
+    episodes of one robot (3 seeds on unseen and 1 on seen; or seed 0 in one folder and
+    seeds 1 and 2, run later or on another machine, in another) become one row, summarised
+    from all their episodes; folders of one tree that share an episode, or ran another
+    robot, stay separate rows, named after their folder, so no cell silently counts an
+    episode twice or mixes robots. Folders of one tree with another step accounting than
+    strict are rows of their own, named with it."""
     named: dict[str, Summary] = {}
     groups: dict[str, list[Path]] = {}
     for directory in dirs:
@@ -350,8 +352,9 @@ def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
     for tree, folders in groups.items():
         records = [read_episodes(folder / EPISODES_FILE).records if (folder / EPISODES_FILE).exists() else None for folder in folders]
         if len(folders) > 1 and all(r is not None for r in records):
-            split_sets = [{record["split"] for record in rs} for rs in records]  # type: ignore[union-attr]
-            if sum(len(splits) for splits in split_sets) == len(set().union(*split_sets)):  # disjoint
+            key_sets = [{record["key"] for record in rs} for rs in records]  # type: ignore[union-attr]
+            robots = {record["robot"] for rs in records for record in rs}  # type: ignore[union-attr]
+            if sum(len(keys) for keys in key_sets) == len(set().union(*key_sets)) and len(robots) <= 1:  # disjoint
                 named[tree] = summarize([record for rs in records for record in rs], tree)  # type: ignore[union-attr]
                 continue
         for folder, rs in zip(folders, records):
