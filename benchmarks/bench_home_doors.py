@@ -37,6 +37,7 @@ from himos_skills.skills.builtin.open_instance import opening_kind
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import Status
 from himos_skills.skills.traversability import clear_position, keeps_connections
+from himos_skills.task.config import ACCOUNTINGS, Accounting, TaskConfig
 
 STAND_OFFS = (1.5, 1.2, 1.8, 1.0, 0.8, 0.6)  # m from the doorway's centre where the robot starts, the first that is free (corridors are narrow)
 
@@ -59,8 +60,13 @@ class DoorAttempt:
     message: str  # the skill's whole message on failure
 
 
-def attempt(world: World, scene: str, door_index: int, side: float, seed: int, pose: tuple[float, float, float] | None = None) -> DoorAttempt | None:
-    """One door from one side; ``pose`` (x, y, yaw): start exactly there instead (an episode record's ``base_pose``)."""
+def attempt(
+    world: World, scene: str, door_index: int, side: float, seed: int, pose: tuple[float, float, float] | None = None, accounting: Accounting = "paper"
+) -> DoorAttempt | None:
+    """One door from one side; ``pose`` (x, y, yaw): start exactly there instead (an episode record's ``base_pose``).
+
+    ``accounting`` as the episodes count (docs/task.md): ``paper``, as the physical trees, integrates
+    the camera once when the opening ends; ``strict`` at every tick (about 16 ms each)."""
     door = world.doors[door_index]
     centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
     starts = [(np.array(pose[:2]), pose[2])] if pose is not None else []
@@ -79,7 +85,7 @@ def attempt(world: World, scene: str, door_index: int, side: float, seed: int, p
             continue
         if world.robot_in_collision():
             continue
-        ctx = SkillContext.start(world, layout, mode="eval", seed=seed)
+        ctx = SkillContext.start(world, layout, mode="eval", seed=seed, task_config=TaskConfig(accounting=accounting))
         mapped = [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
         if mapped:
             break
@@ -123,6 +129,7 @@ def main() -> None:
     parser.add_argument("--split", default="unseen", choices=["seen", "unseen"])
     parser.add_argument("--scenes", nargs="+", help="these homes instead of the split")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--accounting", default="paper", choices=ACCOUNTINGS, help="step accounting of the attempt's context (the physical trees': paper)")
     parser.add_argument("--csv", type=Path, help="write every attempt to this CSV file")
     parser.add_argument("--door", help="only this door (its name in the home's file)")
     parser.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "YAW"), help="with --door and one scene: start there (an episode record's base_pose)")
@@ -137,7 +144,7 @@ def main() -> None:
                 if door.locked or (args.door is not None and door.spec.name != args.door):
                     continue
                 for side in (1.0,) if args.pose is not None else (1.0, -1.0):
-                    result = attempt(world, scene, i, side, args.seed, tuple(args.pose) if args.pose is not None else None)
+                    result = attempt(world, scene, i, side, args.seed, tuple(args.pose) if args.pose is not None else None, args.accounting)
                     if result is not None:
                         attempts.append(result)
                         print(" ".join(f"{k}={v}" for k, v in asdict(result).items()), flush=True)

@@ -66,6 +66,22 @@ def test_a_magic_opening_is_interaction_time(two_rooms_world, accounting: str) -
     assert outcome.duration == (outcome.ticks if accounting == "strict" else outcome.ticks - 8)
 
 
+@pytest.mark.parametrize("accounting", ["strict", "paper"])
+def test_the_camera_is_integrated_at_steps_and_once_when_an_interaction_ends(two_rooms_world, monkeypatch, accounting: str) -> None:
+    ctx = counting(make_context(two_rooms_world, start=(2.6, 2.0, 0.0)), accounting)
+    door = two_rooms_world.doors[0]
+    seen_at: list[float] = []  # the door's opening at every frame the map integrates
+    render = two_rooms_world.render
+    monkeypatch.setattr(two_rooms_world, "render", lambda: (seen_at.append(door.joint_position), render())[1])
+    outcome = OpenInstance(failure_probability=0.0, steps=8).run(ctx, slot=slot_of(ctx, SemanticClass.DOOR))
+    assert outcome.succeeded, outcome.message
+    if accounting == "strict":  # every tick is a step and is seen
+        assert len(seen_at) == outcome.ticks
+    else:  # the 8 ticks of the opening are not steps: one frame after them instead of 8
+        assert len(seen_at) == outcome.ticks - 8 + 1
+    assert seen_at[-1] == pytest.approx(door.joint_position)  # what the next decision reads shows the door open
+
+
 def test_a_physical_opening_under_paper_accounting_costs_no_steps(two_rooms_world) -> None:
     drawer = ContainerPlacement("drawer", 2.0, 0.31, np.pi / 2)
     ctx = counting(make_context(two_rooms_world, containers=[drawer], start=(2.0, 1.6, -np.pi / 2)), "paper")

@@ -89,6 +89,7 @@ class SkillContext:
     visited_frontiers: list[tuple[float, float]] = field(default_factory=list)  # goals already driven to
     last_step: StepMethod | None = None  # how the last low-level step was made (pictures draw teleported paths dashed)
     _ledger: _Ledger | None = None
+    _observation_due: bool = False  # interaction ticks went by unobserved (paper accounting): see _after_step
     _frontier_stamp: tuple[int, int] = (-1, -1)
 
     # ----------------------------------------------------------------- creation
@@ -165,6 +166,7 @@ class SkillContext:
 
     def end(self) -> SkillOutcome:
         assert self._ledger is not None, "end() without begin()"
+        self.catch_up_observation()  # the next decision reads the map as the skill left it
         ledger, self._ledger = self._ledger, None
         ledger.outcome.duration = self.task.steps - ledger.start_steps
         ledger.outcome.ticks = self.task.ticks - ledger.start_ticks
@@ -228,7 +230,16 @@ class SkillContext:
     def _after_step(self, moved: float, collided: bool, kind: TickKind = "step") -> None:
         self.world.step_physics()
         self.recent_collisions = (self.recent_collisions + [collided])[-10:]
-        self._observe()
+        if kind == "interaction" and not self.task.counts_every_tick:
+            # paper accounting: an interaction's ticks are not steps, and the camera is
+            # integrated at steps (as the authors' env.py observes after an action, not
+            # while its arm moves); the frame is taken once the interaction is over
+            # (catch_up_observation). Rendering and integrating every arm tick was about
+            # 16 ms a tick: over half of a door opening's wall time.
+            self._observation_due = True
+        else:
+            self._observation_due = False
+            self._observe()
         for status in self.task.update(moved, collided, kind):
             self._credit_found(status.category)
         for hook in self.on_step:
@@ -238,6 +249,18 @@ class SkillContext:
         self.reward(RewardComponent.TARGET_FOUND, self.task.config.reward_found)
         if self._ledger is not None:
             self._ledger.outcome.found.append(category)
+
+    def catch_up_observation(self) -> None:
+        """Take the frame that interaction ticks left out (paper accounting), without a tick.
+
+        Called when a motion ends (:func:`~himos_skills.skills.motion.play_motion`) and when a
+        skill ends, so what follows (a navigation planned past the door just opened, the next
+        decision) sees what the robot sees now. Targets the frame shows count as seen; the
+        next tick finds those within reach.
+        """
+        if self._observation_due:
+            self._observation_due = False
+            self._observe()
 
     def _observe(self) -> None:
         frame, labels = self.world.render()

@@ -197,9 +197,11 @@ def play_motion(
         try:
             moved = next(motion)  # a physical opening yields the metres its base moved in the step
         except StopIteration as stop:
+            ctx.catch_up_observation()
             return stop.value, None
         if ctx.steps_left == 0:
             motion.close()
+            ctx.catch_up_observation()
             return None, Execution.failure(FailureReason.TIMEOUT, f"the episode ran out of steps while {doing}")
         if keep_physics and ctx.world.is_settled():
             ctx.world.step_physics(force=True)
