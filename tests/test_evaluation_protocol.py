@@ -63,7 +63,7 @@ def test_plan_names_every_episode_once() -> None:
     assert len(specs) == scenes * 2 * 2 * 2
     assert len({s.key for s in specs}) == len(specs)
     assert all(scene_split(s.scene) == s.split for s in specs)
-    assert EvaluationPlan(str(GREEDY)).episodes == 25 and EvaluationPlan(str(GREEDY)).seeds == (0, 1, 2)
+    assert EvaluationPlan(str(GREEDY)).episodes == 25 and EvaluationPlan(str(GREEDY)).seeds == (22, 42, 64)  # the authors' evaluation seeds
 
 
 def test_the_validation_split_is_planned_only_when_asked_for() -> None:

@@ -15,15 +15,14 @@ from himos_skills.cli import run as run_cli
 from himos_skills.errors import HimosError
 from himos_skills.evaluation.episode import resolve_scene
 from himos_skills.evaluation.protocol import (
-    EPISODES_PER_APARTMENT,
     MAX_PLAN_EPISODES,
     PLAN_SPLITS,
-    TRAINING_SEEDS,
     EvaluationInterrupted,
     EvaluationPlan,
     evaluate,
 )
-from himos_skills.evaluation.summary import PAPER_KS, SPLIT_ORDER, combine_summaries, markdown_table, plot_summaries
+from himos_skills.evaluation.protocols import DEFAULT_PROTOCOL, PROTOCOLS, Protocol, protocol
+from himos_skills.evaluation.summary import SPLIT_ORDER, combine_summaries, markdown_table, plot_summaries
 from himos_skills.sim.apartment import SPLITS
 
 DEFAULT_OUT = Path("out/eval")
@@ -44,12 +43,12 @@ def _int_list(text: str, what: str) -> tuple[int, ...]:
     return values
 
 
-def _splits(text: str | None, scenes: tuple[str, ...] | None) -> tuple[str, ...]:
-    """The evaluated splits: as asked; without --split, the paper's two, or with --scenes the
+def _splits(text: str | None, scenes: tuple[str, ...] | None, chosen: Protocol) -> tuple[str, ...]:
+    """The evaluated splits: as asked; without --split, the protocol's, or with --scenes the
     splits those apartments declare (so a file of one's own is evaluated as it says it is)."""
     if text is None:
         if scenes is None:
-            return SPLIT_ORDER
+            return chosen.splits
         declared = {resolve_scene(scene).split for scene in scenes}
         return tuple(s for s in PLAN_SPLITS if s in declared)
     if text == BOTH:
@@ -59,16 +58,45 @@ def _splits(text: str | None, scenes: tuple[str, ...] | None) -> tuple[str, ...]
     return (text,)
 
 
+def build_plan(
+    tree_file: Path,
+    protocol_name: str = DEFAULT_PROTOCOL,
+    split: str | None = None,
+    objects: str | None = None,
+    episodes: int | None = None,
+    seeds: str | None = None,
+    robot: str = "tiago",
+    scenes: str | None = None,
+    accounting: str | None = None,
+) -> EvaluationPlan:
+    """The plan ``himos eval`` runs: the named protocol, each option given replacing its part."""
+    chosen = protocol(protocol_name)
+    scene_list = tuple(s.strip() for s in scenes.split(",") if s.strip()) if scenes else None
+    return EvaluationPlan(
+        tree=str(tree_file),
+        splits=_splits(split, scene_list, chosen),
+        ks=_int_list(objects, "objects") if objects is not None else chosen.ks,
+        episodes=episodes if episodes is not None else chosen.episodes,
+        seeds=_int_list(seeds, "seeds") if seeds is not None else chosen.seeds,
+        robot=robot,
+        scenes=scene_list,
+        accounting=accounting,
+    )
+
+
 @app.command(name="eval")
 def eval_command(
     tree_file: Annotated[Path, typer.Argument(help="the tree YAML file", metavar="TREE.yaml")],
     out: Annotated[Path | None, typer.Option(help="evaluation folder (default out/eval/<tree name>); an existing one is resumed")] = None,
+    protocol_name: Annotated[
+        str, typer.Option("--protocol", help=" or ".join(f"{p.describe()}, {p.purpose}" for p in PROTOCOLS.values()) + "; --split, --objects, --episodes and --seeds change one part of it")
+    ] = DEFAULT_PROTOCOL,
     split: Annotated[
-        str | None, typer.Option(help="seen, unseen, both (seen and unseen), validation or custom; default both, or with --scenes the splits they declare")
+        str | None, typer.Option(help="seen, unseen, both (seen and unseen), validation or custom; default the protocol's, or with --scenes the splits they declare")
     ] = None,
-    objects: Annotated[str, typer.Option(help="numbers of targets k, comma-separated")] = ",".join(map(str, PAPER_KS)),
-    episodes: Annotated[int, typer.Option(help=f"episodes per apartment per k (a plan holds at most {MAX_PLAN_EPISODES:,})")] = EPISODES_PER_APARTMENT,
-    seeds: Annotated[str, typer.Option(help="training seeds (non-negative), comma-separated")] = ",".join(map(str, TRAINING_SEEDS)),
+    objects: Annotated[str | None, typer.Option(help="numbers of targets k, comma-separated; default the protocol's (1..6)")] = None,
+    episodes: Annotated[int | None, typer.Option(help=f"episodes per apartment per k; default the protocol's (a plan holds at most {MAX_PLAN_EPISODES:,})")] = None,
+    seeds: Annotated[str | None, typer.Option(help="evaluation seeds (non-negative), comma-separated; default the protocol's (22, 42, 64, the authors')")] = None,
     workers: Annotated[int, typer.Option(help="parallel worker processes (1 = in this process)")] = 1,
     backend: Annotated[str, typer.Option(help="processes or ray")] = "processes",
     robot: Annotated[str, typer.Option(help="robot name")] = "tiago",
@@ -83,17 +111,7 @@ def eval_command(
     """Evaluate a tree with the paper's protocol (resumable) and print Table I."""
     if not tree_file.is_file():
         raise HimosError(f"tree file {tree_file} does not exist")
-    scene_list = tuple(s.strip() for s in scenes.split(",") if s.strip()) if scenes else None
-    plan = EvaluationPlan(
-        tree=str(tree_file),
-        splits=_splits(split, scene_list),
-        ks=_int_list(objects, "objects"),
-        episodes=episodes,
-        seeds=_int_list(seeds, "seeds"),
-        robot=robot,
-        scenes=scene_list,
-        accounting=accounting,
-    )
+    plan = build_plan(tree_file, protocol_name, split, objects, episodes, seeds, robot, scenes, accounting)
     out_dir = out if out is not None else DEFAULT_OUT / tree_file.stem
     try:
         summary = evaluate(plan, out_dir, workers=workers, backend=backend, progress=not quiet)  # type: ignore[arg-type]

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from himos_skills.errors import HimosError
+from himos_skills.evaluation.protocols import episode_key
 from himos_skills.manipulation.arm_planner import seed_planner
 from himos_skills.mapping.config import MapConfig
 from himos_skills.paths import APARTMENTS_DIR
@@ -132,7 +133,7 @@ class EpisodeSpec:
     @property
     def key(self) -> str:
         """Unique within an evaluation: what a resumed run matches finished episodes by."""
-        return f"{self.split}/{self.scene}/k{self.num_objects}/e{self.episode}/s{self.seed}"
+        return episode_key(self.split, self.scene, self.num_objects, self.episode, self.seed)
 
     @property
     def location(self) -> str:

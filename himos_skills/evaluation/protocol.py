@@ -32,6 +32,7 @@ from himos_skills.errors import HimosError
 from himos_skills.io.output_folder import prepare_output_folder
 from himos_skills.evaluation.episode import EpisodeSpec, Scene, WorldCache, resolve_scene, run_episode
 from himos_skills.evaluation.episode import scene_split as scene_split  # re-exported: where callers looked for it
+from himos_skills.evaluation.protocols import PAPER_EPISODES, PAPER_SEEDS
 from himos_skills.evaluation.summary import EPISODES_FILE, PAPER_KS, SPLIT_ORDER, Summary, read_episodes, summarize
 from himos_skills.sim.apartment import CUSTOM_SPLIT, SPLITS, list_apartments
 from himos_skills.sim.episode import LAYOUT_VERSION
@@ -40,8 +41,7 @@ from himos_skills.tree.skill_tree import SkillTree
 
 log = logging.getLogger(__name__)
 
-EPISODES_PER_APARTMENT = 25  # per apartment per k (paper Sec. V)
-TRAINING_SEEDS: tuple[int, ...] = (0, 1, 2)  # the paper averages over 3 training seeds
+EPISODES_PER_APARTMENT = PAPER_EPISODES  # per apartment per k (paper Sec. V)
 # The most episodes one plan may hold: 15 times the full protocol (6750), over a day of one
 # core at 1-15 s an episode. The plan lists every episode up front, so a typo like
 # --episodes 1000000000 must be refused before it is built, not die building it.
@@ -72,9 +72,10 @@ def _repeated(values: Sequence[Any]) -> list[Any]:
 class EvaluationPlan:
     """Every setting that decides which episodes an evaluation runs.
 
-    ``seeds`` are the paper's training seeds: for a learned tree, one checkpoint per seed
-    would be evaluated; for rule-based trees they are repetitions with other layouts (the
-    seed enters each episode's layout seed). ``scenes`` (shipped names or apartment files)
+    The defaults are the paper's protocol (:mod:`himos_skills.evaluation.protocols`).
+    ``seeds`` are evaluation seeds, by default the authors' 22, 42 and 64: each enters every
+    episode's layout seed, so each is a repetition with other layouts (the same tree and
+    weights; a learned tree trained with several seeds is one tree per checkpoint). ``scenes`` (shipped names or apartment files)
     replaces the shipped apartments of each split; each is grouped by the split its file
     declares (``custom`` if none), and each group must be among ``splits``. At most
     ``MAX_PLAN_EPISODES`` episodes.
@@ -84,7 +85,7 @@ class EvaluationPlan:
     splits: tuple[str, ...] = SPLIT_ORDER
     ks: tuple[int, ...] = PAPER_KS
     episodes: int = EPISODES_PER_APARTMENT
-    seeds: tuple[int, ...] = TRAINING_SEEDS
+    seeds: tuple[int, ...] = PAPER_SEEDS
     robot: str = "tiago"
     scenes: tuple[str, ...] | None = None
     accounting: str | None = None  # strict or paper (docs/task.md); None: the tree file's accounting: key

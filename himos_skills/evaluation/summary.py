@@ -19,10 +19,10 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from himos_skills.errors import HimosError
+from himos_skills.evaluation.protocols import PAPER_KS, protocol_of
 from himos_skills.task.config import ACCOUNTINGS
 from himos_skills.tree.statistics import SkillStats
 
-PAPER_KS: tuple[int, ...] = (1, 2, 3, 4, 5, 6)  # Table I's columns
 SPLIT_ORDER: tuple[str, ...] = ("seen", "unseen")
 AVG_KEY = "avg"
 PERCENT = 100.0
@@ -251,6 +251,7 @@ class Summary:
     skills: dict[str, dict[str, Any]]
     episodes: int
     accounting: str = DEFAULT_ACCOUNTING  # how its episodes counted steps (docs/task.md); one per summary
+    protocol: str = ""  # which episodes it holds, in words (evaluation.protocols.protocol_of); "" if not known
 
     def cell(self, split: str, k: int | str) -> Cell | None:
         return self.splits.get(split, {}).get(str(k))
@@ -262,13 +263,15 @@ class Summary:
             "splits": {split: {key: cell.to_json() for key, cell in cells.items()} for split, cells in self.splits.items()},
             "skills": self.skills,
             "accounting": self.accounting,
+            "protocol": self.protocol,
         }
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "Summary":
         splits = {split: {key: Cell.from_json(cell) for key, cell in cells.items()} for split, cells in data["splits"].items()}
         return cls(
-            tree=data["tree"], splits=splits, skills=data.get("skills", {}), episodes=int(data.get("episodes", 0)), accounting=str(data.get("accounting", DEFAULT_ACCOUNTING))
+            tree=data["tree"], splits=splits, skills=data.get("skills", {}), episodes=int(data.get("episodes", 0)), accounting=str(data.get("accounting", DEFAULT_ACCOUNTING)),
+            protocol=str(data.get("protocol", "")),
         )
 
     def write(self, out_dir: Path) -> None:
@@ -304,7 +307,9 @@ def summarize(records: Iterable[dict[str, Any]], tree: str) -> Summary:
         splits[split] = {str(k): c for k, c in cells.items()}
         splits[split][AVG_KEY] = Cell.average(cells)
     accounting = accountings[0] if accountings else DEFAULT_ACCOUNTING
-    return Summary(tree=tree, splits=splits, skills={name: s.to_dict() for name, s in sorted(skills.items())}, episodes=len(records), accounting=accounting)
+    return Summary(
+        tree=tree, splits=splits, skills={name: s.to_dict() for name, s in sorted(skills.items())}, episodes=len(records), accounting=accounting, protocol=protocol_of(records)
+    )
 
 
 def summarize_dir(out_dir: Path, tree: str | None = None) -> Summary:
@@ -431,6 +436,8 @@ def markdown_table(summaries: dict[str, Summary]) -> str:
     lines.append("Success rate and SPL in percent. " + _episode_note(summaries, splits))
     lines.append("")
     lines.append("Steps counted (docs/task.md): " + "; ".join(f"{name}: {summary.accounting}" for name, summary in summaries.items()) + ".")
+    lines.append("")
+    lines.append("Protocol (docs/evaluation.md): " + "; ".join(f"{name}: {summary.protocol or 'not recorded'}" for name, summary in summaries.items()) + ".")
     partial = [f"{name} ({split}: k = {', '.join(map(str, cell.ks))})" for name, s in summaries.items() for split in splits if (cell := s.cell(split, AVG_KEY)) is not None and cell.ks and cell.ks != list(PAPER_KS)]
     if partial:
         lines.append("")
