@@ -6,9 +6,11 @@ what the episodes share (a hard layout is hard for both), so its standard error 
 smaller than either tree's own. Prints a Markdown table: for each folder after the first,
 the mean difference to the first in success and SPL (percentage points) with its standard
 error, over the episodes both hold with the same layout, per k and over all (a key whose
-layout was redrawn by a sampler change is left out and named).
+layout was redrawn by a sampler change is left out and named). Folders joined by commas
+count as one (seeds of one tree run into separate folders).
 
     python benchmarks/paired_difference.py out/v2/greedy out/v2/sgolam out/v2/greedy_no_local
+    python benchmarks/paired_difference.py out/himos_s0,out/himos_s12 out/himos_physical_s0,out/himos_physical_s12
 """
 
 from __future__ import annotations
@@ -71,9 +73,21 @@ def paired(base: list[dict], other: list[dict], k: int | None = None) -> Differe
     return Difference(len(pairs), success, success_se, spl, spl_se)
 
 
-def table(folders: Sequence[Path]) -> str:
+def records_of(folders: str | Path) -> list[dict]:
+    """The episodes of one folder, or of several joined with commas (one tree's seeds run
+    into separate folders: ``out/s0,out/s12``); a key in two of them is refused."""
+    records: list[dict] = []
+    for folder in str(folders).split(","):
+        records += read_episodes(Path(folder) / "episodes.jsonl").records
+    keys = [r["key"] for r in records]
+    if len(set(keys)) != len(keys):
+        raise SystemExit(f"{folders}: the folders share episodes ({', '.join(sorted({k for k in keys if keys.count(k) > 1})[:5])}); join folders of different episodes only")
+    return records
+
+
+def table(folders: Sequence[str | Path]) -> str:
     base, *others = folders
-    base_records = read_episodes(base / "episodes.jsonl").records
+    base_records = records_of(base)
     ks = sorted({r["num_objects"] for r in base_records})
     lines = [
         f"Paired against **{base}** (other minus it, points, ± one standard error over episodes)",
@@ -83,7 +97,7 @@ def table(folders: Sequence[Path]) -> str:
     ]
     notes = []
     for folder in others:
-        records = read_episodes(folder / "episodes.jsonl").records
+        records = records_of(folder)
         for k in [*ks, None]:
             d = paired(base_records, records, k)
             if d is None:
@@ -97,7 +111,7 @@ def table(folders: Sequence[Path]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("folders", nargs="+", type=Path, help="himos eval output folders; the first is the base")
+    parser.add_argument("folders", nargs="+", help="himos eval output folders, the first the base; FOLDER,FOLDER joins the episodes of several (one tree's seeds run apart)")
     args = parser.parse_args(argv)
     if len(args.folders) < 2:
         parser.error("give at least two folders: a base and one to compare with it")

@@ -67,3 +67,18 @@ def test_an_episode_whose_layout_was_redrawn_is_left_out_and_named() -> None:
     d = paired_difference.paired(base, other)
     assert d.episodes == 1 and d.spl == pytest.approx(20.0)
     assert paired_difference.redrawn(base, other) == ["b"]
+
+
+def test_folders_joined_by_commas_count_as_one_and_may_not_share_an_episode(tmp_path: Path) -> None:
+    def folder(name: str, episodes: range, spl: float) -> Path:
+        path = tmp_path / name
+        path.mkdir()
+        (path / "episodes.jsonl").write_text("".join(json.dumps(_episode_record(1, e, spl)) + "\n" for e in episodes))
+        return path
+
+    base = folder("base", range(4), 0.2)
+    first, rest = folder("first", range(2), 0.3), folder("rest", range(2, 4), 0.5)
+    text = paired_difference.table([base, f"{first},{rest}"])
+    assert "| all | 4 | +0.0 ± 0.0 | +20.0 ± 5.8 |" in text  # +10 twice, +30 twice
+    with pytest.raises(SystemExit, match="share episodes"):
+        paired_difference.records_of(f"{first},{first}")
