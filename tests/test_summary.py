@@ -125,7 +125,11 @@ def test_folders_of_one_tree_with_other_seeds_of_a_split_share_a_row_unless_thei
     assert list(combined) == ["greedy"] and combined["greedy"].cell("unseen", 1).episodes == 3
     assert combined["greedy"].cell("unseen", 1).success == pytest.approx(1 / 3)
     other_robot = _folder(tmp_path / "g_pro", "greedy", [{**record("unseen", 1, 0, True, 0.5, seed=s), "robot": "tiago_pro"} for s in (1, 2)])
-    assert list(combine_summaries([first, other_robot])) == ["greedy", "greedy (g_pro)"]
+    assert list(combine_summaries([first, other_robot])) == ["greedy", "greedy (g_pro)"]  # a plan that does not name its robot
+    import json
+
+    (other_robot / "plan.json").write_text(json.dumps({"tree": "trees/greedy.yaml", "robot": "tiago_pro"}))
+    assert list(combine_summaries([first, other_robot])) == ["greedy", "greedy, tiago_pro"]
 
 
 def test_a_validation_table_shows_only_validation_and_beside_the_paper_splits_comes_last() -> None:

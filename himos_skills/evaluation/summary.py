@@ -44,6 +44,7 @@ EPISODE_KEYS: tuple[str, ...] = (
 # Keys later versions added: a record may lack them (older folders still resume and tabulate).
 OPTIONAL_EPISODE_KEYS: tuple[str, ...] = ("seen", "accounting", "ticks", "interaction_ticks", "interactions")
 _OPTIONAL_INTEGER_KEYS = ("seen", "ticks", "interaction_ticks")  # integers, or null
+DEFAULT_ROBOT = "tiago"  # rows of another robot are named with it
 DEFAULT_ACCOUNTING = "strict"  # of a record without "accounting" (before issue #19 every tick was a step)
 SKILL_KEYS: tuple[str, ...] = ("calls", "successes", "steps", "path_length", "reward", "failures")
 OPTIONAL_SKILL_KEYS: tuple[str, ...] = ("ticks",)  # added by issue #19: records before it lack it
@@ -341,6 +342,15 @@ def accounting_of(out_dir: Path) -> str:
         raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc})") from exc
 
 
+def robot_of(out_dir: Path) -> str:
+    """The robot an evaluation folder's plan.json names (the default robot if it names none)."""
+    plan = out_dir / "plan.json"
+    try:
+        return str(json.loads(plan.read_text()).get("robot", DEFAULT_ROBOT)) if plan.exists() else DEFAULT_ROBOT
+    except (ValueError, UnicodeDecodeError, AttributeError) as exc:
+        raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc})") from exc
+
+
 def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
     """Summaries by tree name for ``eval-table``: folders of one tree that hold different
     episodes of one robot (3 seeds on unseen and 1 on seen; or seed 0 in one folder and
@@ -348,12 +358,13 @@ def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:
     from all their episodes; folders of one tree that share an episode, or ran another
     robot, stay separate rows, named after their folder, so no cell silently counts an
     episode twice or mixes robots. Folders of one tree with another step accounting than
-    strict are rows of their own, named with it."""
+    strict, or another robot than TIAGo, are rows of their own, named with it."""
     named: dict[str, Summary] = {}
     groups: dict[str, list[Path]] = {}
     for directory in dirs:
-        accounting = accounting_of(directory)
-        groups.setdefault(tree_of(directory) + ("" if accounting == DEFAULT_ACCOUNTING else f" ({accounting} steps)"), []).append(directory)
+        accounting, robot = accounting_of(directory), robot_of(directory)
+        name = tree_of(directory) + ("" if robot == DEFAULT_ROBOT else f", {robot}") + ("" if accounting == DEFAULT_ACCOUNTING else f" ({accounting} steps)")
+        groups.setdefault(name, []).append(directory)
     for tree, folders in groups.items():
         records = [read_episodes(folder / EPISODES_FILE).records if (folder / EPISODES_FILE).exists() else None for folder in folders]
         if len(folders) > 1 and all(r is not None for r in records):
