@@ -95,3 +95,23 @@ def _run(steps):
             next(steps)
         except StopIteration as stop:
             return stop.value
+
+
+def test_an_object_whose_driven_approach_keeps_getting_stuck_is_given_up(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
+    from himos_skills.sim.episode import ContainerPlacement
+    from himos_skills.skills.builtin import OpenInstance
+
+    monkeypatch.setattr(motion, "DRIVE_REPLANS", 0)
+    with World(two_rooms, robot="tiago") as world:
+        ctx = make_context(world, containers=[ContainerPlacement("drawer", 7.69, 2.0, np.pi)], start=(2.6, 2.0, 0.0))
+        world.set_open(world.doors[0])
+        ctx.traversability.invalidate()
+        ctx.wait()
+        _unmapped_pillar(world)  # on the way through the doorway to the drawer
+        drawer = next(m for m in ctx.registry.mapped(SemanticClass.CONTAINER))
+        skill = OpenInstance(navigation="drive", give_up_after=3)
+        for attempt in range(3):
+            assert not drawer.given_up
+            outcome = skill.run(ctx, slot=drawer.slot)
+            assert not outcome.succeeded and outcome.details.get("drive_stuck"), outcome.message
+        assert drawer.given_up  # no selector is offered it again

@@ -178,6 +178,10 @@ class SkillContext:
         if self._ledger is not None:
             self._ledger.outcome.details.update(details)
 
+    def noted(self, key: str) -> Any:
+        """What the running call noted under ``key`` so far (None if nothing, or no call runs)."""
+        return self._ledger.outcome.details.get(key) if self._ledger is not None else None
+
     def reward(self, component: RewardComponent, value: float) -> None:
         if self._ledger is not None:
             self._ledger.outcome.rewards[component] += value

@@ -187,7 +187,7 @@ class OpenInstance(Skill):
         navigation: NavigationMode = Field("teleport", description="how the robot gets in front of the object")
         max_navigation_steps: int = Field(300, ge=1, description="step limit of the approach")
         give_up_after: int = Field(
-            3, ge=0, le=100, description="failed openings after which the object is no longer offered to a selector (0: never give up)"
+            3, ge=0, le=100, description="failed openings (and driven approaches that got stuck) after which the object is no longer offered to a selector (0: never give up)"
         )
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
@@ -199,6 +199,13 @@ class OpenInstance(Skill):
         approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
         if approach.status != Status.SUCCESS:
             ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
+            if ctx.noted("drive_stuck"):
+                # the base cannot drive there (it backed off, replanned and stuck again): a
+                # failed try like an opening that failed, so the object is given up after a
+                # few. Else a selector can choose it again and again: the shipped HIMOS
+                # selector drove at one cabinet 457 times in unseen_07 (k = 6, seed 1) until
+                # the episode stalled.
+                mapped.count_failed_opening(self.config.give_up_after)
             return approach
         # what the episode records keep of each opening (benchmarks/openings_in_episodes.py)
         # ... and where the robot stood when it began (x, y, yaw): an opening that fails from
