@@ -16,7 +16,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from himos_skills.cli.evaluate import _splits
+from himos_skills.cli.evaluate import build_plan
 from himos_skills.errors import HimosError
 from himos_skills.evaluation.episode import EpisodeSpec, episode_layout_seed, resolve_scene
 from himos_skills.evaluation.protocol import EvaluationPlan
@@ -82,7 +82,7 @@ def test_a_copy_of_a_shipped_apartment_is_that_apartment(tmp_path: Path) -> None
 
 def test_an_apartment_file_is_planned_in_the_split_it_declares(tmp_path: Path) -> None:
     path = str(home(tmp_path / "not_a_split_prefix.yaml", split="unseen"))
-    assert _splits(None, (path,)) == ("unseen",)  # himos eval --scenes FILE without --split
+    assert build_plan(GREEDY, scenes=path).splits == ("unseen",)  # himos eval --scenes FILE without --split
     plan = EvaluationPlan(str(GREEDY), splits=("unseen",), ks=(1,), episodes=2, seeds=(0,), scenes=(path, "unseen_02"))
     assert [s.key for s in plan.specs()] == ["unseen/my_home/k1/e0/s0", "unseen/my_home/k1/e1/s0", "unseen/unseen_02/k1/e0/s0", "unseen/unseen_02/k1/e1/s0"]
     assert plan.specs()[0].source == str(Path(path).resolve())
