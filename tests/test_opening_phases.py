@@ -188,6 +188,22 @@ def test_a_locked_door_is_found_within_a_few_ticks_of_pushing(two_rooms) -> None
         assert result.arm_tucked
 
 
+def test_where_no_path_to_the_tuck_is_planned_the_arm_goes_back_the_way_it_came(world, monkeypatch: pytest.MonkeyPatch) -> None:
+    from himos_skills.manipulation.arm_planner import ArmPlan
+    from himos_skills.manipulation.opening import release
+    from himos_skills.manipulation.tuck import arm_is_tucked
+
+    make_context(world, start=(3.25, 1.85, 0.0))  # in front of the door, on the side it is pushed from
+    # OMPL finding no way back after the push, as it found none for TIAGo Pro beside a door it
+    # had pushed open in a narrow bathroom (the episode stalled with the arm out)
+    monkeypatch.setattr(release, "plan_arm_motion", lambda *args, **kwargs: ArmPlan(None, "Approximate solution", 0.0, 0))
+    opening = PhysicalOpening(world, world.doors[0], OpeningConfig(), np.random.default_rng(0))
+    result = run_opening(opening.run(), lambda: step_world(world))
+    assert result.opened and result.failure is None, result.message
+    assert result.arm_tucked and arm_is_tucked(world.robot)
+    assert not world.robot_in_collision()
+
+
 def test_the_way_back_offers_the_moves_each_base_can_make(world) -> None:
     drawer = _with(world, DRAWER)
     opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))

@@ -19,6 +19,7 @@ from himos_skills.manipulation.opening.parameters import APPROACH_STEP, APPROACH
 from himos_skills.manipulation.opening.session import OpeningSession
 from himos_skills.sim.robot import BasePose
 
+ARM_STEP_TOLERANCE = 0.05  # rad or m: the trail's first configuration is one interpolation step (0.12) from the tuck
 RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base stepping away between them
 ESCAPE_TURN = 0.15  # rad the base turns between retract plans where it cannot back off (see Release.escape_moves)
 
@@ -74,7 +75,42 @@ class Release:
             before = s.base()  # step away from the object and try again (the tuck may touch an open door)
             if any(s.try_base(pose) for pose in self.escape_moves()):
                 yield from s.tick(float(np.linalg.norm(s.base().xy - before.xy)))
+        retraced = yield from self.retrace()
+        if retraced:
+            return None
         return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {s.body.joint_position:.2f}; {status})")
+
+    def retrace(self) -> Generator[float, None, bool]:
+        """Go back the way the arm came: every configuration since the tuck, last first, each at
+        the base pose it was executed at, collision-checked; True once back at the tuck.
+
+        Where OMPL finds no path to the tuck (TIAGo Pro after pushing a door in a narrow
+        bathroom: in 5 of 37 episodes the arm stayed out and the episode stalled), the way
+        the arm came is known to be free of everything but the object it moved, which the
+        gripper may touch (contacts with it are off). A pulled door now stands where the base
+        was while it backed away, so a retrace stops at the first configuration that collides
+        and the arm stays out as before.
+        """
+        s = self.session
+        trail = list(s.trail)
+        if not trail or float(np.abs(trail[0][1] - s.kinematics.rest).max()) > 2 * ARM_STEP_TOLERANCE + 0.12:
+            return False  # the trail does not start at the tuck (the arm was out before this opening)
+        s.checker.ignore_gripper_contacts([s.body.body])
+        padding, s.checker.ignore_padding = s.checker.ignore_padding, True  # as at the handle: the real hand links decide
+        try:
+            for pose, q in [*reversed(trail[:-1]), (trail[0][0], s.kinematics.rest)]:
+                before = s.base()
+                s.world.robot.set_pose(pose)
+                if s.checker.collisions(q, check_base=True):
+                    s.world.robot.set_pose(before)
+                    s.restore()
+                    return False
+                s.execute(q)
+                yield from s.tick(float(np.linalg.norm(pose.xy - before.xy)))
+            return True
+        finally:
+            s.checker.ignored.clear()
+            s.checker.ignore_padding = padding
 
     def escape_moves(self) -> list[BasePose]:
         """Base moves that may free the way back to the tuck, in order: a step back, then turns and (omnidirectional) sidesteps.

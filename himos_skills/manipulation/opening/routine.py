@@ -221,6 +221,7 @@ class PhysicalOpening:
         """Phases 2-4 from a chosen pose: go there, reach, grasp, push or pull. None if the push ended with the object open."""
         s = self.session
         goal, legs, path, s.motion = chosen
+        s.trail = []  # the arm is tucked here: the way back starts now
         # 2. the base to the chosen pose, the arm along its path to the pre-grasp pose
         if goal != s.base():
             moved = yield from s.drive_base(goal, legs)

@@ -62,6 +62,9 @@ class OpeningSession:
         self.handle_point_local = np.zeros(3)  # the grasped point in the moving part's frame
         self.ticks = 0
         self.base_travel = 0.0
+        # every arm configuration executed since the arm left its tuck, with the base pose it
+        # was executed at: the way back when no planned path to the tuck is found (Release.retrace)
+        self.trail: list[tuple[BasePose, np.ndarray]] = []
         self.q_exec = self.kinematics.read_pybullet()
         self.execute(self.q_exec)
         self.normal_joint = body.joint_position  # where the object's joint was when the handle's normal was taken
@@ -104,6 +107,7 @@ class OpeningSession:
         joints would sag under gravity during every physics step.
         """
         self.q_exec = np.asarray(q, dtype=float).copy()
+        self.trail.append((self.base(), self.q_exec))
         hold_arm(self.world, self.kinematics, self.q_exec)
 
     def restore(self) -> None:
