@@ -41,7 +41,6 @@ from himos_skills.tree.skill_tree import SkillTree
 
 log = logging.getLogger(__name__)
 
-EPISODES_PER_APARTMENT = PAPER_EPISODES  # per apartment per k (paper Sec. V)
 # The most episodes one plan may hold: 15 times the full protocol (6750), over a day of one
 # core at 1-15 s an episode. The plan lists every episode up front, so a typo like
 # --episodes 1000000000 must be refused before it is built, not die building it.
@@ -84,7 +83,7 @@ class EvaluationPlan:
     tree: str
     splits: tuple[str, ...] = SPLIT_ORDER
     ks: tuple[int, ...] = PAPER_KS
-    episodes: int = EPISODES_PER_APARTMENT
+    episodes: int = PAPER_EPISODES  # per apartment per k (paper Sec. V)
     seeds: tuple[int, ...] = PAPER_SEEDS
     robot: str = "tiago"
     scenes: tuple[str, ...] | None = None

@@ -333,22 +333,23 @@ def tree_of(out_dir: Path) -> str:
         raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc}); it names the tree this folder evaluated") from exc
 
 
-def accounting_of(out_dir: Path) -> str:
-    """The step accounting an evaluation folder's plan.json records (strict if it records none)."""
+def _plan_value(out_dir: Path, key: str, default: str) -> str:
+    """One setting an evaluation folder's plan.json records (``default`` if it records none, or has no plan)."""
     plan = out_dir / "plan.json"
     try:
-        return str(json.loads(plan.read_text()).get("accounting", DEFAULT_ACCOUNTING)) if plan.exists() else DEFAULT_ACCOUNTING
+        return str(json.loads(plan.read_text()).get(key, default)) if plan.exists() else default
     except (ValueError, UnicodeDecodeError, AttributeError) as exc:
         raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc})") from exc
+
+
+def accounting_of(out_dir: Path) -> str:
+    """The step accounting an evaluation folder's plan.json records (strict if it records none)."""
+    return _plan_value(out_dir, "accounting", DEFAULT_ACCOUNTING)
 
 
 def robot_of(out_dir: Path) -> str:
     """The robot an evaluation folder's plan.json names (the default robot if it names none)."""
-    plan = out_dir / "plan.json"
-    try:
-        return str(json.loads(plan.read_text()).get("robot", DEFAULT_ROBOT)) if plan.exists() else DEFAULT_ROBOT
-    except (ValueError, UnicodeDecodeError, AttributeError) as exc:
-        raise HimosError(f"{plan}: not a valid plan ({type(exc).__name__}: {exc})") from exc
+    return _plan_value(out_dir, "robot", DEFAULT_ROBOT)
 
 
 def combine_summaries(dirs: list[Path]) -> dict[str, Summary]:

@@ -14,12 +14,12 @@ from collections.abc import Generator
 
 import numpy as np
 
-from himos_skills.manipulation.arm_planner import interpolate, plan_arm_motion
+from himos_skills.manipulation.arm_planner import EXECUTION_STEP, interpolate, plan_arm_motion
 from himos_skills.manipulation.opening.parameters import APPROACH_STEP, APPROACH_STEPS_PER_TICK, OpeningFailure, OpeningSteps, Reason
 from himos_skills.manipulation.opening.session import OpeningSession
+from himos_skills.manipulation.tuck import TUCK_TOLERANCE
 from himos_skills.sim.robot import BasePose
 
-ARM_STEP_TOLERANCE = 0.05  # rad or m: the trail's first configuration is one interpolation step (0.12) from the tuck
 RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base stepping away between them
 ESCAPE_TURN = 0.15  # rad the base turns between retract plans where it cannot back off (see Release.escape_moves)
 
@@ -93,8 +93,9 @@ class Release:
         """
         s = self.session
         trail = list(s.trail)
-        if not trail or float(np.abs(trail[0][1] - s.kinematics.rest).max()) > 2 * ARM_STEP_TOLERANCE + 0.12:
-            return False  # the trail does not start at the tuck (the arm was out before this opening)
+        # its first configuration is one execution step from the tuck, unless the arm was out before this opening
+        if not trail or float(np.abs(trail[0][1] - s.kinematics.rest).max()) > EXECUTION_STEP + 2 * TUCK_TOLERANCE:
+            return False
         s.checker.ignore_gripper_contacts([s.body.body])
         padding, s.checker.ignore_padding = s.checker.ignore_padding, True  # as at the handle: the real hand links decide
         try:
