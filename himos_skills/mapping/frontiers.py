@@ -30,6 +30,8 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial.distance import cdist
 
+from himos_skills.mapping.morphology import dilate_square
+
 # Paper Sec. IV-A: the global map's cells (3.3 cm) and the coarse egocentric map, 224 x 224
 # cells of 6.6 cm (14.8 m square), whose half-extent bounds where a goal can be drawn.
 MAP_RESOLUTION = 0.033  # m
@@ -116,8 +118,8 @@ def frontier_mask(free: np.ndarray, occupied: np.ndarray, unknown: np.ndarray, d
     frontier cells hugging obstacles, which the robot could not stand on anyway.
     """
     free, occupied, unknown = exclusive_masks(free, occupied, unknown)
-    blocked = ndimage.binary_dilation(occupied, structure=np.ones((dilation, dilation), dtype=bool), iterations=1)
-    next_to_unknown = ndimage.binary_dilation(unknown, structure=EIGHT_CONNECTED, iterations=1)
+    blocked = dilate_square(occupied, dilation)
+    next_to_unknown = dilate_square(unknown, EIGHT_CONNECTED.shape[0])
     return free & ~blocked & next_to_unknown
 
 
@@ -131,13 +133,20 @@ def frontier_clusters(
     """Frontier cells grouped with 8-connectivity, clusters under ``min_cluster_cells`` dropped.
 
     Clusters come largest first (ties by their first cell), so the order is deterministic.
+    A cluster's cells are in row-major order. They are grouped by one stable sort of the
+    labelled cells, not a map-wide comparison per label: a mid-episode map has hundreds of
+    specks of a cell or two.
     """
     labels, count = ndimage.label(frontier_mask(free, occupied, unknown, dilation), structure=EIGHT_CONNECTED)
+    flat = labels.ravel()
+    indices = np.flatnonzero(flat)  # row-major
+    order = np.argsort(flat[indices], kind="stable")
+    indices, sorted_labels = indices[order], flat[indices[order]]
+    bounds = np.searchsorted(sorted_labels, np.arange(1, count + 2))
     clusters = []
-    for label in range(1, count + 1):
-        cells = np.argwhere(labels == label)
-        if len(cells) >= min_cluster_cells:
-            clusters.append(_cluster(cells))
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        if stop - start >= min_cluster_cells:
+            clusters.append(_cluster(np.column_stack(np.unravel_index(indices[start:stop], labels.shape))))
     return sorted(clusters, key=lambda c: (-c.size, tuple(c.cells[0])))
 
 

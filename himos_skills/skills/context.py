@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
-from scipy import ndimage
 from skimage.draw import disk
 
 from himos_skills.mapping.config import MapConfig
 from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb
-from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy, choose_frontier, frontier_clusters, goal_cell, project_to_circle
+from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, FrontierCluster, Strategy, choose_frontier, frontier_clusters, goal_cell, project_to_circle
+from himos_skills.mapping.morphology import close_square
 from himos_skills.mapping.instances import InstanceRegistry, MappedInstance
 from himos_skills.mapping.semantic_map import SemanticMap
 from himos_skills.planning.grid_planner import disk_minimum, distance_field
@@ -44,7 +44,7 @@ FRONTIER_REACH = 0.5  # m: a frontier counts as reachable if the robot can stand
 # m: the frontier skill stops this far from the point and looks at it: TIAGo's camera first
 # sees the floor about 0.8 m ahead of the base, so stopping closer would see nothing new
 FRONTIER_STANDOFF = 1.0
-HOLE_KERNEL = np.ones((3, 3), dtype=bool)
+HOLE_SQUARE = 3  # the pinhole closing's square, cells a side
 HOLE_CLOSING_ITERATIONS = 2  # closes unobserved pinholes up to ~4 cells (13 cm) inside free floor
 
 
@@ -298,11 +298,11 @@ class SkillContext:
         free, occupied, unknown = self.semantic_map.occupancy()
         # Far floor is sampled more sparsely than 3.3 cm cells: close those pinholes first,
         # or every hole inside explored floor would count as a frontier.
-        free = ndimage.binary_closing(free, structure=HOLE_KERNEL, iterations=HOLE_CLOSING_ITERATIONS) & ~occupied
+        free = close_square(free, HOLE_SQUARE, HOLE_CLOSING_ITERATIONS) & ~occupied
         unknown = ~(free | occupied) & ~self._visited_frontier_mask()
         clusters = frontier_clusters(free, occupied, unknown)
         r, c = self.semantic_map.world_to_cell(self.pose.x, self.pose.y)
-        reach = self._reachability_on_map()
+        reach = self._reachability_on_map(clusters)
         chosen = choose_frontier(
             clusters,
             (int(r), int(c)),
@@ -338,25 +338,31 @@ class SkillContext:
             mask[rr, cc] = True
         return mask
 
-    def _reachability_on_map(self) -> np.ndarray:
-        """Geodesic metres from the robot to every map cell, on the navigation grid.
+    def _reachability_on_map(self, clusters: list[FrontierCluster]) -> np.ndarray:
+        """Geodesic metres from the robot to the clusters' cells, on the navigation grid (inf elsewhere).
 
         Frontier cells lie at the edge of the known floor, often closer to an obstacle than
         the robot may stand, so each cell takes the distance of the nearest reachable
         navigation cell within ``FRONTIER_REACH`` (a minimum filter); frontiers that cannot
-        be reached at all (behind a closed door) read infinite and are never chosen.
+        be reached at all (behind a closed door) read infinite and are never chosen. Only
+        the frontier cells are looked up (the choice reads nothing else), and with no
+        cluster nothing is computed: mapping every cell of the map took a third of the
+        frontier update (issue #20).
         """
+        result = np.full(self.semantic_map.shape, np.inf)
+        if not clusters:
+            return result
         assert self.traversability is not None
         traversable, grid = self.traversability.get()
         field = distance_field(traversable, grid, (self.pose.x, self.pose.y))
         radius = int(round(FRONTIER_REACH / grid.resolution))
         field = disk_minimum(field, radius)  # round, as the planner's tolerance
-        rows, cols = np.indices(self.semantic_map.shape)
+        cells = np.concatenate([cluster.cells for cluster in clusters])
+        rows, cols = cells[:, 0], cells[:, 1]
         x, y = self.semantic_map.cell_to_world(rows, cols)
         nav_rows, nav_cols = grid.world_to_cell(x, y)
         inside = (nav_rows >= 0) & (nav_rows < field.shape[0]) & (nav_cols >= 0) & (nav_cols < field.shape[1])
-        result = np.full(self.semantic_map.shape, np.inf)
-        result[inside] = field[nav_rows[inside], nav_cols[inside]] + FRONTIER_REACH / 2
+        result[rows[inside], cols[inside]] = field[nav_rows[inside], nav_cols[inside]] + FRONTIER_REACH / 2
         return result
 
     # ----------------------------------------------------------------- pictures
