@@ -28,6 +28,7 @@ import pybullet as p
 
 from episode_costs import PARTS, Attribution
 from himos_skills.envs.high_level import HighLevelEnv
+from himos_skills.mapping.config import FRAMES
 from himos_skills.sim.world import World
 
 V1 = Path(__file__).resolve().parents[1] / "sim" / "apartments" / "v1"
@@ -61,8 +62,8 @@ class RenderCounter:
         World.render = counted  # type: ignore[method-assign]
 
 
-def measure(scene: str, decisions: int, blocks: int, frames: int, counter: RenderCounter) -> dict[str, float]:
-    env = HighLevelEnv(scenes=[scene], mode="train")
+def measure(scene: str, decisions: int, blocks: int, bare_frames: int, counter: RenderCounter, frames: str) -> dict[str, float]:
+    env = HighLevelEnv(scenes=[scene], mode="train", frames=frames)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     for _ in range(10):  # warm: the world's caches, the first grids
@@ -74,7 +75,7 @@ def measure(scene: str, decisions: int, blocks: int, frames: int, counter: Rende
     per_block = max(1, decisions // blocks)
     for _ in range(blocks):
         assert env.ctx is not None
-        bare += bare_frame_seconds(env.ctx.world, frames)
+        bare += bare_frame_seconds(env.ctx.world, bare_frames)
         before = counter.frames
         started = time.perf_counter()
         for _ in range(per_block):
@@ -101,30 +102,40 @@ def main() -> None:
     parser.add_argument("--scenes", nargs="*", default=DEFAULT_SCENES, help="apartment names or files (default: v2 and v1 seen_01, 03, 05)")
     parser.add_argument("--decisions", type=int, default=200, help="decisions timed per home")
     parser.add_argument("--blocks", type=int, default=5, help="interleaved blocks of bare frames and decisions")
-    parser.add_argument("--frames", type=int, default=20, help="bare frames per block")
+    parser.add_argument("--bare", type=int, default=20, help="bare frames per block")
     parser.add_argument("--parts", action="store_true", help="also break the decisions' time down by part")
+    parser.add_argument(
+        "--map-frames", choices=(*FRAMES, "both"), default="both", help="the map's frames: every_step (ours), per_action (the authors'), or each in turn"
+    )
     args = parser.parse_args()
     counter = RenderCounter()
     attribution = Attribution()
     if args.parts:
         attribution.install()
-    print("| home | bare frame ms | decision ms | decision / bare frame | frames rendered per decision | steps per decision |")
-    print("|---|---:|---:|---:|---:|---:|")
-    ratios = []
-    total_ms = 0.0
-    total_decisions = 0
+    settings = list(FRAMES) if args.map_frames == "both" else [args.map_frames]
+    print("| home | map frames | bare frame ms | decision ms | decision / bare frame | frames rendered per decision | steps per decision |")
+    print("|---|---|---:|---:|---:|---:|---:|")
+    ratios: dict[str, list[float]] = {setting: [] for setting in settings}
+    seconds = dict.fromkeys(settings, 0.0)
+    decisions = dict.fromkeys(settings, 0)
     for scene in args.scenes:
-        attribution.seconds.clear()
-        row = measure(scene, args.decisions, args.blocks, args.frames, counter)
-        ratios.append(row["ratio"])
-        total_ms += row["decision_ms"] * row["decisions"]
-        total_decisions += int(row["decisions"])
-        name = scene if not scene.endswith(".yaml") else f"v1/{Path(scene).stem}"
-        print(f"| {name} | {row['bare_ms']:.2f} | {row['decision_ms']:.1f} | {row['ratio']:.1f} | {row['frames']:.2f} | {row['steps']:.2f} |", flush=True)
-        if args.parts:
-            timed = sum(attribution.seconds.values())
-            print("    " + ", ".join(f"{part} {1000 * attribution.seconds[part] / row['decisions']:.1f}" for part in PARTS if part != "rest") + f" ms per decision (timed {1000 * timed / row['decisions']:.1f})")
-    print(f"\ndecision / bare frame: median {statistics.median(ratios):.1f}, worst {max(ratios):.1f} (target: at most 5); {1000 * total_decisions / total_ms:.1f} decisions per second")
+        for setting in settings:
+            attribution.seconds.clear()
+            row = measure(scene, args.decisions, args.blocks, args.bare, counter, setting)
+            ratios[setting].append(row["ratio"])
+            seconds[setting] += row["decision_ms"] * row["decisions"] / 1000
+            decisions[setting] += int(row["decisions"])
+            name = scene if not scene.endswith(".yaml") else f"v1/{Path(scene).stem}"
+            print(f"| {name} | {setting} | {row['bare_ms']:.2f} | {row['decision_ms']:.1f} | {row['ratio']:.1f} | {row['frames']:.2f} | {row['steps']:.2f} |", flush=True)
+            if args.parts:
+                timed = sum(attribution.seconds.values())
+                print("    " + ", ".join(f"{part} {1000 * attribution.seconds[part] / row['decisions']:.1f}" for part in PARTS if part != "rest") + f" ms per decision (timed {1000 * timed / row['decisions']:.1f})")
+    print()
+    for setting in settings:
+        print(
+            f"frames {setting}: decision / bare frame median {statistics.median(ratios[setting]):.1f}, worst {max(ratios[setting]):.1f} (target: at most 5); "
+            f"{decisions[setting] / seconds[setting]:.1f} decisions per second"
+        )
 
 
 if __name__ == "__main__":

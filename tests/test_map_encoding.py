@@ -246,3 +246,19 @@ def test_update_frontier_projects_a_far_frontier(world: World) -> None:
     assert frontier.projected
     assert math.dist(frontier.drawn, (0.45, 0.45)) == pytest.approx(COARSE_HALF_EXTENT - FRONTIER_CIRCLE_MARGIN - 2 * CFG.coarse_resolution, abs=0.01)
     assert (ctx.coarse_map() == palette.FRONTIER_PROJECTED).all(axis=-1).any()
+
+
+@pytest.mark.parametrize("hidden", [False, True])
+def test_crops_encoded_cell_by_cell_equal_crops_of_the_encoded_map(world: World, hidden: bool) -> None:
+    """The policies' crops colour only the cells they sample; they must be the crops of the whole encoded map."""
+    ctx = start(world, seed=3)
+    for step in range(12):
+        ctx.drive(np.array([0.8, 0.4 if step % 4 else -0.6], dtype=np.float32))
+    ctx.update_frontier()
+    assert ctx.frontier is not None
+    table = ctx.colour_table(hidden)
+    image = ctx.map_rgb(hidden)
+    for yaw in (0.0, 0.7, -2.4, math.pi):
+        ctx.world.robot.set_pose(BasePose(ctx.pose.x, ctx.pose.y, yaw))
+        assert np.array_equal(ctx.coarse_map(hidden, table=table), ctx.coarse_map(hidden, image=image))
+        assert np.array_equal(ctx.fine_map(hidden), ctx.fine_map(hidden, image=image))

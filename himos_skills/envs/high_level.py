@@ -15,6 +15,7 @@ what it saw here.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -22,7 +23,7 @@ import numpy as np
 from gymnasium import spaces
 
 from himos_skills.envs.high_level_observation import HISTORY, NUM_CATEGORIES, ROBOT_STATE_SIZE, HighLevelObservation  # noqa: F401 - the constants stay importable from here
-from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.config import Frames, MapConfig
 from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy
 from himos_skills.selectors.actions import NUM_ACTIONS, ActionSet
 from himos_skills.sim.apartment import Split, resolve_scenes
@@ -77,6 +78,7 @@ class HighLevelEnv(gym.Env):
         local_policy: str = DEFAULT_LOCAL_POLICY,
         local_steps: int | None = None,
         instance_features: bool = False,
+        frames: Frames = MapConfig().frames,
         task_config: TaskConfig = TaskConfig(),
         render_mode: str | None = None,
     ) -> None:
@@ -88,6 +90,7 @@ class HighLevelEnv(gym.Env):
         self.masking = masking
         self.map_size = map_size
         self.task_config = task_config
+        self.map_config = dataclasses.replace(MapConfig(), frames=frames)
         self.render_mode = render_mode
         self.worlds = WorldCache()
         self.ctx: SkillContext | None = None
@@ -123,7 +126,7 @@ class HighLevelEnv(gym.Env):
         layout = sample_episode(
             world.apartment, world.catalog, episode_seed, world.robot.spec.base_radius, mode=self.mode, num_objects=options.get("num_objects", self.num_objects), task=self.task_config
         )
-        self.ctx = SkillContext.start(world, layout, mode=self.mode, seed=episode_seed, task_config=self.task_config)
+        self.ctx = SkillContext.start(world, layout, mode=self.mode, seed=episode_seed, task_config=self.task_config, map_config=self.map_config)
         self.actions.prepare(self.ctx)
         self._observer.reset()
         obs = self._observation()

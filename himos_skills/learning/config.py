@@ -18,7 +18,7 @@ from himos_skills.errors import InputFileError, Problem
 from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.learning.adaptive_discount import GAMMA, default_discount_n
 from himos_skills.learning.encoders import DEFAULT_FEATURES, EncoderName
-from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.config import Frames, MapConfig
 from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy
 from himos_skills.skills.builtin.local_exploration import DEFAULT_POLICY as DEFAULT_LOCAL_POLICY
 
@@ -58,6 +58,7 @@ class EnvOptions(_Strict):
     instance_features: bool = Field(
         False, description="ours: add each instance slot's kind and distance to the observation (default: the paper's, read from the map only)"
     )
+    frames: Frames = Field(MapConfig().frames, description="when the camera's frame is integrated: every_step (ours) or per_action (the authors'; docs/mapping.md)")
 
 
 class Ablation(_Strict):

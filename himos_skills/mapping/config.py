@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 # Authors' code (src/igibson/reward_functions/point_goal_REW.py, PointGoalReward.get_reward):
 # a free target counts as seen once more than 20 cells of it are in the global map, i.e. 21
@@ -14,6 +15,10 @@ AUTHORS_TARGET_SEEN_MIN_CELLS = 21
 # never fills more than 13 cells; a bowl or book in an opened container fewer than 21), so
 # the authors' count would never see them.
 PREVIOUS_TARGET_SEEN_MIN_CELLS = 4
+
+
+Frames = Literal["every_step", "per_action"]
+FRAMES: tuple[str, ...] = get_args(Frames)
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,16 @@ class MapConfig:
     # never offers them (env.py, load_door_material: a scene's forbidden doors get no action
     # index and no colour); False does the same: such a door is drawn as a wall, never a slot.
     offer_locked_doors: bool = True
+    # When the camera's frame is integrated (docs/mapping.md, "Frames"). "every_step" (ours):
+    # at every control tick but the interaction ticks that paper accounting leaves out, so
+    # what a teleported navigation passes is mapped at each waypoint (0.5 m) and a magic
+    # opening's door is seen swinging. "per_action" (the authors'): their env observes after
+    # an action, a local-exploration step or a high-level action; their navigation sets the
+    # base from waypoint to waypoint drawing only the robot's trace (drive_to_selected_door and
+    # its siblings, src/utils/utils.py, render only in their animate mode), and an opening
+    # takes no frame until it is over. Issue #20: the frames on the way were over half of an
+    # evaluation's time.
+    frames: Frames = "every_step"
 
     def seen_min_cells(self, in_container: bool) -> int:
         """Mapped cells that make a target seen: a free target's count is the authors', one in

@@ -82,13 +82,8 @@ def _output_offsets(size: int) -> tuple[np.ndarray, np.ndarray]:
     return xo.ravel(), yo.ravel()
 
 
-def egocentric_crop(image: np.ndarray, semantic_map: SemanticMap, pose: tuple[float, float, float], size: int, resolution: float) -> np.ndarray:
-    """A heading-aligned (size, size, 3) crop centred on the robot, forward = up.
-
-    Nearest-neighbour sampling keeps colours exact instance colours. Plain numpy indexing
-    (about 1 ms for 224x224) beat torch's ``affine_grid``/``grid_sample`` here (about 12 ms
-    per call on this 2-core machine, thread start-up dominating).
-    """
+def _crop_cells(semantic_map: SemanticMap, pose: tuple[float, float, float], size: int, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The map cell (row, col) under each pixel of a heading-aligned crop, and which lie inside the map."""
     x, y, yaw = pose
     half = size * resolution / 2  # metres from the centre to the crop's edge
     xo, yo = _output_offsets(size)
@@ -98,8 +93,56 @@ def egocentric_crop(image: np.ndarray, semantic_map: SemanticMap, pose: tuple[fl
     wy = y + s * forward + c * left
     cols = np.floor((wx - semantic_map.origin[0]) / semantic_map.resolution).astype(np.int64)
     rows = np.floor((wy - semantic_map.origin[1]) / semantic_map.resolution).astype(np.int64)
-    height, width = image.shape[:2]
+    height, width = semantic_map.shape
     inside = (rows >= 0) & (rows < height) & (cols >= 0) & (cols < width)
+    return rows, cols, inside
+
+
+def egocentric_crop(image: np.ndarray, semantic_map: SemanticMap, pose: tuple[float, float, float], size: int, resolution: float) -> np.ndarray:
+    """A heading-aligned (size, size, 3) crop of an encoded map, centred on the robot, forward = up.
+
+    Nearest-neighbour sampling keeps colours exact instance colours. Plain numpy indexing
+    (about 1 ms for 224x224) beat torch's ``affine_grid``/``grid_sample`` here (about 12 ms
+    per call on this 2-core machine, thread start-up dominating).
+    """
+    rows, cols, inside = _crop_cells(semantic_map, pose, size, resolution)
     crop = np.zeros((size * size, 3), dtype=np.uint8)
     crop[inside] = image[rows[inside], cols[inside]]
+    return crop.reshape(size, size, 3)
+
+
+def encoded_crop(
+    semantic_map: SemanticMap,
+    table: np.ndarray,
+    pose: tuple[float, float, float],
+    size: int,
+    resolution: float,
+    frontier: tuple[float, float] | None = None,
+    frontier_projected: bool = False,
+    robot: tuple[float, float] | None = None,
+) -> np.ndarray:
+    """``egocentric_crop(encode_rgb(...), ...)``, pixel for pixel, encoding only the cells the crop samples.
+
+    The policies' inputs are crops; encoding the whole map first coloured every cell of it
+    for the 50k (coarse) or 7k (fine) that a crop reads. This samples the labels and the
+    trace first and colours those (issue #20: an observation's two crops took 2.2 ms on a
+    mid-episode map this way took 1.1 ms before; ``tests/test_map_encoding.py`` checks that the two agree).
+    """
+    rows, cols, inside = _crop_cells(semantic_map, pose, size, resolution)
+    r, c = rows[inside], cols[inside]
+    labels = semantic_map.label[r, c]
+    colours = table[labels]
+    colours[semantic_map.trace[r, c] & (labels <= SemanticClass.FLOOR)] = palette.TRACE
+    marks = []
+    if frontier is not None:
+        marks.append((frontier, FRONTIER_MARK_RADIUS, palette.FRONTIER_PROJECTED if frontier_projected else palette.FRONTIER))
+    if robot is not None:
+        marks.append((robot, ROBOT_MARK_RADIUS, palette.ROBOT))
+    for xy, radius, colour in marks:
+        mark = np.zeros(semantic_map.shape, dtype=bool)
+        mr, mc = semantic_map.world_to_cell(xy[0], xy[1])
+        mark[disk((int(mr), int(mc)), radius / semantic_map.resolution, shape=semantic_map.shape)] = True
+        colours[mark[r, c]] = colour
+    crop = np.zeros((size * size, 3), dtype=np.uint8)
+    crop[inside] = colours
     return crop.reshape(size, size, 3)

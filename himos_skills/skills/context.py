@@ -19,7 +19,7 @@ import numpy as np
 from skimage.draw import disk
 
 from himos_skills.mapping.config import MapConfig
-from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb
+from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb, encoded_crop
 from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, FrontierCluster, Strategy, choose_frontier, frontier_clusters, goal_cell, project_to_circle
 from himos_skills.mapping.morphology import close_square
 from himos_skills.mapping.instances import InstanceRegistry, MappedInstance
@@ -206,14 +206,20 @@ class SkillContext:
         self._after_step(result.moved, result.collided, kind)
         return result
 
-    def teleport(self, pose: BasePose) -> bool:
+    def teleport(self, pose: BasePose, waypoint: bool = False) -> bool:
         """One low-level step that sets the base pose (training-mode navigation); False if
-        blocked (no step is taken then)."""
+        blocked (no step is taken then).
+
+        ``waypoint``: a waypoint on the way of a teleported navigation. Under the map's
+        ``frames: per_action`` (the authors' navigation, which renders nothing on the way)
+        it draws only the robot's trace; the frame is taken where the navigation ends
+        (:meth:`catch_up_observation`).
+        """
         before = self.world.robot.pose
         if not self.world.teleport_base(pose):
             return False
         self.last_step = "teleport"
-        self._after_step(math.hypot(pose.x - before.x, pose.y - before.y), False)
+        self._after_step(math.hypot(pose.x - before.x, pose.y - before.y), False, waypoint=waypoint)
         return True
 
     def wait(self, moved: float = 0.0, kind: TickKind = "step") -> None:
@@ -231,14 +237,19 @@ class SkillContext:
         """A driven navigation reached one of its waypoints (one step under ``paper`` accounting)."""
         self.task.count_waypoint()
 
-    def _after_step(self, moved: float, collided: bool, kind: TickKind = "step") -> None:
+    def _after_step(self, moved: float, collided: bool, kind: TickKind = "step", waypoint: bool = False) -> None:
         self.world.step_physics()
         self.recent_collisions = (self.recent_collisions + [collided])[-10:]
-        if kind == "interaction" and not self.task.counts_every_tick:
-            # paper accounting: an interaction's ticks are not steps, and the camera is
-            # integrated at steps (as the authors' env.py observes after an action, not
-            # while its arm moves); the frame is taken once the interaction is over
-            # (catch_up_observation). Rendering and integrating every arm tick was about
+        per_action = self.map_config.frames == "per_action"
+        if waypoint and per_action:  # the authors' navigation: the trace on the way, the frame on arrival
+            self._observation_due = True
+            pose = self.world.robot.pose
+            self.semantic_map.add_trace(pose.x, pose.y, self.world.robot.spec.base_radius)
+        elif kind == "interaction" and (per_action or not self.task.counts_every_tick):
+            # paper accounting (or frames: per_action): an interaction's ticks are not steps,
+            # and the camera is integrated at steps (as the authors' env.py observes after an
+            # action, not while its arm moves); the frame is taken once the interaction is
+            # over (catch_up_observation). Rendering and integrating every arm tick was about
             # 16 ms a tick: over half of a door opening's wall time.
             self._observation_due = True
         else:
@@ -255,7 +266,8 @@ class SkillContext:
             self._ledger.outcome.found.append(category)
 
     def catch_up_observation(self) -> None:
-        """Take the frame that interaction ticks left out (paper accounting), without a tick.
+        """Take the frame that interaction ticks (paper accounting) or teleported waypoints
+        (``frames: per_action``) left out, without a tick.
 
         Called when a motion ends (:func:`~himos_skills.skills.motion.play_motion`) and when a
         skill ends, so what follows (a navigation planned past the door just opened, the next
@@ -367,7 +379,7 @@ class SkillContext:
 
     # ----------------------------------------------------------------- pictures
     def map_rgb(self, hidden_instances: bool = False, frontier: bool = True, robot: bool = False) -> np.ndarray:
-        table = colour_table(self.registry, self.found_labels(), hidden_instances)
+        table = self.colour_table(hidden_instances)
         f = self.frontier if frontier else None
         return encode_rgb(
             self.semantic_map,
@@ -377,19 +389,26 @@ class SkillContext:
             robot=(self.pose.x, self.pose.y) if robot else None,
         )
 
-    def coarse_map(self, hidden_instances: bool = False, image: np.ndarray | None = None) -> np.ndarray:
-        """The coarse egocentric crop (224x224 at 6.6 cm); pass ``image`` to reuse an encoded map."""
-        cfg = self.map_config
-        pose = self.pose
-        image = self.map_rgb(hidden_instances) if image is None else image
-        return egocentric_crop(image, self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.coarse_size, cfg.coarse_resolution)
+    def colour_table(self, hidden_instances: bool = False) -> np.ndarray:
+        """The label-to-colour table of the map as it stands (``hidden_instances``: the local policy's)."""
+        return colour_table(self.registry, self.found_labels(), hidden_instances)
 
-    def fine_map(self, hidden_instances: bool = False, image: np.ndarray | None = None) -> np.ndarray:
+    def coarse_map(self, hidden_instances: bool = False, image: np.ndarray | None = None, table: np.ndarray | None = None) -> np.ndarray:
+        """The coarse egocentric crop (224x224 at 6.6 cm); pass ``image`` to crop an encoded map,
+        or ``table`` (:meth:`colour_table`) to share one between crops."""
+        return self._crop(self.map_config.coarse_size, self.map_config.coarse_resolution, hidden_instances, image, table)
+
+    def fine_map(self, hidden_instances: bool = False, image: np.ndarray | None = None, table: np.ndarray | None = None) -> np.ndarray:
         """The fine egocentric crop (84x84 at 3.3 cm)."""
-        cfg = self.map_config
-        pose = self.pose
-        image = self.map_rgb(hidden_instances) if image is None else image
-        return egocentric_crop(image, self.semantic_map, (pose.x, pose.y, pose.yaw), cfg.fine_size, cfg.fine_resolution)
+        return self._crop(self.map_config.fine_size, self.map_config.fine_resolution, hidden_instances, image, table)
+
+    def _crop(self, size: int, resolution: float, hidden_instances: bool, image: np.ndarray | None, table: np.ndarray | None) -> np.ndarray:
+        pose = (self.pose.x, self.pose.y, self.pose.yaw)
+        if image is not None:
+            return egocentric_crop(image, self.semantic_map, pose, size, resolution)
+        f = self.frontier
+        table = self.colour_table(hidden_instances) if table is None else table
+        return encoded_crop(self.semantic_map, table, pose, size, resolution, frontier=f.drawn if f else None, frontier_projected=bool(f and f.projected))
 
     def kind_of_slot(self, slot: int) -> SemanticClass | None:
         mapped = self.instance(slot)

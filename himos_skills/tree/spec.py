@@ -20,7 +20,7 @@ from typing import Any, Literal, get_args
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.config import Frames, MapConfig
 from himos_skills.selectors.actions import ActionSet
 from himos_skills.skills.context import Mode
 from himos_skills.task.config import ACCOUNTINGS
@@ -164,6 +164,11 @@ class MapSettings(BaseModel):
         MapConfig().offer_locked_doors,
         description="whether a locked (exterior) door is an instance a selector may try to open (ours) or drawn as a wall and never offered (the authors')",
     )
+    frames: Frames = Field(
+        MapConfig().frames,
+        description="when the camera's frame is integrated: every_step (ours: every control tick, teleported waypoints included) or per_action "
+        "(the authors': after each action; navigation draws only the trace on the way, an opening takes its frame when it is over)",
+    )
 
     def map_config(self) -> MapConfig:
         return dataclasses.replace(MapConfig(), **self.model_dump())
@@ -173,7 +178,7 @@ TOP_LEVEL: tuple[Key, ...] = (
     Key("tree", "string", "the tree's name"),
     Key("mode", "choice", "eval (20 local steps per invocation, physical-ready) or train (4 local steps)", "eval", MODES),
     Key("blackboard", "mapping", "initial blackboard keys, in the tree's own namespace", {}),
-    Key("map", "mapping", "the episodes' map settings: target_seen_min_cells, contained_target_seen_min_cells (docs/mapping.md)", {}),
+    Key("map", "mapping", "the episodes' map settings: target_seen_min_cells, contained_target_seen_min_cells, offer_locked_doors, frames (docs/mapping.md)", {}),
     Key(
         "accounting",
         "choice",

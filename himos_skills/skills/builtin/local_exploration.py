@@ -50,10 +50,10 @@ def local_observation(ctx: SkillContext) -> dict[str, np.ndarray]:
     collided = float(ctx.recent_collisions[-1]) if ctx.recent_collisions else 0.0
     command, action = ctx.last_command, ctx.last_action
     state = np.array([command[0], command[-1], action[0], action[-1], recent / 10.0, collided], dtype=np.float32)
-    image = ctx.map_rgb(hidden_instances=True)
+    table = ctx.colour_table(hidden_instances=True)
     return {
-        "fine_map": ctx.fine_map(image=image),
-        "coarse_map": ctx.coarse_map(image=image),
+        "fine_map": ctx.fine_map(table=table),
+        "coarse_map": ctx.coarse_map(table=table),
         "robot_state": state,
         "goal": ctx.task.goal_vector(ctx.world.catalog.categories),
     }
