@@ -181,3 +181,18 @@ def test_disk_minimum_is_scipys_minimum_filter_over_the_disk(radius: int) -> Non
     field[rng.random(field.shape) < 0.4] = np.inf  # unreachable cells, as behind a closed door
     expected = ndimage.minimum_filter(field, footprint=disk_footprint(radius), mode="constant", cval=np.inf)
     np.testing.assert_array_equal(disk_minimum(field, radius), expected)
+
+
+def test_a_whole_sweep_gives_the_paths_a_sweep_stopped_at_the_goal_gives() -> None:
+    """Navigation plans on the sweep the frontier's reachability made from the same start
+    (TraversabilityCache.cost_field): every path must be the one a sweep stopped at its goal finds."""
+    rng = np.random.default_rng(5)
+    grid = empty_grid(60)
+    grid.occupied[rng.random(grid.occupied.shape) < 0.25] = True
+    traversable = ~grid.occupied
+    start = (1.52, 1.47)
+    whole = CostField(traversable, grid, start)
+    for _ in range(60):
+        goal = (float(rng.uniform(0, 3)), float(rng.uniform(0, 3)))
+        stopped = CostField(traversable, grid, start, stop_at=goal).path_to(goal, 0.1)
+        assert whole.path_to(goal, 0.1).cells == stopped.cells

@@ -11,9 +11,9 @@ import math
 from functools import lru_cache
 
 import numpy as np
-from skimage.draw import disk
 
 from himos_skills.mapping import palette
+from himos_skills.mapping.disk_cells import disk_cells
 from himos_skills.mapping.instances import InstanceRegistry
 from himos_skills.mapping.semantic_map import SemanticMap
 from himos_skills.sim.semantics import FIRST_INSTANCE_LABEL, SemanticClass
@@ -70,7 +70,7 @@ def encode_rgb(
 
 def _mark(image: np.ndarray, semantic_map: SemanticMap, xy: tuple[float, float], radius: float, colour: palette.Colour) -> None:
     r, c = semantic_map.world_to_cell(xy[0], xy[1])
-    rr, cc = disk((int(r), int(c)), radius / semantic_map.resolution, shape=semantic_map.shape)
+    rr, cc = disk_cells(int(r), int(c), radius / semantic_map.resolution, semantic_map.shape)
     image[rr, cc] = colour
 
 
@@ -141,7 +141,7 @@ def encoded_crop(
     for xy, radius, colour in marks:
         mark = np.zeros(semantic_map.shape, dtype=bool)
         mr, mc = semantic_map.world_to_cell(xy[0], xy[1])
-        mark[disk((int(mr), int(mc)), radius / semantic_map.resolution, shape=semantic_map.shape)] = True
+        mark[disk_cells(int(mr), int(mc), radius / semantic_map.resolution, semantic_map.shape)] = True
         colours[mark[r, c]] = colour
     crop = np.zeros((size * size, 3), dtype=np.uint8)
     crop[inside] = colours

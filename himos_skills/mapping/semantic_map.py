@@ -11,9 +11,9 @@ in a layer of its own. Encoding the layers as RGB and cutting egocentric crops l
 from __future__ import annotations
 
 import numpy as np
-from skimage.draw import disk
 
 from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.disk_cells import disk_cells
 from himos_skills.sim.camera import Frame
 from himos_skills.sim.semantics import FIRST_INSTANCE_LABEL, SemanticClass
 
@@ -106,10 +106,10 @@ class SemanticMap:
         floor about half a metre ahead); where the robot stood is free all the same.
         """
         r, c = self.world_to_cell(x, y)
-        rr, cc = disk((int(r), int(c)), self.config.trace_radius / self.resolution, shape=self.shape)
+        rr, cc = disk_cells(int(r), int(c), self.config.trace_radius / self.resolution, self.shape)
         self.trace[rr, cc] = True
         if footprint_radius > 0:
-            rr, cc = disk((int(r), int(c)), footprint_radius / self.resolution, shape=self.shape)
+            rr, cc = disk_cells(int(r), int(c), footprint_radius / self.resolution, self.shape)
             self.visited[rr, cc] = True
 
     # ------------------------------------------------------------------ reading

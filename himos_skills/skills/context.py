@@ -16,15 +16,15 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
-from skimage.draw import disk
 
 from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.disk_cells import disk_cells
 from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb, encoded_crop
 from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, FrontierCluster, Strategy, choose_frontier, frontier_clusters, goal_cell, project_to_circle
 from himos_skills.mapping.morphology import close_square
 from himos_skills.mapping.instances import InstanceRegistry, MappedInstance
 from himos_skills.mapping.semantic_map import SemanticMap
-from himos_skills.planning.grid_planner import disk_minimum, distance_field
+from himos_skills.planning.grid_planner import disk_minimum
 from himos_skills.sim.episode import EpisodeLayout
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.semantics import SemanticClass
@@ -346,7 +346,7 @@ class SkillContext:
         radius = FRONTIER_VISITED_RADIUS / self.semantic_map.resolution
         for x, y in self.visited_frontiers:
             r, c = self.semantic_map.world_to_cell(x, y)
-            rr, cc = disk((int(r), int(c)), radius, shape=mask.shape)
+            rr, cc = disk_cells(int(r), int(c), radius, mask.shape)
             mask[rr, cc] = True
         return mask
 
@@ -366,7 +366,7 @@ class SkillContext:
             return result
         assert self.traversability is not None
         traversable, grid = self.traversability.get()
-        field = distance_field(traversable, grid, (self.pose.x, self.pose.y))
+        field = self.traversability.cost_field((self.pose.x, self.pose.y)).distances
         radius = int(round(FRONTIER_REACH / grid.resolution))
         field = disk_minimum(field, radius)  # round, as the planner's tolerance
         cells = np.concatenate([cluster.cells for cluster in clusters])

@@ -24,7 +24,7 @@ import numpy as np
 
 from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset, tuck_arm
 from himos_skills.mapping.instances import MappedInstance
-from himos_skills.planning.grid_planner import CostField, plan_path, waypoints
+from himos_skills.planning.grid_planner import plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
 from himos_skills.sim.apartment_check import segments_distance
 from himos_skills.sim.occupancy import Grid
@@ -130,7 +130,7 @@ def planned_route(ctx: SkillContext) -> Callable[[BasePose, BasePose], list[Base
         assert ctx.traversability is not None
         traversable, grid = ctx.traversability.get()
         if swept[0] is not traversable or swept[1] != (start.x, start.y):
-            swept[:] = [traversable, (start.x, start.y), CostField(traversable, grid, (start.x, start.y))]
+            swept[:] = [traversable, (start.x, start.y), ctx.traversability.cost_field((start.x, start.y))]
         plan = swept[2].path_to((goal.x, goal.y), snap_radius=ROUTE_SNAP)
         if not plan.reached_goal:
             return None
@@ -157,7 +157,7 @@ def _reachable_at_the_door(ctx: SkillContext, goal: Goal, front: np.ndarray) -> 
     """
     assert ctx.traversability is not None
     traversable, grid = ctx.traversability.get()
-    field = CostField(traversable, grid, (ctx.pose.x, ctx.pose.y), stop_at=goal.point)
+    field = ctx.traversability.cost_field((ctx.pose.x, ctx.pose.y), stop_at=goal.point)
     cell = field.goal_cell(goal.point, goal.tolerance, goal.snap_radius)
     if cell is None:
         return False
@@ -241,7 +241,7 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
     if math.dist(start, goal.point) <= goal.tolerance:
         yield from _face(ctx, goal.look_at)
         return Execution.success("already there")
-    plan = plan_path(traversable, grid, start, goal.point, goal_tolerance=goal.tolerance, snap_radius=goal.snap_radius)
+    plan = ctx.traversability.cost_field(start, stop_at=goal.point).path_to(goal.point, goal.tolerance, goal.snap_radius)
     if not plan.reached_goal:
         return Execution.failure(FailureReason.PLANNING, f"no path to ({goal.point[0]:.2f}, {goal.point[1]:.2f}) on the traversability map")
     points = waypoints(plan.points, WAYPOINT_SPACING)

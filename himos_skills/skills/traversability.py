@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from himos_skills.planning.grid_planner import CostField
 from himos_skills.sim.objects import Articulated, ContainerBody, DoorBody, grow_box, target_footprint
 from himos_skills.sim.occupancy import Grid, door_box, door_leaf_box, rasterize, traversable
 from himos_skills.sim.world import World
@@ -40,6 +41,7 @@ class TraversabilityCache:
         self._key: tuple[bool, ...] | None = None
         self._grid: Grid | None = None
         self._traversable: np.ndarray | None = None
+        self._field: tuple[np.ndarray, tuple[float, float], CostField] | None = None  # the map, a start, its whole sweep
 
     def invalidate(self) -> None:
         self._key = None
@@ -60,6 +62,26 @@ class TraversabilityCache:
             self._traversable = traversable(self._grid, self.inflation)
             self._key = key
         return self._traversable, self._grid
+
+    def cost_field(self, start: tuple[float, float], stop_at: tuple[float, float] | None = None) -> CostField:
+        """Shortest paths from ``start`` on the grid as it is now; one whole sweep per start serves every goal.
+
+        A decision sweeps the grid from where the robot stands for the frontier's
+        reachability, and its navigation then plans from the same spot: the sweep is kept
+        (for this grid and start) and answers the plan too. A request with ``stop_at`` and
+        no kept sweep gets a sweep that stops at that goal (not kept). The paths are the
+        same either way: a Dijkstra sweep's distances and predecessors up to a cell do not
+        change once that cell is reached.
+        """
+        traversable, grid = self.get()
+        start = (float(start[0]), float(start[1]))
+        if self._field is not None and self._field[0] is traversable and self._field[1] == start:
+            return self._field[2]
+        if stop_at is not None:
+            return CostField(traversable, grid, start, stop_at=stop_at)
+        field = CostField(traversable, grid, start)
+        self._field = (traversable, start, field)
+        return field
 
 
 CLEARANCE_REACH = 1.0  # m beyond a moving part's width (around its door or container) where connections are compared
