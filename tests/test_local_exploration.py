@@ -8,6 +8,7 @@ from himos_skills.errors import HimosError
 from himos_skills.skills.builtin import LocalExploration
 from himos_skills.skills.builtin.local_exploration import local_observation
 from himos_skills.skills.outcome import RewardComponent
+from himos_skills.skills.context import SkillContext
 
 
 class Straight:
@@ -72,3 +73,19 @@ def test_reactive_explorer_explores_without_crashing_into_walls(two_rooms_world)
         skill.run(ctx)
     assert ctx.semantic_map.explored.sum() > 1.5 * explored
     assert ctx.task.collisions <= 0.1 * ctx.steps
+
+
+def test_the_observation_cuts_a_crop_only_when_the_policy_reads_it(two_rooms_world, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The rule-based explorer reads only the coarse crop; the fine one must cost it nothing,
+    and a learned policy's dict(observation) must still get both, equal to the context's crops."""
+    ctx = make_context(two_rooms_world, start=(2.6, 2.0, 0.0))
+    cut = []
+    fine = SkillContext.fine_map
+    monkeypatch.setattr(SkillContext, "fine_map", lambda self, *a, **k: cut.append(1) or fine(self, *a, **k))
+    observation = local_observation(ctx)
+    observation["coarse_map"]
+    assert cut == [] and set(observation) == {"fine_map", "coarse_map", "robot_state", "goal"}
+    entries = dict(observation)
+    assert cut == [1]
+    np.testing.assert_array_equal(entries["fine_map"], fine(ctx, True))
+    np.testing.assert_array_equal(entries["coarse_map"], ctx.coarse_map(True))

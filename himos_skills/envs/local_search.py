@@ -112,7 +112,7 @@ class LocalSearchEnv(gym.Env):
 
     def _observation(self) -> dict[str, np.ndarray]:
         assert self.ctx is not None
-        obs = local_observation(self.ctx)
+        obs = dict(local_observation(self.ctx))  # every entry, and room for the label
         obs[DIRECTION_KEY] = np.array([self._nearest_direction()], dtype=np.float32)
         return obs
 

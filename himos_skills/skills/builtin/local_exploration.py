@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -25,7 +26,7 @@ LOCAL_STATE_SIZE = 6  # (v, w) executed, (v, w) commanded, collisions in the las
 class LocalPolicy(Protocol):
     """What the local exploration skill needs of a policy."""
 
-    def predict(self, observation: dict[str, np.ndarray]) -> Any: ...
+    def predict(self, observation: Mapping[str, np.ndarray]) -> Any: ...
 
 
 def load_object(path: str) -> Any:
@@ -40,7 +41,42 @@ def load_object(path: str) -> Any:
     return obj() if isinstance(obj, type) else obj
 
 
-def local_observation(ctx: SkillContext) -> dict[str, np.ndarray]:
+class LocalObservation(Mapping[str, np.ndarray]):
+    """The local policy's observation, a read-only mapping whose map crops are made when read.
+
+    Keys: ``fine_map`` (84x84x3), ``coarse_map`` (224x224x3), ``robot_state`` (6) and
+    ``goal`` (6). A crop is cut from the map as it stands when the policy first reads it, so
+    a policy that reads only one (the rule-based explorer reads the coarse map) does not pay
+    for the other (issue #20); ``dict(observation)`` gives every entry, as a learned policy
+    wants them.
+    """
+
+    def __init__(self, ctx: SkillContext, state: np.ndarray) -> None:
+        self._ctx = ctx
+        self._table = ctx.colour_table(hidden_instances=True)
+        self._entries: dict[str, np.ndarray] = {"robot_state": state, "goal": ctx.task.goal_vector(ctx.world.catalog.categories)}
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key not in self._entries:
+            if key == "fine_map":
+                self._entries[key] = self._ctx.fine_map(table=self._table)
+            elif key == "coarse_map":
+                self._entries[key] = self._ctx.coarse_map(table=self._table)
+            else:
+                raise KeyError(key)
+        return self._entries[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(LOCAL_OBSERVATION_KEYS)
+
+    def __len__(self) -> int:
+        return len(LOCAL_OBSERVATION_KEYS)
+
+
+LOCAL_OBSERVATION_KEYS = ("fine_map", "coarse_map", "robot_state", "goal")
+
+
+def local_observation(ctx: SkillContext) -> LocalObservation:
     """The local policy's observation: instance-unaware crops, robot state and goal.
 
     The state holds the differential part (v, w) of the base command on every robot, so one
@@ -50,13 +86,7 @@ def local_observation(ctx: SkillContext) -> dict[str, np.ndarray]:
     collided = float(ctx.recent_collisions[-1]) if ctx.recent_collisions else 0.0
     command, action = ctx.last_command, ctx.last_action
     state = np.array([command[0], command[-1], action[0], action[-1], recent / 10.0, collided], dtype=np.float32)
-    table = ctx.colour_table(hidden_instances=True)
-    return {
-        "fine_map": ctx.fine_map(table=table),
-        "coarse_map": ctx.coarse_map(table=table),
-        "robot_state": state,
-        "goal": ctx.task.goal_vector(ctx.world.catalog.categories),
-    }
+    return LocalObservation(ctx, state)
 
 
 def to_base_command(action: np.ndarray, action_dim: int) -> np.ndarray:
