@@ -264,11 +264,9 @@ class World:
     def colliding_bodies(self, first_only: bool = False) -> list[int]:
         """Obstacle bodies a robot link touches now."""
         client, robot = self.client, self.robot.body
-        lo, hi = client.getAABB(robot, -1)
-        lo, hi = np.array(lo), np.array(hi)
-        for link in range(client.getNumJoints(robot)):
-            a, b = client.getAABB(robot, link)
-            lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+        aabb = client.getAABB  # bound once: each attribute of a BulletClient is a new partial
+        boxes = np.array([aabb(robot, link) for link in range(-1, client.getNumJoints(robot))])
+        lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
         nearby = client.getOverlappingObjects(lo.tolist(), hi.tolist()) or []
         touching = []
         for body in sorted({body for body, _ in nearby if body in self._obstacles}):
