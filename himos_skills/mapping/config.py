@@ -17,7 +17,7 @@ AUTHORS_TARGET_SEEN_MIN_CELLS = 21
 PREVIOUS_TARGET_SEEN_MIN_CELLS = 4
 
 
-Frames = Literal["every_step", "per_action"]
+Frames = Literal["every_step", "sparse", "per_action"]
 FRAMES: tuple[str, ...] = get_args(Frames)
 
 
@@ -53,7 +53,9 @@ class MapConfig:
     # When the camera's frame is integrated (docs/mapping.md, "Frames"). "every_step" (ours):
     # at every control tick but the interaction ticks that paper accounting leaves out, so
     # what a teleported navigation passes is mapped at each waypoint (0.5 m) and a magic
-    # opening's door is seen swinging. "per_action" (the authors'): their env observes after
+    # opening's door is seen swinging. "sparse" (ours): a frame at every 4th teleported
+    # waypoint (2 m, inside the camera's range, so the way ahead is still seen) and where the
+    # navigation arrives, none during an opening until it is over. "per_action" (the authors'): their env observes after
     # an action, a local-exploration step or a high-level action; their navigation sets the
     # base from waypoint to waypoint drawing only the robot's trace (drive_to_selected_door and
     # its siblings, src/utils/utils.py, render only in their animate mode), and an opening

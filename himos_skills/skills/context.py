@@ -48,6 +48,18 @@ HOLE_SQUARE = 3  # the pinhole closing's square, cells a side
 HOLE_CLOSING_ITERATIONS = 2  # closes unobserved pinholes up to ~4 cells (13 cm) inside free floor
 
 
+SPARSE_WAYPOINT_FRAMES = 4  # frames: sparse takes a frame at every 4th waypoint (2 m), inside the camera's 0.8-5.6 m range
+
+
+def waypoint_takes_frame(frames: str, waypoint: int) -> bool:
+    """Whether a teleported navigation's ``waypoint``-th waypoint (from 0) takes a frame under the map's ``frames``."""
+    if frames == "every_step":
+        return True
+    if frames == "sparse":
+        return (waypoint + 1) % SPARSE_WAYPOINT_FRAMES == 0
+    return False
+
+
 @dataclass
 class Frontier:
     """The frontier point the global exploration would go to next (drawn on the map)."""
@@ -206,14 +218,15 @@ class SkillContext:
         self._after_step(result.moved, result.collided, kind)
         return result
 
-    def teleport(self, pose: BasePose, waypoint: bool = False) -> bool:
+    def teleport(self, pose: BasePose, waypoint: int | None = None) -> bool:
         """One low-level step that sets the base pose (training-mode navigation); False if
         blocked (no step is taken then).
 
-        ``waypoint``: a waypoint on the way of a teleported navigation. Under the map's
-        ``frames: per_action`` (the authors' navigation, which renders nothing on the way)
-        it draws only the robot's trace; the frame is taken where the navigation ends
-        (:meth:`catch_up_observation`).
+        ``waypoint``: the index of a waypoint on the way of a teleported navigation. The
+        map's ``frames`` say whether it takes a frame: ``every_step`` at each, ``sparse`` at
+        every ``SPARSE_WAYPOINT_FRAMES``-th, ``per_action`` (the authors' navigation, which
+        renders nothing on the way) at none; one without draws only the robot's trace, and
+        the frame is taken where the navigation ends (:meth:`catch_up_observation`).
         """
         before = self.world.robot.pose
         if not self.world.teleport_base(pose):
@@ -237,20 +250,20 @@ class SkillContext:
         """A driven navigation reached one of its waypoints (one step under ``paper`` accounting)."""
         self.task.count_waypoint()
 
-    def _after_step(self, moved: float, collided: bool, kind: TickKind = "step", waypoint: bool = False) -> None:
+    def _after_step(self, moved: float, collided: bool, kind: TickKind = "step", waypoint: int | None = None) -> None:
         self.world.step_physics()
         self.recent_collisions = (self.recent_collisions + [collided])[-10:]
-        per_action = self.map_config.frames == "per_action"
-        if waypoint and per_action:  # the authors' navigation: the trace on the way, the frame on arrival
+        frames = self.map_config.frames
+        if waypoint is not None and not waypoint_takes_frame(frames, waypoint):  # the trace on the way, the frame later
             self._observation_due = True
             pose = self.world.robot.pose
             self.semantic_map.add_trace(pose.x, pose.y, self.world.robot.spec.base_radius)
-        elif kind == "interaction" and (per_action or not self.task.counts_every_tick):
-            # paper accounting (or frames: per_action): an interaction's ticks are not steps,
-            # and the camera is integrated at steps (as the authors' env.py observes after an
-            # action, not while its arm moves); the frame is taken once the interaction is
-            # over (catch_up_observation). Rendering and integrating every arm tick was about
-            # 16 ms a tick: over half of a door opening's wall time.
+        elif kind == "interaction" and (frames != "every_step" or not self.task.counts_every_tick):
+            # paper accounting (or frames other than every_step): an interaction's ticks are
+            # not steps, and the camera is integrated at steps (as the authors' env.py
+            # observes after an action, not while its arm moves); the frame is taken once the
+            # interaction is over (catch_up_observation). Rendering and integrating every arm
+            # tick was about 16 ms a tick: over half of a door opening's wall time.
             self._observation_due = True
         else:
             self._observation_due = False
@@ -267,7 +280,7 @@ class SkillContext:
 
     def catch_up_observation(self) -> None:
         """Take the frame that interaction ticks (paper accounting) or teleported waypoints
-        (``frames: per_action``) left out, without a tick.
+        (``frames`` other than ``every_step``) left out, without a tick.
 
         Called when a motion ends (:func:`~himos_skills.skills.motion.play_motion`) and when a
         skill ends, so what follows (a navigation planned past the door just opened, the next

@@ -276,7 +276,7 @@ def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int, look_
         yaw = math.atan2(y - previous.y, x - previous.x) if (x, y) != (previous.x, previous.y) else previous.yaw
         ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
         pose = BasePose(float(x), float(y), yaw)
-        if not ctx.teleport(pose, waypoint=True) and not _teleport_sideways(ctx, pose, previous.yaw, look_at):
+        if not ctx.teleport(pose, waypoint=i) and not _teleport_sideways(ctx, pose, previous.yaw, look_at, i):
             blocker = _blocker(ctx, pose)
             ctx.wait()  # the attempt took its step; the robot stays at the last feasible waypoint
             yield
@@ -286,7 +286,7 @@ def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int, look_
     return Execution.success()
 
 
-def _teleport_sideways(ctx: SkillContext, pose: BasePose, previous_yaw: float, look_at: tuple[float, float] | None) -> bool:
+def _teleport_sideways(ctx: SkillContext, pose: BasePose, previous_yaw: float, look_at: tuple[float, float] | None, waypoint: int) -> bool:
     """An omnidirectional base reaches a waypoint its front or back would not fit at by not turning.
 
     The plan keeps the base's width clear (``base_radius``), not its length: at a path's end by
@@ -301,7 +301,7 @@ def _teleport_sideways(ctx: SkillContext, pose: BasePose, previous_yaw: float, l
     headings = [previous_yaw, pose.yaw + math.pi / 2, pose.yaw - math.pi / 2]
     if look_at is not None:
         headings.insert(1, math.atan2(look_at[1] - pose.y, look_at[0] - pose.x))
-    return any(ctx.teleport(BasePose(pose.x, pose.y, yaw), waypoint=True) for yaw in headings)
+    return any(ctx.teleport(BasePose(pose.x, pose.y, yaw), waypoint=waypoint) for yaw in headings)
 
 
 def _blocker(ctx: SkillContext, pose: BasePose) -> str:
