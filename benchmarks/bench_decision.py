@@ -105,14 +105,14 @@ def main() -> None:
     parser.add_argument("--bare", type=int, default=20, help="bare frames per block")
     parser.add_argument("--parts", action="store_true", help="also break the decisions' time down by part")
     parser.add_argument(
-        "--map-frames", choices=(*FRAMES, "both"), default="both", help="the map's frames: every_step (ours), per_action (the authors'), or each in turn"
+        "--map-frames", choices=(*FRAMES, "all"), default="all", help="the map frames: every_step, sparse, per_action (docs/mapping.md), or each in turn"
     )
     args = parser.parse_args()
     counter = RenderCounter()
     attribution = Attribution()
     if args.parts:
         attribution.install()
-    settings = list(FRAMES) if args.map_frames == "both" else [args.map_frames]
+    settings = list(FRAMES) if args.map_frames == "all" else [args.map_frames]
     print("| home | map frames | bare frame ms | decision ms | decision / bare frame | frames rendered per decision | steps per decision |")
     print("|---|---|---:|---:|---:|---:|---:|")
     ratios: dict[str, list[float]] = {setting: [] for setting in settings}

@@ -1,9 +1,10 @@
-"""``map: {frames: per_action}``: teleported navigation takes its frame where it arrives.
+"""``map: {frames: sparse | per_action}``: teleported navigation takes fewer frames on the way.
 
 The authors' navigation renders nothing on the way (it sets the base from waypoint to
 waypoint and draws the robot's trace), so a user reproducing their protocol must get the
-same: the steps and the path are those of a navigation with a frame at every waypoint, the
-trace covers the way, and one frame is integrated, on arrival.
+same (``per_action``): the steps and the path are those of a navigation with a frame at every
+waypoint, the trace covers the way, and one frame is integrated, on arrival. ``sparse`` takes
+one at every 4th waypoint and on arrival.
 """
 
 from __future__ import annotations
@@ -16,15 +17,15 @@ import pytest
 from himos_skills.mapping.config import MapConfig
 from himos_skills.sim.episode import EpisodeLayout, TargetPlacement
 from himos_skills.sim.world import World
-from himos_skills.skills.context import SkillContext
+from himos_skills.skills.context import SPARSE_WAYPOINT_FRAMES, SkillContext
 from himos_skills.skills.motion import Goal, go_to
 
 GOAL = (6.0, 2.0)
 
 
-def navigate(world: World, waypoint_frames: bool, monkeypatch: pytest.MonkeyPatch) -> tuple[SkillContext, int]:
+def navigate(world: World, frames: str, monkeypatch: pytest.MonkeyPatch) -> tuple[SkillContext, int]:
     layout = EpisodeLayout("two_rooms", 0, [], [TargetPlacement("vase", 7.3, 3.3)], (1.5, 2.0, 0.0), shortest_path=math.inf)
-    ctx = SkillContext.start(world, layout, mode="train", seed=0, map_config=MapConfig(frames="every_step" if waypoint_frames else "per_action"))
+    ctx = SkillContext.start(world, layout, mode="train", seed=0, map_config=MapConfig(frames=frames))  # type: ignore[arg-type]
     world.set_open(world.doors[0])
     ctx.traversability.invalidate()
     frames = []
@@ -42,12 +43,16 @@ def navigate(world: World, waypoint_frames: bool, monkeypatch: pytest.MonkeyPatc
     return ctx, len(frames)
 
 
-def test_without_waypoint_frames_the_way_is_traced_and_one_frame_taken(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_fewer_frames_on_the_way_same_steps_and_trace(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:
     with World(two_rooms) as world:
-        every, every_frames = navigate(world, True, monkeypatch)
+        every, every_frames = navigate(world, "every_step", monkeypatch)
         every_steps, every_path, every_trace = every.task.steps, every.task.path_length, every.semantic_map.trace.copy()
     with World(two_rooms) as world:
-        arrival, arrival_frames = navigate(world, False, monkeypatch)
+        sparse, sparse_frames = navigate(world, "sparse", monkeypatch)
+        assert sparse.task.steps == every_steps and np.array_equal(sparse.semantic_map.trace, every_trace)
+        assert sparse_frames == every_steps // SPARSE_WAYPOINT_FRAMES + (every_steps % SPARSE_WAYPOINT_FRAMES != 0)  # every 4th, and on arrival
+    with World(two_rooms) as world:
+        arrival, arrival_frames = navigate(world, "per_action", monkeypatch)
         assert arrival.task.steps == every_steps >= 8  # 4.5 m at 0.5 m a waypoint: the steps are the waypoints either way
         assert arrival.task.path_length == pytest.approx(every_path)
         assert np.array_equal(arrival.semantic_map.trace, every_trace)  # the trace is drawn at every waypoint
