@@ -1,5 +1,7 @@
 """Opening: the 15% magic failure rate, locked doors, +3 per door, containers reveal targets."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import make_context
@@ -68,11 +70,15 @@ def test_opening_a_door_pays_three_and_unblocks_navigation(two_rooms_world) -> N
     assert reached.rewards[RewardComponent.WAYPOINT] == pytest.approx(-0.05 * reached.duration, abs=0.051)
 
 
+@pytest.mark.parametrize("frames", ["every_step", "sparse"])
 @pytest.mark.parametrize("kind", ["drawer", "cabinet"])
-def test_a_target_in_a_container_is_found_only_after_opening_it(two_rooms_world, kind: str) -> None:
+def test_a_target_in_a_container_is_found_only_after_opening_it(two_rooms_world, kind: str, frames: str) -> None:
+    """With frames taken only when the opening is over (sparse), the target is still found by
+    the opening's own call: the next skill may move away at once, or take no tick at all."""
     container = ContainerPlacement(kind, 2.0, 0.31, np.pi / 2)
     hidden = TargetPlacement("mug", 2.0, 0.31, container=0)
     ctx = make_context(two_rooms_world, containers=[container], targets=[hidden], start=(2.0, 2.2, -np.pi / 2))
+    ctx.map_config = dataclasses.replace(ctx.map_config, frames=frames)
     box = slot_of(ctx, SemanticClass.CONTAINER)
     for _ in range(10):  # standing right in front of the closed container finds nothing
         ctx.wait()

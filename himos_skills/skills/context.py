@@ -284,12 +284,17 @@ class SkillContext:
 
         Called when a motion ends (:func:`~himos_skills.skills.motion.play_motion`) and when a
         skill ends, so what follows (a navigation planned past the door just opened, the next
-        decision) sees what the robot sees now. Targets the frame shows count as seen; the
-        next tick finds those within reach.
+        decision) sees what the robot sees now. Targets the frame shows count as seen, and
+        those within reach are found now, credited to the running skill, as a tick's frame
+        finds them in its tick: left to the next tick, a target in a container just opened
+        went unfound where the next skill moved away at once or took no tick at all (an
+        instance navigation already there), and the container counted as searched.
         """
         if self._observation_due:
             self._observation_due = False
             self._observe()
+            for status in self.task.check_found():
+                self._credit_found(status.category)
 
     def _observe(self) -> None:
         frame, labels = self.world.render()
