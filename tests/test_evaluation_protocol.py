@@ -7,9 +7,14 @@ k = 1 and 2, one episode, one seed) because each episode runs the full simulator
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import json
+import os
 import shutil
+import socket
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -283,6 +288,33 @@ def test_ray_backend_gives_the_same_lines(reference: Path, tmp_path: Path) -> No
     finally:
         ray.shutdown()
     assert comparable(lines(out)) == comparable(lines(reference))
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is an optional dependency and is not installed (pip install ray==2.60.0)")
+def test_ray_backend_runs_on_the_cluster_ray_address_names(reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A user with a cluster sets RAY_ADDRESS; the episodes must run there (Ray refuses
+    num_cpus when connecting), from another working directory too, and give the same lines."""
+    import ray
+
+    ray_bin = Path(sys.executable).parent / "ray"
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    started = subprocess.run(
+        [str(ray_bin), "start", "--head", f"--port={port}", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert started.returncode == 0, started.stderr[-2000:]
+    monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{port}")
+    plan = tiny_plan()
+    plan = dataclasses.replace(plan, tree=os.path.relpath(plan.tree))  # a relative tree path: the workers must get it absolute
+    try:
+        evaluate(plan, tmp_path / "cluster", workers=1, backend="ray", progress=False)
+        assert ray.cluster_resources().get("CPU") == 2  # connected to that cluster, not a local Ray of --workers CPUs
+    finally:
+        ray.shutdown()
+        subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True, timeout=120)
+    assert comparable(lines(tmp_path / "cluster")) == comparable(lines(reference))
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="ray is installed")

@@ -24,6 +24,7 @@ import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Literal
@@ -346,6 +347,14 @@ def _run_processes(specs: Sequence[EpisodeSpec], plan: EvaluationPlan, workers: 
             _stop_pool(pool)
 
 
+def _with_absolute_paths(spec: EpisodeSpec) -> EpisodeSpec:
+    """The spec with its tree and apartment files named by absolute path (a Ray worker may run
+    in another directory or on another node); the key does not change."""
+    tree = str(Path(spec.tree).resolve()) if Path(spec.tree).is_file() else spec.tree
+    source = str(Path(spec.source).resolve()) if spec.source and Path(spec.source).is_file() else spec.source
+    return dataclasses.replace(spec, tree=tree, source=source)
+
+
 def _import_ray() -> Any:
     try:
         import ray
@@ -355,12 +364,23 @@ def _import_ray() -> Any:
 
 
 def _run_ray(specs: Sequence[EpisodeSpec], workers: int, factory: TreeFactory | None) -> Iterator[dict[str, Any]]:
-    """The same episode function as Ray tasks; Ray reuses worker processes, so each keeps its tree."""
+    """The same episode function as Ray tasks; Ray reuses worker processes, so each keeps its tree.
+
+    With ``RAY_ADDRESS`` set (Ray's own variable: ``auto``, or ``ray://head:10001``) the
+    episodes run on that cluster, one CPU each, as many at once as it has CPUs (``workers``
+    is then not a limit); otherwise a local Ray with ``workers`` CPUs is started. Episodes
+    name the tree and apartment files by absolute path, so every node needs this checkout
+    at the same path; results come back to this process, which alone writes the folder.
+    """
     ray = _import_ray()
     if not ray.is_initialized():
-        ray.init(num_cpus=workers, include_dashboard=False)
+        address = os.environ.get("RAY_ADDRESS")
+        if address:
+            ray.init(address=address)  # a cluster sizes itself: num_cpus may not be given
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False)
     task = ray.remote(num_cpus=1)(_episode_task)
-    pending = {task.remote(spec, factory): spec for spec in specs}
+    pending = {task.remote(_with_absolute_paths(spec), factory): spec for spec in specs}
     try:
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
