@@ -24,7 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb
+from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb, encoded_crop
 from himos_skills.sim.apartment import apartment_path, load_apartment
 from himos_skills.sim.camera import Frame
 from himos_skills.sim.episode import sample_episode
@@ -107,8 +107,12 @@ def main() -> None:
     image = encode_rgb(smap, table)
     fine = median_ms(lambda i: egocentric_crop(image, smap, (pose.x, pose.y, pose.yaw), cfg.fine_size, cfg.fine_resolution), args.repeats)
 
+    coarse_cells = median_ms(lambda i: encoded_crop(smap, table, (pose.x, pose.y, pose.yaw), cfg.coarse_size, cfg.coarse_resolution), args.repeats)
+    fine_cells = median_ms(lambda i: encoded_crop(smap, table, (pose.x, pose.y, pose.yaw), cfg.fine_size, cfg.fine_resolution), args.repeats)
+
     def frontier(i: int) -> None:
         ctx._frontier_stamp = (-1, -1)  # force a recomputation (it is cached per step)
+        ctx.traversability._field = None  # and the grid sweep from the robot, kept for the next plan
         ctx.update_frontier()
 
     frontier_ms = median_ms(frontier, args.repeats)
@@ -125,6 +129,8 @@ def main() -> None:
     print(f"| `encode_rgb` (whole map) | {encode:.2f} |")
     print(f"| `encode_rgb` + coarse 224x224 crop | {coarse:.2f} |")
     print(f"| fine 84x84 crop (of an encoded map) | {fine:.2f} |")
+    print(f"| coarse 224x224 crop coloured cell by cell (`encoded_crop`, what the policies read) | {coarse_cells:.2f} |")
+    print(f"| fine 84x84 crop coloured cell by cell (`encoded_crop`) | {fine_cells:.2f} |")
     print(f"| `update_frontier` | {frontier_ms:.2f} |")
     world.close()
 
