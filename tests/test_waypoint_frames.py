@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.config import SPARSE_WAYPOINT_FRAMES, MapConfig
 from himos_skills.sim.episode import EpisodeLayout, TargetPlacement
 from himos_skills.sim.world import World
-from himos_skills.skills.context import SPARSE_WAYPOINT_FRAMES, SkillContext
+from himos_skills.skills.context import SkillContext
 from himos_skills.skills.motion import Goal, go_to
 
 GOAL = (6.0, 2.0)

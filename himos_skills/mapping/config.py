@@ -19,6 +19,16 @@ PREVIOUS_TARGET_SEEN_MIN_CELLS = 4
 
 Frames = Literal["every_step", "sparse", "per_action"]
 FRAMES: tuple[str, ...] = get_args(Frames)
+SPARSE_WAYPOINT_FRAMES = 4  # frames: sparse takes a frame at every 4th waypoint (2 m), inside the camera's 0.8-5.6 m range
+
+
+def waypoint_takes_frame(frames: str, waypoint: int) -> bool:
+    """Whether a teleported navigation's ``waypoint``-th waypoint (from 0) takes a frame under ``frames``."""
+    if frames == "every_step":
+        return True
+    if frames == "sparse":
+        return (waypoint + 1) % SPARSE_WAYPOINT_FRAMES == 0
+    return False
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from himos_skills.mapping.config import MapConfig
+from himos_skills.mapping.config import MapConfig, waypoint_takes_frame
 from himos_skills.mapping.disk_cells import disk_cells
 from himos_skills.mapping.encoding import colour_table, egocentric_crop, encode_rgb, encoded_crop
 from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, FrontierCluster, Strategy, choose_frontier, frontier_clusters, goal_cell, project_to_circle
@@ -46,18 +46,6 @@ FRONTIER_REACH = 0.5  # m: a frontier counts as reachable if the robot can stand
 FRONTIER_STANDOFF = 1.0
 HOLE_SQUARE = 3  # the pinhole closing's square, cells a side
 HOLE_CLOSING_ITERATIONS = 2  # closes unobserved pinholes up to ~4 cells (13 cm) inside free floor
-
-
-SPARSE_WAYPOINT_FRAMES = 4  # frames: sparse takes a frame at every 4th waypoint (2 m), inside the camera's 0.8-5.6 m range
-
-
-def waypoint_takes_frame(frames: str, waypoint: int) -> bool:
-    """Whether a teleported navigation's ``waypoint``-th waypoint (from 0) takes a frame under the map's ``frames``."""
-    if frames == "every_step":
-        return True
-    if frames == "sparse":
-        return (waypoint + 1) % SPARSE_WAYPOINT_FRAMES == 0
-    return False
 
 
 @dataclass
