@@ -51,6 +51,21 @@ def colour_table(registry: InstanceRegistry, found: set[int], hidden_instances: 
     return table
 
 
+def _marks(frontier: tuple[float, float] | None, frontier_projected: bool, robot: tuple[float, float] | None) -> list[tuple[tuple[float, float], float, palette.Colour]]:
+    """The disks drawn over the map, in drawing order: the frontier point, then the robot."""
+    marks = []
+    if frontier is not None:
+        marks.append((frontier, FRONTIER_MARK_RADIUS, palette.FRONTIER_PROJECTED if frontier_projected else palette.FRONTIER))
+    if robot is not None:
+        marks.append((robot, ROBOT_MARK_RADIUS, palette.ROBOT))
+    return marks
+
+
+def _mark_cells(semantic_map: SemanticMap, xy: tuple[float, float], radius: float) -> tuple[np.ndarray, np.ndarray]:
+    r, c = semantic_map.world_to_cell(xy[0], xy[1])
+    return disk_cells(int(r), int(c), radius / semantic_map.resolution, semantic_map.shape)
+
+
 def encode_rgb(
     semantic_map: SemanticMap,
     table: np.ndarray,
@@ -61,17 +76,9 @@ def encode_rgb(
     """The global map as an (H, W, 3) uint8 image (row 0 = lowest y)."""
     image = table[semantic_map.label]
     image[semantic_map.trace & (semantic_map.label <= SemanticClass.FLOOR)] = palette.TRACE
-    if frontier is not None:
-        _mark(image, semantic_map, frontier, FRONTIER_MARK_RADIUS, palette.FRONTIER_PROJECTED if frontier_projected else palette.FRONTIER)
-    if robot is not None:
-        _mark(image, semantic_map, robot, ROBOT_MARK_RADIUS, palette.ROBOT)
+    for xy, radius, colour in _marks(frontier, frontier_projected, robot):
+        image[_mark_cells(semantic_map, xy, radius)] = colour
     return image
-
-
-def _mark(image: np.ndarray, semantic_map: SemanticMap, xy: tuple[float, float], radius: float, colour: palette.Colour) -> None:
-    r, c = semantic_map.world_to_cell(xy[0], xy[1])
-    rr, cc = disk_cells(int(r), int(c), radius / semantic_map.resolution, semantic_map.shape)
-    image[rr, cc] = colour
 
 
 @lru_cache(maxsize=8)
@@ -125,23 +132,18 @@ def encoded_crop(
 
     The policies' inputs are crops; encoding the whole map first coloured every cell of it
     for the 50k (coarse) or 7k (fine) that a crop reads. This samples the labels and the
-    trace first and colours those (issue #20: an observation's two crops took 2.2 ms on a
-    mid-episode map this way took 1.1 ms before; ``tests/test_map_encoding.py`` checks that the two agree).
+    trace first and colours those (issue #20: the coarse crop 0.71 ms this way against 1.36 ms
+    encoding the map first, on a mid-episode map; ``tests/test_map_encoding.py`` checks that
+    the two agree).
     """
     rows, cols, inside = _crop_cells(semantic_map, pose, size, resolution)
     r, c = rows[inside], cols[inside]
     labels = semantic_map.label[r, c]
     colours = table[labels]
     colours[semantic_map.trace[r, c] & (labels <= SemanticClass.FLOOR)] = palette.TRACE
-    marks = []
-    if frontier is not None:
-        marks.append((frontier, FRONTIER_MARK_RADIUS, palette.FRONTIER_PROJECTED if frontier_projected else palette.FRONTIER))
-    if robot is not None:
-        marks.append((robot, ROBOT_MARK_RADIUS, palette.ROBOT))
-    for xy, radius, colour in marks:
+    for xy, radius, colour in _marks(frontier, frontier_projected, robot):
         mark = np.zeros(semantic_map.shape, dtype=bool)
-        mr, mc = semantic_map.world_to_cell(xy[0], xy[1])
-        mark[disk_cells(int(mr), int(mc), radius / semantic_map.resolution, semantic_map.shape)] = True
+        mark[_mark_cells(semantic_map, xy, radius)] = True
         colours[mark[r, c]] = colour
     crop = np.zeros((size * size, 3), dtype=np.uint8)
     crop[inside] = colours

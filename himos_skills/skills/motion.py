@@ -124,14 +124,10 @@ def planned_route(ctx: SkillContext) -> Callable[[BasePose, BasePose], list[Base
     the last leg to the goal itself), or None where the planner finds no path.
     """
 
-    swept: list = [None, None, None]  # the map, the start and their sweep: one serves every goal tried from there
-
     def route(start: BasePose, goal: BasePose) -> list[BasePose] | None:
         assert ctx.traversability is not None
-        traversable, grid = ctx.traversability.get()
-        if swept[0] is not traversable or swept[1] != (start.x, start.y):
-            swept[:] = [traversable, (start.x, start.y), ctx.traversability.cost_field((start.x, start.y))]
-        plan = swept[2].path_to((goal.x, goal.y), snap_radius=ROUTE_SNAP)
+        # one sweep from the start serves every goal tried from there (TraversabilityCache keeps it)
+        plan = ctx.traversability.cost_field((start.x, start.y)).path_to((goal.x, goal.y), snap_radius=ROUTE_SNAP)
         if not plan.reached_goal:
             return None
         poses, previous = [], start.xy
@@ -156,7 +152,7 @@ def _reachable_at_the_door(ctx: SkillContext, goal: Goal, front: np.ndarray) -> 
     ``front`` (just off the doorway, on that side) crosses a wall of the apartment does not count.
     """
     assert ctx.traversability is not None
-    traversable, grid = ctx.traversability.get()
+    _, grid = ctx.traversability.get()
     field = ctx.traversability.cost_field((ctx.pose.x, ctx.pose.y), stop_at=goal.point)
     cell = field.goal_cell(goal.point, goal.tolerance, goal.snap_radius)
     if cell is None:
@@ -236,7 +232,6 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
         return tucked
     ctx.navigation_goal = (goal.point, goal.tolerance)
     assert ctx.traversability is not None
-    traversable, grid = ctx.traversability.get()
     start = (ctx.pose.x, ctx.pose.y)
     if math.dist(start, goal.point) <= goal.tolerance:
         yield from _face(ctx, goal.look_at)
