@@ -6,6 +6,7 @@ the top level (``himos eval ...``, not ``himos evaluate eval ...``).
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 from typing import Annotated
 
@@ -148,10 +149,13 @@ def eval_local_command(
     seed: Annotated[int, typer.Option(help="episode seed")] = 0,
     json_out: Annotated[Path | None, typer.Option("--json", help="also write the scores as JSON here")] = None,
 ) -> None:
-    """Score local exploration policies alone on their pretraining task (open doors, no containers)."""
+    """Score local exploration policies alone on their pretraining task (open doors, no containers).
+
+    The same seeded episodes for every policy; each after the first is also compared with
+    the first, episode by episode (mean difference +- standard error)."""
     import json
 
-    from himos_skills.evaluation.local_search import score_local_policy
+    from himos_skills.evaluation.local_search import paired_difference, score_local_policy
 
     if split not in SPLITS:
         raise HimosError(f"--split: one of {', '.join(SPLITS)} (got '{split}')")
@@ -159,6 +163,14 @@ def eval_local_command(
     typer.echo("| policy | episodes | targets found | all found | collisions / 100 steps | m² mapped / 100 steps |\n| --- | --- | --- | --- | --- | --- |")
     for s in scores:
         typer.echo(f"| `{s.policy}` | {s.episodes} x {s.steps_per_episode} steps ({s.split}) | {100 * s.targets_found:.1f} % | {100 * s.success:.1f} % | {s.collisions_per_100_steps:.1f} | {s.mapped_m2_per_100_steps:.1f} |")
+    differences = [paired_difference(s, scores[0]) for s in scores[1:]]
+    if differences:
+        typer.echo(f"\nPaired against `{scores[0].policy}` (the same {scores[0].episodes} episodes; mean difference +- standard error):\n")
+        typer.echo("| policy | targets found per episode | collisions / 100 steps | m² mapped / 100 steps |\n| --- | --- | --- | --- |")
+        for d in differences:
+            cells = [f"{m:+.2f} +- {e:.2f}" for m, e in (d.found_per_episode, d.collisions_per_100_steps, d.mapped_m2_per_100_steps)]
+            typer.echo(f"| `{d.policy}` | {' | '.join(cells)} |")
     if json_out is not None:
         json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps([s.as_dict() for s in scores], indent=2) + "\n")
+        document = {"scores": [s.as_dict() for s in scores], "paired": [asdict(d) for d in differences]}
+        json_out.write_text(json.dumps(document, indent=2) + "\n")

@@ -221,14 +221,42 @@ class ImitationOptions(_Strict):
     learning_rate: float = Field(3e-4, gt=0)
 
 
+class DaggerOptions(_Strict):
+    """Ours (issue #21): warm-start the actor by DAgger from the privileged expert before PPO (0 rounds: none).
+
+    Round 0 drives with the expert; in round i the expert's action is taken with probability
+    ``beta * beta_decay**i`` per step and the policy's own otherwise, and the expert labels
+    every state visited. After each round the policy is fitted on all labels so far.
+    """
+
+    rounds: int = Field(0, ge=0, le=20, description="DAgger rounds (0: no DAgger)")
+    steps_per_round: int = Field(20_000, ge=1, description="labelled steps collected per round, over all workers")
+    workers: int = Field(2, ge=1, description="processes that collect a round's steps")
+    beta: float = Field(1.0, ge=0, le=1, description="probability the expert's action is taken in round 0")
+    beta_decay: float = Field(0.5, ge=0, le=1, description="factor on that probability per round")
+    epochs: int = Field(3, ge=1, description="passes over all labels so far after each round")
+    batch_size: int = Field(128, ge=2)
+    learning_rate: float = Field(5e-4, gt=0)
+
+
 class LocalTrainConfig(_RunConfig):
     """A ``himos train local-exploration`` run."""
 
     env: LocalEnvOptions = LocalEnvOptions()
     imitation: ImitationOptions = ImitationOptions()
+    dagger: DaggerOptions = DaggerOptions()
     ppo: LocalPPOOptions = LocalPPOOptions()
     policy: LocalPolicyOptions = LocalPolicyOptions()
     device: str = "cpu"
+    total_timesteps: int = Field(..., ge=0, description="PPO env steps over all envs (0: only the warm start, imitation or DAgger)")
+
+    @model_validator(mode="after")
+    def _one_warm_start(self) -> "LocalTrainConfig":
+        if self.imitation.steps > 0 and self.dagger.rounds > 0:
+            raise ValueError("imitation.steps and dagger.rounds are two warm starts; set one of them to 0")
+        if self.total_timesteps == 0 and self.imitation.steps == 0 and self.dagger.rounds == 0:
+            raise ValueError("total_timesteps = 0 trains nothing without a warm start (imitation.steps or dagger.rounds > 0)")
+        return self
 
     def env_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``LocalSearchEnv``."""

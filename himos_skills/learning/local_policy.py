@@ -77,12 +77,20 @@ class LocalExplorerExtractor(BaseFeaturesExtractor):
         return image.permute(0, 3, 1, 2) if channels_last else image  # SB3 already scaled uint8 to [0, 1]
 
     def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:
-        fine = self.fine_encoder(self._image(observations["fine_map"], self.fine_channels_last))
+        fine = self._image(observations["fine_map"], self.fine_channels_last)
         coarse = self._image(observations["coarse_map"], self.coarse_channels_last)
         if self.coarse_pool > 1:
             coarse = F.avg_pool2d(coarse, self.coarse_pool)
-        coarse = self.coarse_encoder(coarse)
-        trunk = th.cat([fine, coarse, *(observations[k].float().flatten(1) for k in INPUT_VECTORS)], dim=1)
+        return self.features(fine, coarse, th.cat([observations[k].float().flatten(1) for k in INPUT_VECTORS], dim=1))
+
+    def features(self, fine: th.Tensor, pooled_coarse: th.Tensor, vectors: th.Tensor) -> th.Tensor:
+        """The features from prepared inputs: maps channel-first in [0, 1], the coarse one
+        already pooled by ``coarse_pool``, and the robot state and goal concatenated.
+
+        DAgger keeps its demonstrations in this form (a pooled coarse map is a sixteenth of
+        the full one), and trains through here on exactly what :meth:`forward` computes.
+        """
+        trunk = th.cat([self.fine_encoder(fine), self.coarse_encoder(pooled_coarse), vectors], dim=1)
         self.direction_logits = self.direction_head(trunk)
         return th.cat([trunk, F.softmax(self.direction_logits, dim=1)], dim=1)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import time
 from pathlib import Path
+from typing import Any
 
 from stable_baselines3.common.vec_env import VecEnv, VecTransposeImage
 
@@ -34,11 +35,22 @@ def make_env(config: LocalTrainConfig, seed: int) -> VecEnv:
 
 
 def _new_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
-    """A fresh model, warm-started by imitation when ``config.imitation.steps`` > 0."""
+    """A fresh model, warm-started by imitation (``imitation.steps`` > 0) or by DAgger (``dagger.rounds`` > 0)."""
     model = _fresh_model(config, env)
     if config.imitation.steps > 0:
         _warm_start(config, model)
+    elif config.dagger.rounds > 0:
+        _dagger_warm_start(config, model)
     return model
+
+
+def _dagger_warm_start(config: LocalTrainConfig, model: DirectionAwarePPO) -> None:
+    from himos_skills.learning.dagger import run_dagger
+
+    assert isinstance(model.policy, DirectionAwarePolicy)
+    log.info("DAgger warm start: %d rounds of %d steps", config.dagger.rounds, config.dagger.steps_per_round)
+    record = run_dagger(model.policy, config.dagger, config.env_kwargs(), policy_kwargs(config), config.seed, Path(config.out))
+    training_run.write_imitation_record(Path(config.out), record)
 
 
 def _warm_start(config: LocalTrainConfig, model: DirectionAwarePPO) -> None:
@@ -59,19 +71,24 @@ def _warm_start(config: LocalTrainConfig, model: DirectionAwarePPO) -> None:
     training_run.write_imitation_record(Path(config.out), record)
 
 
+def policy_kwargs(config: LocalTrainConfig) -> dict[str, Any]:
+    """The network's keywords (``DirectionAwarePolicy``) from the config's ``policy`` section."""
+    policy = config.policy
+    return {
+        "features_extractor_class": LocalExplorerExtractor,
+        "features_extractor_kwargs": {"coarse_pool": policy.coarse_pool},
+        "net_arch": {"pi": list(policy.net_arch), "vf": list(policy.net_arch)},
+        "aux_weight": policy.aux_weight,
+        "log_std_init": policy.log_std_init,
+    }
+
+
 def _fresh_model(config: LocalTrainConfig, env: VecEnv) -> DirectionAwarePPO:
-    ppo, policy = config.ppo, config.policy
     return DirectionAwarePPO(
         DirectionAwarePolicy,
         env,
-        **training_run.ppo_arguments(ppo, config.batch_size),
-        policy_kwargs={
-            "features_extractor_class": LocalExplorerExtractor,
-            "features_extractor_kwargs": {"coarse_pool": policy.coarse_pool},
-            "net_arch": {"pi": list(policy.net_arch), "vf": list(policy.net_arch)},
-            "aux_weight": policy.aux_weight,
-            "log_std_init": policy.log_std_init,
-        },
+        **training_run.ppo_arguments(config.ppo, config.batch_size),
+        policy_kwargs=policy_kwargs(config),
         seed=config.seed,
         device=config.device,
         verbose=0,

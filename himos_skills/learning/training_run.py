@@ -318,7 +318,9 @@ def run_training(config: RunConfig, recipe: Recipe, resume: bool = False, progre
         checkpoints = _Checkpoints(out, recipe.prefix, config.checkpoint_every, saved)
         bar = _Progress(start, config.total_timesteps, progress, f"train {recipe.prefix.rstrip('_')}")
         model.learn(total_timesteps=config.total_timesteps - start, callback=CallbackList([checkpoints, bar]), reset_num_timesteps=False)
-        final = checkpoints.save() if checkpoints.last_saved != model.num_timesteps else out / checkpoint_name(recipe.prefix, model.num_timesteps)
+        final = out / checkpoint_name(recipe.prefix, model.num_timesteps)
+        if checkpoints.last_saved != model.num_timesteps or not final.is_file():  # total_timesteps 0: the warm start alone
+            final = checkpoints.save()
         segment["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         write_card()
         return TrainResult(out, final, model.num_timesteps)

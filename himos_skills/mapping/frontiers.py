@@ -183,6 +183,7 @@ def choose_frontier(
     distance_field: np.ndarray | None = None,
     resolution: float = MAP_RESOLUTION,
     min_distance: float = MIN_FRONTIER_DISTANCE,
+    turn_cost: tuple[float, float] | None = None,
 ) -> FrontierCluster | None:
     """The cluster to explore, or None if none is reachable and far enough.
 
@@ -204,6 +205,11 @@ def choose_frontier(
     cluster with a reachable cell on the navigation grid; our clusters also drop fragments
     under ``MIN_CLUSTER_CELLS`` and the robot's own spot (``min_distance``), which theirs
     keep.
+
+    ``turn_cost`` = (robot yaw, metres per radian), for ``nearest`` only: a cluster's distance
+    gains that much per radian the robot must turn to face its point, so of two frontiers
+    about as far the one ahead wins (the local explorer's expert, whose choice is made anew
+    every step, would otherwise turn back and forth between them).
     """
     if strategy not in STRATEGIES:
         raise ValueError(f"strategy must be one of {', '.join(map(repr, STRATEGIES))}; got {strategy!r}")
@@ -215,6 +221,11 @@ def choose_frontier(
                 score = float(cluster.size)
             elif strategy == "nearest":
                 score = -distance
+                if turn_cost is not None:
+                    yaw, per_radian = turn_cost
+                    d_row, d_col = cluster.point_cell[0] - robot_cell[0], cluster.point_cell[1] - robot_cell[1]
+                    turn = abs(math.remainder(math.atan2(d_row, d_col) - yaw, math.tau))
+                    score -= per_radian * turn
             else:
                 score = cluster.size / distance
             scored.append((score, cluster))

@@ -313,6 +313,19 @@ class SkillContext:
         if self._frontier_stamp == stamp:
             return self.frontier
         self._frontier_stamp = stamp
+        self.frontier = self.frontier_point(self.frontier_strategy)
+        return self.frontier
+
+    def frontier_point(self, strategy: FrontierStrategy, min_distance: float = 0.0, turn_cost: float = 0.0) -> Frontier | None:
+        """The frontier point ``strategy`` chooses on the map as it stands, without drawing it.
+
+        :meth:`update_frontier` draws the tree's choice; a teacher that wants another
+        strategy's point (the local explorer's expert takes the nearest) asks here and
+        leaves the map the policy sees as it is. ``min_distance``: geodesic metres under
+        which a cluster is not taken (0: a frontier at the robot's feet is explored by turning
+        to look at it, as the frontier skill does). ``turn_cost``: metres added per radian
+        the robot must turn to face a cluster (``nearest`` only; :func:`choose_frontier`).
+        """
         free, occupied, unknown = self.semantic_map.occupancy()
         # Far floor is sampled more sparsely than 3.3 cm cells: close those pinholes first,
         # or every hole inside explored floor would count as a frontier.
@@ -324,22 +337,21 @@ class SkillContext:
         chosen = choose_frontier(
             clusters,
             (int(r), int(c)),
-            self.frontier_strategy,
+            strategy,
             distance_field=reach,
             resolution=self.semantic_map.resolution,
-            min_distance=0.0,  # a frontier at the robot's feet is explored by turning to look at it
+            min_distance=min_distance,
+            turn_cost=(self.pose.yaw, turn_cost) if turn_cost > 0 else None,
         )
         if chosen is None:
-            self.frontier = None
             return None
-        point = goal_cell(chosen, self.frontier_strategy)
+        point = goal_cell(chosen, strategy)
         if not np.isfinite(reach[point]):  # go to the cluster's nearest reachable cell instead
             distances = reach[chosen.cells[:, 0], chosen.cells[:, 1]]
             point = tuple(int(v) for v in chosen.cells[int(np.argmin(distances))])
         x, y = self.semantic_map.cell_to_world(*point)
         drawn, projected = project_to_circle((self.pose.x, self.pose.y), (float(x), float(y)), COARSE_HALF_EXTENT - FRONTIER_CIRCLE_MARGIN)
-        self.frontier = Frontier(point=(float(x), float(y)), drawn=drawn, projected=projected, size=chosen.size)
-        return self.frontier
+        return Frontier(point=(float(x), float(y)), drawn=drawn, projected=projected, size=chosen.size)
 
     def _visited_frontier_mask(self) -> np.ndarray:
         """Cells around frontier goals the robot already went to and looked at.
