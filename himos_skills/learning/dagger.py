@@ -244,7 +244,9 @@ def _read_progress(folder: Path, identity: dict[str, Any]) -> dict[str, Any]:
     if not file.is_file():
         return {"config": identity, "rounds": []}
     progress = json.loads(file.read_text())
-    if progress.get("config") != identity:
+    stored = dict(progress.get("config", {}))
+    stored["dagger"] = {k: v for k, v in dict(stored.get("dagger", {})).items() if k != "rounds"}
+    if stored != identity:
         raise HimosError(f"{file} belongs to a DAgger warm start with another config; choose another out or remove {folder}")
     return progress
 
@@ -257,7 +259,8 @@ def run_dagger(policy: DirectionAwarePolicy, options: Any, env_kwargs: dict[str,
     """
     folder = out / FOLDER
     folder.mkdir(parents=True, exist_ok=True)
-    identity = {"dagger": options.model_dump(mode="json"), "env": env_kwargs, "seed": seed}
+    # the number of rounds may grow between a run and its continuation (as total_timesteps may)
+    identity = {"dagger": options.model_dump(mode="json", exclude={"rounds"}), "env": env_kwargs, "seed": seed}
     progress = _read_progress(folder, identity)
     optimiser = th.optim.Adam(actor_parameters(policy), lr=options.learning_rate)
     parts: list[Labels] = []
