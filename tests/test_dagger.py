@@ -13,7 +13,7 @@ from stable_baselines3.common.preprocessing import preprocess_obs
 from himos_skills.envs.local_search import LocalSearchEnv
 from himos_skills.errors import HimosError
 from himos_skills.learning.config import DaggerOptions, LocalTrainConfig, load_config
-from himos_skills.learning.dagger import FOLDER, PROGRESS, Labels, RoundTask, actor_parameters, build_policy, collect_round, fit, pooled_sums, run_dagger
+from himos_skills.learning.dagger import FOLDER, PROGRESS, Labels, RoundTask, actor_parameters, build_policy, collect_round, fit, mirrored, pooled_sums, run_dagger
 from himos_skills.learning.local_policy import INPUT_VECTORS, LocalExplorerExtractor
 from himos_skills.learning.train_local import IMITATION_FILE, policy_kwargs, train_local_exploration
 
@@ -128,3 +128,20 @@ def test_the_config_takes_one_warm_start_and_needs_one_without_ppo(tmp_path: Pat
     with pytest.raises(ValueError, match="trains nothing"):
         LocalTrainConfig(total_timesteps=0, **base)
     assert LocalTrainConfig(total_timesteps=0, dagger=DaggerOptions(rounds=1), **base).dagger.rounds == 1
+
+
+def test_a_mirrored_state_swaps_left_and_right_and_twice_is_the_same() -> None:
+    rng = np.random.default_rng(0)
+    fine = rng.integers(0, 255, (3, 6, 6, 3), dtype=np.uint8)
+    coarse = rng.integers(0, 4000, (3, 2, 2, 3)).astype(np.uint16)
+    vectors = rng.normal(size=(3, 12)).astype(np.float32)
+    directions = np.array([0, 3, 6])
+    actions = np.array([[0.5, 0.2], [1.0, -1.0], [0.0, 0.0]], dtype=np.float32)
+    once = mirrored(fine, coarse, vectors, directions, actions)
+    assert np.array_equal(once[0][:, :, 0], fine[:, :, -1])  # columns: the robot's left and right
+    assert list(once[3]) == [0, 9, 6]  # 90 degrees to the left becomes 90 degrees to the right
+    assert np.allclose(once[4][:, 1], -actions[:, 1]) and np.allclose(once[4][:, 0], actions[:, 0])
+    assert np.allclose(once[2][:, [1, 3]], -vectors[:, [1, 3]]) and np.allclose(once[2][:, 4:], vectors[:, 4:])
+    twice = mirrored(*once)
+    for a, b in zip(twice, (fine, coarse, vectors, directions, actions)):
+        assert np.array_equal(a, b)

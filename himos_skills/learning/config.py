@@ -200,6 +200,7 @@ class LocalPolicyOptions(_Strict):
     coarse_pool: int = Field(2, ge=1, description="ours: average-pool the 224x224 coarse map by this before its CNN")
     net_arch: list[int] = Field(list(ACTOR_CRITIC_LAYERS), min_length=1)
     log_std_init: float = Field(0.0, description="initial log standard deviation of the Gaussian")
+    read_velocities: bool = Field(True, description="the network reads the robot state's (v, w) entries (false: only its collision cues; ours, against copying the last command)")
 
 
 class LocalPPOOptions(PPOOptions):
@@ -237,6 +238,7 @@ class DaggerOptions(_Strict):
     epochs: int = Field(3, ge=1, description="passes over all labels so far after each round")
     batch_size: int = Field(128, ge=2)
     learning_rate: float = Field(5e-4, gt=0)
+    mirror: bool = Field(False, description="also fit every state mirrored left-right, with its mirrored label (the expert is symmetric)")
 
 
 class LocalTrainConfig(_RunConfig):

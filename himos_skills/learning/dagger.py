@@ -33,7 +33,7 @@ import numpy as np
 import torch as th
 from torch.nn import functional as F
 
-from himos_skills.envs.local_search import DIRECTION_KEY
+from himos_skills.envs.local_search import DIRECTION_BINS, DIRECTION_KEY
 from himos_skills.errors import HimosError
 from himos_skills.learning.local_policy import INPUT_VECTORS, DirectionAwarePolicy, LocalExplorerExtractor
 
@@ -197,8 +197,38 @@ def actor_parameters(policy: DirectionAwarePolicy) -> list[th.nn.Parameter]:
     return [p for name, p in policy.named_parameters() if not name.startswith(("value_net", "mlp_extractor.value_net"))]
 
 
-def fit(policy: DirectionAwarePolicy, optimiser: th.optim.Optimizer, labels: Labels, epochs: int, batch_size: int, seed: int, max_grad_norm: float = 0.5) -> FitResult:
-    """Fit the Gaussian actor (likelihood of the expert's actions) and the direction head."""
+MIRRORED_STATE = (1, 3)  # robot_state entries that change sign in a mirror image: executed and commanded w
+
+
+def mirrored(fine: np.ndarray, coarse: np.ndarray, vectors: np.ndarray, directions: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The same states seen in a mirror (left and right swapped), with their labels.
+
+    The crops are egocentric with the robot heading up the image, so a mirror swaps its
+    columns; every turn changes sign (the action's w, the state's executed and commanded w),
+    and the direction bins, counted counter-clockwise from straight ahead, go to ``-bin``.
+    The expert's rules are symmetric, so a mirrored state has the mirrored label.
+    """
+    vectors = vectors.copy()
+    vectors[:, list(MIRRORED_STATE)] *= -1.0
+    actions = actions * np.array([1.0, -1.0], dtype=np.float32)
+    return fine[:, :, ::-1], coarse[:, :, ::-1], vectors, (-directions) % DIRECTION_BINS, actions
+
+
+def fit(
+    policy: DirectionAwarePolicy,
+    optimiser: th.optim.Optimizer,
+    labels: Labels,
+    epochs: int,
+    batch_size: int,
+    seed: int,
+    max_grad_norm: float = 0.5,
+    mirror: bool = False,
+) -> FitResult:
+    """Fit the Gaussian actor (likelihood of the expert's actions) and the direction head.
+
+    ``mirror``: each batch's second half is shown mirrored (:func:`mirrored`), so the fit
+    sees every state both ways round.
+    """
     extractor = policy.features_extractor
     assert isinstance(extractor, LocalExplorerExtractor)
     pool = extractor.coarse_pool
@@ -214,11 +244,16 @@ def fit(policy: DirectionAwarePolicy, optimiser: th.optim.Optimizer, labels: Lab
             index = np.sort(order[start : start + batch_size])
             if len(index) < 2:
                 continue
-            fine = th.as_tensor(labels.fine[index]).permute(0, 3, 1, 2).float() / 255.0
-            coarse = th.as_tensor(labels.coarse[index].astype(np.float32)).permute(0, 3, 1, 2) / (255.0 * pool * pool)
-            vectors = th.as_tensor(labels.vectors[index])
-            target = th.as_tensor(np.clip(labels.actions[index], -1.0, 1.0))
-            direction = th.as_tensor(labels.directions[index])
+            batch = [labels.fine[index], labels.coarse[index], labels.vectors[index], labels.directions[index], labels.actions[index]]
+            if mirror:
+                half = len(index) // 2
+                flipped = mirrored(*(part[half:] for part in batch))
+                batch = [np.concatenate([part[:half], other]) for part, other in zip(batch, flipped)]
+            fine = th.as_tensor(np.ascontiguousarray(batch[0])).permute(0, 3, 1, 2).float() / 255.0
+            coarse = th.as_tensor(np.ascontiguousarray(batch[1]).astype(np.float32)).permute(0, 3, 1, 2) / (255.0 * pool * pool)
+            vectors = th.as_tensor(batch[2])
+            target = th.as_tensor(np.clip(batch[4], -1.0, 1.0))
+            direction = th.as_tensor(batch[3])
             features = extractor.features(fine, coarse, vectors)
             mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
             distribution = policy.action_dist.proba_distribution(mean, policy.log_std)
@@ -293,7 +328,7 @@ def run_dagger(policy: DirectionAwarePolicy, options: Any, env_kwargs: dict[str,
             labels.save(folder / f"labels_{round_index}.npz")
             parts.append(labels)
             everything = Labels.concatenate(parts) if len(parts) > 1 else parts[0]
-            result = fit(policy, optimiser, everything, options.epochs, options.batch_size, seed + round_index)
+            result = fit(policy, optimiser, everything, options.epochs, options.batch_size, seed + round_index, mirror=options.mirror)
             del everything
             record = {
                 "round": round_index,

@@ -44,6 +44,11 @@ COARSE_FEATURES = 256  # Supp.: the coarse map becomes 256 features
 COARSE_POOL = 2  # ours: 224x224 average-pooled to 112x112 for the CPU
 AUX_WEIGHT = 0.1  # authors' code: cross-entropy weight of the direction head
 INPUT_VECTORS = ("robot_state", "goal")
+# robot_state's (v, w) executed and commanded (local_observation): the first four of the inputs.
+# A policy fitted to an expert's smooth commands learns to repeat its last command (they agree
+# within 0.27 of the expert's next one, against 0.49 for the mean command): driving itself it
+# then repeats its own mistakes ("copycat"); read_velocities=False hides them
+VELOCITY_ENTRIES = (0, 1, 2, 3)
 
 
 class LocalExplorerExtractor(BaseFeaturesExtractor):
@@ -54,7 +59,7 @@ class LocalExplorerExtractor(BaseFeaturesExtractor):
     auxiliary loss.
     """
 
-    def __init__(self, observation_space: gym.spaces.Dict, coarse_pool: int = COARSE_POOL) -> None:
+    def __init__(self, observation_space: gym.spaces.Dict, coarse_pool: int = COARSE_POOL, read_velocities: bool = True) -> None:
         spaces = observation_space.spaces
         fine_shape, coarse_shape = spaces["fine_map"].shape, spaces["coarse_map"].shape
         assert fine_shape is not None and coarse_shape is not None
@@ -70,6 +75,14 @@ class LocalExplorerExtractor(BaseFeaturesExtractor):
         self.coarse_encoder = small_cnn(3, int(coarse_hw[0]) // coarse_pool, int(coarse_hw[1]) // coarse_pool, COARSE_FEATURES)
         self.direction_head = nn.Linear(trunk, DIRECTION_BINS)
         self.direction_logits: th.Tensor | None = None
+        # read_velocities=False: the robot state's (v, w) entries, executed and commanded, read
+        # as zero; what is left of the state are the collision cues. A plain tensor, not a
+        # buffer: checkpoints written before this option load unchanged
+        self.read_velocities = read_velocities
+        mask = th.ones(vector_size)
+        if not read_velocities:
+            mask[list(VELOCITY_ENTRIES)] = 0.0
+        self.vector_mask = mask
 
     @staticmethod
     def _image(tensor: th.Tensor, channels_last: bool) -> th.Tensor:
@@ -90,6 +103,8 @@ class LocalExplorerExtractor(BaseFeaturesExtractor):
         DAgger keeps its demonstrations in this form (a pooled coarse map is a sixteenth of
         the full one), and trains through here on exactly what :meth:`forward` computes.
         """
+        if not self.read_velocities:
+            vectors = vectors * self.vector_mask.to(vectors.device)
         trunk = th.cat([self.fine_encoder(fine), self.coarse_encoder(pooled_coarse), vectors], dim=1)
         self.direction_logits = self.direction_head(trunk)
         return th.cat([trunk, F.softmax(self.direction_logits, dim=1)], dim=1)

@@ -76,7 +76,7 @@ def policy_kwargs(config: LocalTrainConfig) -> dict[str, Any]:
     policy = config.policy
     return {
         "features_extractor_class": LocalExplorerExtractor,
-        "features_extractor_kwargs": {"coarse_pool": policy.coarse_pool},
+        "features_extractor_kwargs": {"coarse_pool": policy.coarse_pool, "read_velocities": policy.read_velocities},
         "net_arch": {"pi": list(policy.net_arch), "vf": list(policy.net_arch)},
         "aux_weight": policy.aux_weight,
         "log_std_init": policy.log_std_init,

@@ -10,14 +10,15 @@ env:
   collision_penalty: -0.15
   explored_reward: 0.05
 dagger:
-  rounds: 6               # round 0 driven by the expert, then the policy drives
-  steps_per_round: 16000  # labelled steps per round over both workers (96k in all)
+  rounds: 8               # round 0 driven by the expert, then the policy drives
+  steps_per_round: 16000  # labelled steps per round over both workers (128k in all)
   workers: 2
   beta: 1.0               # the expert's share of the driving in round 0, halved every round
   beta_decay: 0.5
   epochs: 3               # passes over all labels so far after each round
   batch_size: 256
   learning_rate: 0.0005
+  mirror: true            # every state is also fitted mirrored left-right (the expert is symmetric)
 ppo:                      # unused with total_timesteps 0; kept valid for a PPO phase after the warm start
   n_steps: 512
   n_minibatches: 16
@@ -31,9 +32,10 @@ policy:
   coarse_pool: 4          # ours: the 224x224 coarse map is pooled to 56x56 (0.26 m cells) before its CNN
   net_arch: [64, 64]      # paper: two 64-unit layers for actor and critic
   log_std_init: -1.0      # ours: the actor is fitted by likelihood; a narrower start needs fewer epochs to shrink
+  read_velocities: false  # ours: the robot state's (v, w) entries read as zero; fitted to them, the first run copied its last command
 total_timesteps: 0        # the DAgger policy alone (no PPO phase)
 n_envs: 1                 # PPO's envs: none are stepped with total_timesteps 0
 seed: 0
 checkpoint_every: 4096
-out: out/train/local_exploration_dagger
+out: out/train/local_exploration_dagger_v2
 device: cpu
