@@ -112,6 +112,26 @@ def test_nearest_and_geometric_utility_pick_different_clusters() -> None:
     assert utility is not None and utility.size == rows
 
 
+def test_a_turn_cost_makes_nearest_prefer_the_frontier_ahead() -> None:
+    """Two pockets, one 2.0 m ahead and one 1.8 m behind: plain nearest takes the one behind;
+    with 0.5 m per radian of turn (pi rad behind: +1.57 m) the one ahead wins. Heading 0 is
+    along +x, the map's columns."""
+    occupied = np.zeros((100, 100), dtype=bool)
+    unknown = np.zeros_like(occupied)
+    robot = (50, 50)
+    ahead, behind = round(2.0 / RESOLUTION), round(1.8 / RESOLUTION)
+    unknown[50, 50 + ahead] = True
+    unknown[50, 50 - behind] = True
+    free = ~occupied & ~unknown
+    clusters = frontier_clusters(free, occupied, unknown)
+    plain = choose_frontier(clusters, robot, "nearest", resolution=RESOLUTION)
+    turning = choose_frontier(clusters, robot, "nearest", resolution=RESOLUTION, turn_cost=(0.0, 0.5))
+    assert plain is not None and plain.point_cell[1] < 50
+    assert turning is not None and turning.point_cell[1] > 50
+    facing_back = choose_frontier(clusters, robot, "nearest", resolution=RESOLUTION, turn_cost=(math.pi, 0.5))
+    assert facing_back is plain
+
+
 def test_largest_is_the_default_and_nearest_still_restores_the_old_choice() -> None:
     """The authors' code takes the cluster with the most cells, however far: the long edge
     5 m away, not the 8-cell pocket 2 m away that ``nearest`` (our default until #18) takes."""
