@@ -24,7 +24,7 @@ import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -105,7 +105,6 @@ class RoundStats:
     found: int = 0
     collisions: int = 0
     agreement: float = 0.0  # mean |policy - expert| over the steps the policy drove (0: none)
-    per_episode: list[dict[str, Any]] = field(default_factory=list)
 
     def merge(self, other: "RoundStats") -> "RoundStats":
         policy_steps, other_policy = self.steps - self.expert_steps, other.steps - other.expert_steps
@@ -114,7 +113,6 @@ class RoundStats:
         return RoundStats(
             self.steps + other.steps, self.expert_steps + other.expert_steps, self.episodes + other.episodes,
             self.targets + other.targets, self.found + other.found, self.collisions + other.collisions, agreement,
-            self.per_episode + other.per_episode,
         )
 
     def summary(self) -> dict[str, Any]:
@@ -173,7 +171,6 @@ def collect_round(task: RoundTask) -> tuple[Labels, RoundStats]:
                 stats.episodes += 1
                 stats.targets += int(info["targets"])
                 stats.found += int(info["found"])
-                stats.per_episode.append({"found": int(info["found"]), "targets": int(info["targets"]), "steps": int(info["steps"]), "collisions": int(info["collisions"])})
                 obs, info = env.reset()
     finally:
         env.close()

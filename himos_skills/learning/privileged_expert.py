@@ -9,7 +9,8 @@ DAgger's expert is meant to:
 1. the nearest target that is on the map (seen) but not yet found, by geodesic distance on
    the navigation grid; else
 2. the nearest frontier point of the robot's own map (:meth:`SkillContext.frontier_point`
-   with ``nearest``), approached to ``FRONTIER_STANDOFF`` and looked at, as the global
+   with ``nearest``, at least ``MIN_FRONTIER_DISTANCE`` away, ``TURN_COST`` added per
+   radian of turn), approached to ``FRONTIER_STANDOFF`` and looked at, as the global
    exploration skill does; a frontier looked at from there is marked visited
    (``ctx.visited_frontiers``, the map's memory that the frontier skill uses too);
 3. with neither, turn in place (look around).
