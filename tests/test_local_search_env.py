@@ -86,3 +86,32 @@ def test_finding_every_target_ends_the_episode_with_its_summary(env) -> None:
     _, _, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
     assert terminated and not truncated
     assert info["success"] and info["found"] == info["targets"] >= 1 and "spl" not in info
+
+
+def test_the_crops_can_show_the_frontier_the_expert_heads_for() -> None:
+    """frontier='nearest' draws the DAgger expert's frontier point, as a tree draws its
+    frontier skill's; 'none' (the default) draws none."""
+    from himos_skills.learning.privileged_expert import expert_frontier
+    from himos_skills.mapping import palette
+
+    def marked(obs: dict) -> bool:
+        coarse = obs["coarse_map"].reshape(-1, 3)
+        colours = {palette.FRONTIER, palette.FRONTIER_PROJECTED}
+        return any(bool(np.all(coarse == np.array(c, dtype=np.uint8), axis=1).any()) for c in colours)
+
+    drawn = LocalSearchEnv(scenes=["seen_01"], max_steps=20, frontier="nearest")
+    plain = LocalSearchEnv(scenes=["seen_01"], max_steps=20)
+    try:
+        obs, _ = drawn.reset(seed=2, options={"episode_seed": 2})
+        assert drawn.ctx is not None
+        expected = expert_frontier(drawn.ctx)
+        assert expected is not None and drawn.ctx.frontier is not None
+        assert drawn.ctx.frontier.point == expected.point
+        assert marked(obs)
+        obs, _ = plain.reset(seed=2, options={"episode_seed": 2})
+        assert not marked(obs)
+    finally:
+        drawn.close()
+        plain.close()
+    with pytest.raises(ValueError, match="frontier"):
+        LocalSearchEnv(frontier="largest")  # type: ignore[arg-type]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -38,7 +38,12 @@ COLLISION_PENALTY = -0.15  # Sec. IV-B: "adapt the collision penalty from -0.1 t
 # ours: a dense reward per square metre newly mapped, so that a 2-core CPU budget of some
 # 10^5 steps still teaches exploring (the sparse +10 per find alone is rarely met early on)
 EXPLORED_REWARD_PER_M2 = 0.05
-MAX_LAYOUT_TRIES = 20  # seeds tried until a layout has a target standing in the open
+MAX_LAYOUT_TRIES = 20
+DrawnFrontier = Literal["none", "nearest"]
+# which frontier point the crops show: none (the first recipes), or the one the DAgger expert
+# heads for (the nearest, as privileged_expert.expert_frontier chooses it); a tree's crops
+# show its frontier skill's point (docs/local_exploration.md)
+DRAWN_FRONTIERS: tuple[str, ...] = ("none", "nearest")  # seeds tried until a layout has a target standing in the open
 
 
 def direction_bin(dx: float, dy: float, yaw: float) -> int:
@@ -75,6 +80,7 @@ class LocalSearchEnv(gym.Env):
         task_config: TaskConfig = TaskConfig(),
         map_config: MapConfig = MapConfig(),
         render_mode: str | None = None,
+        frontier: DrawnFrontier = "none",
     ) -> None:
         self.scenes = resolve_scenes(scenes, split)
         self.robot = robot
@@ -84,6 +90,9 @@ class LocalSearchEnv(gym.Env):
         self.collision_penalty = collision_penalty
         self.explored_reward = explored_reward
         self.render_mode = render_mode
+        if frontier not in DRAWN_FRONTIERS:
+            raise ValueError(f"frontier must be one of {', '.join(DRAWN_FRONTIERS)}; got {frontier!r}")
+        self.frontier = frontier
         self.worlds = WorldCache()
         self.ctx: SkillContext | None = None
         self._explored_cells = 0
@@ -112,6 +121,10 @@ class LocalSearchEnv(gym.Env):
 
     def _observation(self) -> dict[str, np.ndarray]:
         assert self.ctx is not None
+        if self.frontier == "nearest":  # drawn on the crops, as a tree draws its frontier skill's point
+            from himos_skills.learning.privileged_expert import expert_frontier
+
+            self.ctx.frontier = expert_frontier(self.ctx)
         obs = dict(local_observation(self.ctx))  # every entry, and room for the label
         obs[DIRECTION_KEY] = np.array([self._nearest_direction()], dtype=np.float32)
         return obs

@@ -191,6 +191,7 @@ class LocalEnvOptions(_Strict):
     max_steps: int | None = Field(None, ge=1, description="steps per episode; default: the task's training limit")
     collision_penalty: float = Field(-0.15, le=0, description="Sec. IV-B: -0.15 per collision")
     explored_reward: float = Field(0.05, ge=0, description="ours: reward per square metre newly mapped")
+    frontier: Literal["none", "nearest"] = Field("none", description="the frontier point drawn on the crops: none, or the one the DAgger expert heads for")
 
 
 class LocalPolicyOptions(_Strict):

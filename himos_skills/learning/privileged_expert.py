@@ -28,7 +28,7 @@ import numpy as np
 
 from himos_skills.planning.path_follower import PathFollower, to_body_frame, wrap_angle
 from himos_skills.skills.builtin.local_exploration import to_base_command
-from himos_skills.skills.context import FRONTIER_STANDOFF, SkillContext
+from himos_skills.skills.context import FRONTIER_STANDOFF, Frontier, SkillContext
 
 MIN_FRONTIER_DISTANCE = 0.6  # m (geodesic): nearer frontiers are skipped while a farther one exists
 TURN_COST = 0.5  # m per radian of turn to face a frontier: of two about as far, the one ahead
@@ -56,6 +56,18 @@ def recoveries(wanted: np.ndarray) -> list[np.ndarray]:
     return [np.array(o, dtype=np.float32) for o in options]
 
 
+def expert_frontier(ctx: SkillContext) -> Frontier | None:
+    """The frontier point the expert heads for when no seen target is left to reach.
+
+    Frontiers at the robot's feet are its camera's blind spot: turning to each of them in turn
+    costs steps and shows little. The cut lies inside the standoff, so a frontier the robot
+    has come within its standoff of stays the goal until looked at (a cut at the standoff
+    itself flips the goal back and forth across it).
+    """
+    frontier = ctx.frontier_point("nearest", min_distance=MIN_FRONTIER_DISTANCE, turn_cost=TURN_COST)
+    return frontier if frontier is not None else ctx.frontier_point("nearest")
+
+
 class PrivilegedExpert:
     """``action(ctx) -> (v, w)`` in [-1, 1]: the expert's command at the context's current state."""
 
@@ -75,13 +87,7 @@ class PrivilegedExpert:
         reachable = [(field.distances[cell], xy) for xy in seen if (cell := field.goal_cell(xy, tolerance)) is not None]
         if reachable:
             return min(reachable)[1], tolerance, "target"
-        # frontiers at the robot's feet are its camera's blind spot: turning to each of them
-        # in turn costs steps and shows little. The cut lies inside the standoff, so a
-        # frontier the robot has come within its standoff of stays the goal until looked at
-        # (a cut at the standoff itself flips the goal back and forth across it)
-        frontier = ctx.frontier_point("nearest", min_distance=MIN_FRONTIER_DISTANCE, turn_cost=TURN_COST)
-        if frontier is None:
-            frontier = ctx.frontier_point("nearest")
+        frontier = expert_frontier(ctx)
         if frontier is None:
             return None
         return frontier.point, FRONTIER_TOLERANCE, "frontier"
