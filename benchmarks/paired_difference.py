@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from himos_skills.evaluation.summary import read_episodes
+from himos_skills.evaluation.summary import mean_and_standard_error, read_episodes
 
 
 @dataclass(frozen=True)
@@ -36,12 +36,9 @@ class Difference:
 
 
 def _mean_se(values: list[float]) -> tuple[float, float]:
-    n = len(values)
-    mean = sum(values) / n
-    if n < 2:
-        return mean, math.nan
-    variance = sum((v - mean) ** 2 for v in values) / (n - 1)
-    return mean, math.sqrt(variance / n)
+    """The package's mean and standard error, NaN where undefined (a single pair)."""
+    mean, error = mean_and_standard_error(values)
+    return (math.nan if mean is None else mean), (math.nan if error is None else error)
 
 
 def same_layout(a: dict, b: dict) -> bool:

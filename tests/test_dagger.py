@@ -13,8 +13,8 @@ from stable_baselines3.common.preprocessing import preprocess_obs
 from himos_skills.envs.local_search import LocalSearchEnv
 from himos_skills.errors import HimosError
 from himos_skills.learning.config import DaggerOptions, LocalTrainConfig, load_config
-from himos_skills.learning.dagger import FOLDER, PROGRESS, Labels, RoundTask, actor_parameters, build_policy, collect_round, fit, mirrored, pooled_sums, run_dagger
-from himos_skills.learning.local_policy import INPUT_VECTORS, LocalExplorerExtractor
+from himos_skills.learning.dagger import FOLDER, PROGRESS, Labels, RoundTask, build_policy, collect_round, fit, mirrored, pooled_sums, run_dagger
+from himos_skills.learning.local_policy import INPUT_VECTORS, LocalExplorerExtractor, actor_parameters
 from himos_skills.learning.train_local import IMITATION_FILE, policy_kwargs, train_local_exploration
 
 ENV = {"scenes": ["seen_01"], "max_steps": 25}

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import gymnasium as gym
 import numpy as np
@@ -38,12 +38,12 @@ COLLISION_PENALTY = -0.15  # Sec. IV-B: "adapt the collision penalty from -0.1 t
 # ours: a dense reward per square metre newly mapped, so that a 2-core CPU budget of some
 # 10^5 steps still teaches exploring (the sparse +10 per find alone is rarely met early on)
 EXPLORED_REWARD_PER_M2 = 0.05
-MAX_LAYOUT_TRIES = 20
-DrawnFrontier = Literal["none", "nearest"]
+MAX_LAYOUT_TRIES = 20  # seeds tried until a layout has a target standing in the open
 # which frontier point the crops show: none (the first recipes), or the one the DAgger expert
 # heads for (the nearest, as privileged_expert.expert_frontier chooses it); a tree's crops
 # show its frontier skill's point (docs/local_exploration.md)
-DRAWN_FRONTIERS: tuple[str, ...] = ("none", "nearest")  # seeds tried until a layout has a target standing in the open
+DrawnFrontier = Literal["none", "nearest"]
+DRAWN_FRONTIERS: tuple[str, ...] = get_args(DrawnFrontier)
 
 
 def direction_bin(dx: float, dy: float, yaw: float) -> int:

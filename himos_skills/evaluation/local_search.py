@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from himos_skills.envs.local_search import DIRECTION_KEY, LocalSearchEnv
+from himos_skills.evaluation.summary import mean_and_standard_error
 from himos_skills.skills.builtin.local_exploration import load_object
 
 
@@ -50,12 +51,9 @@ class PairedDifference:
 
 
 def _mean_and_error(values: list[float]) -> tuple[float, float]:
-    n = len(values)
-    mean = sum(values) / n
-    if n < 2:
-        return mean, math.nan
-    variance = sum((v - mean) ** 2 for v in values) / (n - 1)
-    return mean, math.sqrt(variance / n)
+    """:func:`mean_and_standard_error` with NaN where it is undefined (one episode)."""
+    mean, error = mean_and_standard_error(values)
+    return (math.nan if mean is None else mean), (math.nan if error is None else error)
 
 
 def paired_difference(policy: LocalSearchScore, baseline: LocalSearchScore) -> PairedDifference:

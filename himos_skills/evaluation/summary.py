@@ -153,7 +153,7 @@ def read_episodes(path: Path) -> EpisodeLines:
 
 
 # --------------------------------------------------------------------------- numbers
-def _mean_se(values: Sequence[float]) -> tuple[float | None, float | None]:
+def mean_and_standard_error(values: Sequence[float]) -> tuple[float | None, float | None]:
     """Mean and standard error of the mean (None where undefined: no or a single value)."""
     if not values:
         return None, None
@@ -182,8 +182,8 @@ class Cell:
 
     @classmethod
     def of(cls, records: Sequence[dict[str, Any]]) -> "Cell":
-        success, success_se = _mean_se([float(r["success"]) for r in records])
-        spl, spl_se = _mean_se([float(r["spl"]) for r in records])
+        success, success_se = mean_and_standard_error([float(r["success"]) for r in records])
+        spl, spl_se = mean_and_standard_error([float(r["spl"]) for r in records])
         by_seed: dict[str, list[dict[str, Any]]] = {}
         for r in records:
             by_seed.setdefault(str(r["seed"]), []).append(r)
@@ -197,9 +197,9 @@ class Cell:
             spl=spl,
             success_se=success_se,
             spl_se=spl_se,
-            steps=_mean_se([r["steps"] for r in records])[0],
-            path_length=_mean_se([r["path_length"] for r in records])[0],
-            collisions=_mean_se([r["collisions"] for r in records])[0],
+            steps=mean_and_standard_error([r["steps"] for r in records])[0],
+            path_length=mean_and_standard_error([r["path_length"] for r in records])[0],
+            collisions=mean_and_standard_error([r["collisions"] for r in records])[0],
             stalled=sum(bool(r.get("stalled", False)) for r in records),
             per_seed=per_seed,
         )

@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from himos_skills.envs.local_search import DrawnFrontier
 from himos_skills.errors import InputFileError, Problem
 from himos_skills.io.yaml_source import load_yaml, validate
 from himos_skills.learning.adaptive_discount import GAMMA, default_discount_n
@@ -191,7 +192,7 @@ class LocalEnvOptions(_Strict):
     max_steps: int | None = Field(None, ge=1, description="steps per episode; default: the task's training limit")
     collision_penalty: float = Field(-0.15, le=0, description="Sec. IV-B: -0.15 per collision")
     explored_reward: float = Field(0.05, ge=0, description="ours: reward per square metre newly mapped")
-    frontier: Literal["none", "nearest"] = Field("none", description="the frontier point drawn on the crops: none, or the one the DAgger expert heads for")
+    frontier: DrawnFrontier = Field("none", description="the frontier point drawn on the crops: none, or the one the DAgger expert heads for")
 
 
 class LocalPolicyOptions(_Strict):

@@ -35,7 +35,8 @@ from torch.nn import functional as F
 
 from himos_skills.envs.local_search import DIRECTION_BINS, DIRECTION_KEY
 from himos_skills.errors import HimosError
-from himos_skills.learning.local_policy import INPUT_VECTORS, DirectionAwarePolicy, LocalExplorerExtractor
+from himos_skills.learning.config import DaggerOptions
+from himos_skills.learning.local_policy import INPUT_VECTORS, DirectionAwarePolicy, LocalExplorerExtractor, actor_parameters
 
 log = logging.getLogger(__name__)
 
@@ -189,11 +190,6 @@ class FitResult:
     direction_accuracy_last: float
 
 
-def actor_parameters(policy: DirectionAwarePolicy) -> list[th.nn.Parameter]:
-    """Everything but the critic: the critic is left to PPO."""
-    return [p for name, p in policy.named_parameters() if not name.startswith(("value_net", "mlp_extractor.value_net"))]
-
-
 MIRRORED_STATE = (1, 3)  # robot_state entries that change sign in a mirror image: executed and commanded w
 
 
@@ -283,8 +279,8 @@ def _read_progress(folder: Path, identity: dict[str, Any]) -> dict[str, Any]:
     return progress
 
 
-def run_dagger(policy: DirectionAwarePolicy, options: Any, env_kwargs: dict[str, Any], policy_kwargs: dict[str, Any], seed: int, out: Path) -> dict[str, Any]:
-    """Warm-start ``policy`` by DAgger (``options``: a :class:`~himos_skills.learning.config.DaggerOptions`).
+def run_dagger(policy: DirectionAwarePolicy, options: DaggerOptions, env_kwargs: dict[str, Any], policy_kwargs: dict[str, Any], seed: int, out: Path) -> dict[str, Any]:
+    """Warm-start ``policy`` by DAgger.
 
     Continues from the rounds ``out/dagger`` already holds (same options, environment and
     seed). Returns the record written to the run's imitation file.

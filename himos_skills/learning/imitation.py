@@ -18,7 +18,7 @@ import torch as th
 from stable_baselines3.common.vec_env import VecEnv
 
 from himos_skills.envs.local_search import DIRECTION_KEY
-from himos_skills.learning.local_policy import DirectionAwarePolicy, DirectionAwarePPO
+from himos_skills.learning.local_policy import DirectionAwarePolicy, DirectionAwarePPO, actor_parameters
 from himos_skills.skills.builtin.local_exploration import load_object
 
 
@@ -69,7 +69,7 @@ def imitate(model: DirectionAwarePPO, observations: dict[str, np.ndarray], actio
     """Fit the actor (mean and std) and the direction head to the demonstrations."""
     policy = model.policy
     assert isinstance(policy, DirectionAwarePolicy)
-    parameters = [p for name, p in policy.named_parameters() if not name.startswith(("value_net", "mlp_extractor.value_net"))]
+    parameters = actor_parameters(policy)
     optimiser = th.optim.Adam(parameters, lr=learning_rate)
     generator = np.random.default_rng(model.seed or 0)
     n = len(actions)

@@ -110,6 +110,11 @@ class LocalExplorerExtractor(BaseFeaturesExtractor):
         return th.cat([trunk, F.softmax(self.direction_logits, dim=1)], dim=1)
 
 
+def actor_parameters(policy: "DirectionAwarePolicy") -> list[nn.Parameter]:
+    """Everything but the critic: the warm starts (imitation, DAgger) fit these and leave the critic to PPO."""
+    return [p for name, p in policy.named_parameters() if not name.startswith(("value_net", "mlp_extractor.value_net"))]
+
+
 class DirectionAwarePolicy(MultiInputActorCriticPolicy):
     """SB3's actor-critic with the direction head's cross-entropy added into PPO's loss."""
 

@@ -32,7 +32,6 @@ from himos_skills.skills.context import FRONTIER_STANDOFF, Frontier, SkillContex
 
 MIN_FRONTIER_DISTANCE = 0.6  # m (geodesic): nearer frontiers are skipped while a farther one exists
 TURN_COST = 0.5  # m per radian of turn to face a frontier: of two about as far, the one ahead
-FRONTIER_TOLERANCE = FRONTIER_STANDOFF  # m from a frontier point where the expert stops and looks at it
 LOOKAHEAD = 0.5  # m along the path: the pure-pursuit point (smooth, but inside doorways)
 TARGET_TOLERANCE = 0.8  # fraction of the found distance the expert drives to (found before it stops)
 LOOK_AT_TOLERANCE = math.radians(20.0)  # heading error under which a frontier counts as looked at
@@ -90,7 +89,7 @@ class PrivilegedExpert:
         frontier = expert_frontier(ctx)
         if frontier is None:
             return None
-        return frontier.point, FRONTIER_TOLERANCE, "frontier"
+        return frontier.point, FRONTIER_STANDOFF, "frontier"
 
     def action(self, ctx: SkillContext) -> np.ndarray:
         """The wanted command, or the first of its recoveries that one control step can take."""
