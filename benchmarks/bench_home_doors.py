@@ -28,9 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
+from himos_skills.manipulation.arm_planner import seed_planner
 from himos_skills.sim.apartment import apartment_path, list_apartments, load_apartment
 from himos_skills.sim.episode import EpisodeLayout
 from himos_skills.sim.semantics import SemanticClass
+from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
 from himos_skills.skills.builtin import OpenInstance
 from himos_skills.skills.builtin.open_instance import opening_kind
@@ -60,6 +62,39 @@ class DoorAttempt:
     message: str  # the skill's whole message on failure
 
 
+def look_at_door(ctx: SkillContext, door_index: int) -> None:
+    """Map the door from the episode pose's side if the camera does not show it from there.
+
+    An episode's ``base_pose`` is where the opening began, often facing along a corridor with
+    the door beside the robot: the episode had mapped the door on its way. The robot is turned
+    on the spot to face the doorway (else stood on that side, up to 2.5 m away and 75 degrees off its normal, where it sees it), one frame is integrated,
+    and it is put back, so the opening starts exactly where the episode's did.
+    """
+    world = ctx.world
+    door = world.doors[door_index]
+    if any(ctx.registry.body_of(m) is door for m in ctx.registry.mapped(SemanticClass.DOOR)):
+        return
+    here = world.robot.pose
+    centre = np.asarray(door.spec.center, dtype=float)
+    normal = np.asarray(door.spec.normal, dtype=float)
+    side = 1.0 if float((here.xy - centre) @ normal) > 0 else -1.0
+    along = np.array([-normal[1], normal[0]])
+    views = [here.xy] + [
+        centre + side * d * (math.cos(a) * normal + math.sin(a) * along) for d in (1.0, 1.5, 2.0, 2.5) for a in (0.0, 0.6, -0.6, 1.0, -1.0, 1.3, -1.3)
+    ]
+    for xy in views:
+        if not any(room.contains(float(xy[0]), float(xy[1])) for room in world.apartment.rooms):
+            continue
+        yaw = math.atan2(*(centre - xy)[::-1])
+        world.robot.set_pose(BasePose(float(xy[0]), float(xy[1]), yaw))
+        if world.robot_in_collision():
+            continue
+        ctx._observe()  # noqa: SLF001 - one frame, outside the step counter
+        if any(ctx.registry.body_of(m) is door for m in ctx.registry.mapped(SemanticClass.DOOR)):
+            break
+    world.robot.set_pose(here)
+
+
 def attempt(
     world: World, scene: str, door_index: int, side: float, seed: int, pose: tuple[float, float, float] | None = None, accounting: Accounting = "paper"
 ) -> DoorAttempt | None:
@@ -86,6 +121,8 @@ def attempt(
         if world.robot_in_collision():
             continue
         ctx = SkillContext.start(world, layout, mode="eval", seed=seed, task_config=TaskConfig(accounting=accounting))
+        if pose is not None:
+            look_at_door(ctx, door_index)
         mapped = [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
         if mapped:
             break
@@ -138,6 +175,7 @@ def main() -> None:
     if args.pose is not None and (args.door is None or len(scenes) != 1):
         parser.error("--pose needs --door and exactly one scene in --scenes")
     attempts: list[DoorAttempt] = []
+    seed_planner(args.seed)  # OMPL's stream, as an evaluation worker seeds it: unseeded it starts from the clock, and a run's ticks varied by 15 %
     for scene in scenes:
         with World(load_apartment(apartment_path(scene)), robot=args.robot) as world:
             for i, door in enumerate(world.doors):

@@ -12,6 +12,7 @@ come from (docs/manipulation.md, phase 1).
 
     python benchmarks/door_pose_grid.py --scene unseen_02 --door door_bathroom_1_corridor --side pushed
     python benchmarks/door_pose_grid.py --scene unseen_07 --door door_bedroom_corridor --side pulled --robot tiago_pro
+    python benchmarks/door_pose_grid.py --scene unseen_07 --door door_corridor_bathroom_2 --side pushed --robot tiago_pro --max-turn 1.8 --max-bearing 1.75
 """
 
 from __future__ import annotations
@@ -34,8 +35,7 @@ from himos_skills.skills.context import SkillContext
 from himos_skills.skills.traversability import clear_position
 
 REACHES = np.arange(0.35, 0.76, 0.05)  # m, shoulder to pre-grasp point
-BEARINGS = np.arange(-0.75, 0.76, 0.25)  # rad off the shoulder's straight ahead
-TURNS = np.arange(-0.9, 0.91, 0.3)  # rad from facing the leaf
+BEARING_STEP, TURN_STEP = 0.25, 0.3  # rad between the grid's bearings (off the shoulder's straight ahead) and turns (from facing the leaf)
 START_OFF = 1.2  # m from the doorway's centre where the world is set up (the grasp face is the one facing it)
 
 
@@ -46,7 +46,11 @@ def main() -> None:
     parser.add_argument("--side", choices=["pushed", "pulled"], required=True, help="the face the robot opens it from")
     parser.add_argument("--robot", default="tiago")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--max-bearing", type=float, default=0.75, help="rad: bearings from -this to this (1.75 reaches the side-on poses)")
+    parser.add_argument("--max-turn", type=float, default=0.9, help="rad: heading turns from -this to this (1.8 reaches the side-on poses)")
     args = parser.parse_args()
+    bearings = np.arange(-args.max_bearing, args.max_bearing + 1e-6, BEARING_STEP)
+    turns = np.arange(-args.max_turn, args.max_turn + 1e-6, TURN_STEP)
     placement.BasePlacement.candidates = lambda self, *a, **k: []  # type: ignore[method-assign]  # the robot's own pose only
     with World(load_apartment(apartment_path(args.scene)), robot=args.robot) as world:
         door = next(d for d in world.doors if d.spec.name == args.door)
@@ -64,7 +68,7 @@ def main() -> None:
         facing = math.atan2(-handle_normal[1], -handle_normal[0])
         bands: dict[float, list[int]] = collections.defaultdict(lambda: [0, 0])
         began = time.perf_counter()
-        for reach, bearing, turn in itertools.product(REACHES, BEARINGS, TURNS):
+        for reach, bearing, turn in itertools.product(REACHES, bearings, turns):
             xy, yaw = placement.pose_around_handle(pre, facing, shoulder, reach, bearing, turn)
             pose = BasePose(float(xy[0]), float(xy[1]), yaw)
             world.robot.set_pose(pose)

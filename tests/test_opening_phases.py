@@ -100,6 +100,30 @@ def test_a_door_pushed_from_a_narrow_corridor_is_offered_free_poses_around_its_h
         world.robot.set_pose(start)
         s.restore()
         assert any(reaches_from(pose) for pose in candidates[:4])
+        assert opening.placement.side_on_candidates(pre, normal) == []  # TIAGo's differential base cannot follow a handle sideways
+
+
+def test_tiago_pro_pushes_a_corridor_door_side_on_after_turning_where_the_corridor_lets_it() -> None:
+    """unseen_07's 1 m corridor, where an episode's navigation left TIAGo Pro beside the door
+    facing along the corridor (25 of 25 pushes had failed there): facing the door its arm
+    cannot fold in front of the handle, and its 0.77 m base turns only near the corridor's
+    middle. The opening chosen stands side-on, the door on the arm's side, and is reached by
+    driving to a spot where the base can turn, turning there and driving on."""
+    with World(load_apartment(apartment_path("unseen_07")), robot="tiago_pro") as world:
+        world.apply_layout(EpisodeLayout("unseen_07", 0, [], [], (10.074, 2.859, -0.043), shortest_path=math.inf))
+        door = next(d for d in world.doors if d.spec.name == "door_corridor_bathroom_2")
+        opening = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0))
+        s = opening.session
+        grasp, normal = grasp_geometry(world, door, s.joint)
+        pre = grasp + normal * OpeningConfig().pregrasp_distance
+        start = s.base()
+        chosen = opening.choose(pre, grasp, normal)
+        assert not isinstance(chosen[0], OpeningFailure), chosen
+        pose, legs = chosen[0], chosen[1]
+        facing = math.atan2(-normal[1], -normal[0])
+        assert abs(math.remainder(pose.yaw - facing, math.tau)) > 1.0  # side-on, not facing the leaf
+        assert len(legs) == 2 and legs[0].xy.tolist() == legs[1].xy.tolist() and abs(math.remainder(legs[1].yaw - start.yaw, math.tau)) > 1.0
+        assert s.base() == start  # choosing moves nothing
 
 
 @pytest.mark.parametrize(

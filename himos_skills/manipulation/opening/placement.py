@@ -71,6 +71,19 @@ PUSH_TURNS = (0.0, 0.3, -0.3, 0.6, -0.6)  # rad the base's heading turns from fa
 PUSH_BEARING_COST = 0.3  # m of ranking cost per radian of bearing
 PUSH_TURN_COST = 0.15  # m per radian the heading turns from facing the leaf
 PUSH_TRAVEL_COST = 0.3  # per metre and radian of the move from where the robot stands
+# Side-on pushes. In a corridor 1 m wide, TIAGo Pro's 0.77 m long base facing a door stands
+# with its front 0.14 m from the leaf and the arm cannot fold its hand in front of the handle
+# (unseen_07: 0 of 23 free poses facing the door opened it; the robot stands there only when
+# navigation leaves it facing along the corridor anyway). A wider grid of poses around the
+# handle (headings turned up to 1.8 rad from facing the leaf, bearings up to 1.75 rad;
+# benchmarks/door_pose_grid.py) found the pushes that work stand side-on, the door on the
+# arm's side: 13 of 211 free poses at unseen_07's corridor door, 71 of 392 at unseen_03's,
+# 63 of those 71 turned 1.2-1.8 rad, the handle 0-0.75 rad behind the shoulder's straight
+# ahead. The omnidirectional base follows the handle in by stepping sideways into the
+# doorway; the differential one cannot, and does not get these poses.
+SIDE_ON_TURNS = (1.5, 1.2, 1.8)  # rad the heading turns from facing the leaf, towards the arm's side
+SIDE_ON_BEARINGS = (-0.25, 0.0, -0.5, -0.75)  # rad of the pre-grasp point off the shoulder's straight ahead, towards the arm's side
+SIDE_ON_TURN, SIDE_ON_BEARING = 1.5, -0.25  # the middle of what worked, where the ranking's turn and bearing costs start
 # of them tried at most, on top of REPOSITION_CANDIDATES (interleaved with them, first): in
 # place of some of those, a door that opened from a pose near the arrival pose no longer did
 AROUND_HANDLE_CANDIDATES = 20
@@ -129,11 +142,33 @@ class BasePlacement:
         """Base poses around the handle from which a room door that swings away can be pushed, best first (see :meth:`around_handle`)."""
         return self.around_handle(point, normal, PUSH_HINGE_SIDE)
 
+    def side_on_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+        """Base poses side-on to a room door, its handle on the arm's side, for an omnidirectional base's push; none for a differential one.
+
+        Ranked as :meth:`around_handle` ranks, the turn and bearing costs counted from the
+        middle of the side-on poses that worked (``SIDE_ON_TURN``, ``SIDE_ON_BEARING``).
+        """
+        if self.session.world.robot.spec.drive == "differential":
+            return []
+        shoulder = self.session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
+        arm_side = -1.0 if shoulder[1] > 0 else 1.0  # turning counter-clockwise puts the leaf on the robot's right
+        turns = tuple(arm_side * turn for turn in SIDE_ON_TURNS)
+        bearings = tuple(arm_side * bearing for bearing in SIDE_ON_BEARINGS)
+        return self.around_handle(point, normal, PUSH_HINGE_SIDE, turns, bearings, (arm_side * SIDE_ON_TURN, arm_side * SIDE_ON_BEARING))
+
     def latch_side_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
         """Base poses around the handle, beyond the latch-side jamb, from which a closed room door that swings towards the robot can be pulled."""
         return self.around_handle(point, normal, PULL_LATCH_SIDE)
 
-    def around_handle(self, point: np.ndarray, normal: np.ndarray, side: float) -> list[BasePose]:
+    def around_handle(
+        self,
+        point: np.ndarray,
+        normal: np.ndarray,
+        side: float,
+        turns: tuple[float, ...] = PUSH_TURNS,
+        bearings: tuple[float, ...] = PUSH_BEARINGS,
+        centre: tuple[float, float] = (0.0, 0.0),
+    ) -> list[BasePose]:
         """Base poses laid out around a room door's handle, best first.
 
         The pre-grasp ``point`` lies at one of ``PUSH_REACHES`` from the shoulder and one of
@@ -143,7 +178,9 @@ class BasePlacement:
         for a closed door, how far the base stands from the line ``side`` metres from the
         doorway's centre towards the hinge (``PUSH_HINGE_SIDE`` for a push, ``PULL_LATCH_SIDE``
         for a pull: where the openings of a grid of poses around three doors worked). Only poses where the robot stands collision-free are returned: in a corridor most are
-        not, and the caller tries a limited number.
+        not, and the caller tries a limited number. ``turns`` and ``bearings`` replace the
+        ``PUSH_*`` ones, their costs counted from ``centre`` (turn, bearing) instead of zero
+        (:meth:`side_on_candidates`).
         """
         session = self.session
         pose = session.base()
@@ -151,27 +188,23 @@ class BasePlacement:
         facing = math.atan2(-normal[1], -normal[0])
         door = session.body.spec if isinstance(session.body, DoorBody) and not session.push else None
         scored = []
-        for reach, bearing, turn in itertools.product(PUSH_REACHES, PUSH_BEARINGS, PUSH_TURNS):
+        for reach, bearing, turn in itertools.product(PUSH_REACHES, bearings, turns):
             xy, yaw = pose_around_handle(point, facing, shoulder, reach, bearing, turn)
             turned = math.remainder(yaw - pose.yaw, math.tau)
             travel = float(np.linalg.norm(xy - pose.xy)) + REPOSITION_TURN_COST * abs(turned)
-            cost = abs(reach - SWEET_REACH) + PUSH_BEARING_COST * abs(bearing) + PUSH_TURN_COST * abs(turn) + PUSH_TRAVEL_COST * travel
+            cost = abs(reach - SWEET_REACH) + PUSH_BEARING_COST * abs(bearing - centre[1]) + PUSH_TURN_COST * abs(turn - centre[0]) + PUSH_TRAVEL_COST * travel
             if door is not None:
                 cost += DOORWAY_SIDE_COST * abs(towards_hinge(door, xy) - side)
             scored.append((cost, BasePose(float(xy[0]), float(xy[1]), pose.yaw + turned)))
-        return [candidate for _, candidate in sorted(scored, key=lambda item: item[0]) if self._free(candidate)]
-
-    def _free(self, pose: BasePose) -> bool:
-        """Whether the robot, arm as it is, stands collision-free at ``pose`` (the base is put back)."""
-        session = self.session
-        before = session.base()
-        free = session.try_base(pose)
-        session.world.robot.set_pose(before)
-        session.restore()
-        return free
+        return [candidate for _, candidate in sorted(scored, key=lambda item: item[0]) if session.stands_free(candidate)]
 
     def candidates(
-        self, point: np.ndarray, arc: list[np.ndarray], pull: list[BasePose] | None = None, anchored: list[BasePose] | None = None
+        self,
+        point: np.ndarray,
+        arc: list[np.ndarray],
+        pull: list[BasePose] | None = None,
+        anchored: list[BasePose] | None = None,
+        side_on: list[BasePose] | None = None,
     ) -> list[BasePose]:
         """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
 
@@ -186,7 +219,8 @@ class BasePlacement:
         from a pose 0.1-0.5 m towards the hinge (a grid of base poses, rehearsed: see
         docs/dev/physical_door_opening.md), which neither reach-based ranking ever reaches.
         ``pull`` and ``anchored`` are handle-anchored poses for a room door (:meth:`pull_candidates`;
-        :meth:`push_candidates` or :meth:`latch_side_candidates`), interleaved first (``pull`` before ``anchored``).
+        :meth:`push_candidates` or :meth:`latch_side_candidates`), interleaved first (``pull`` before ``anchored``);
+        ``side_on`` (:meth:`side_on_candidates`) is interleaved right after ``anchored``.
         """
         session = self.session
         pose = session.base()
@@ -235,11 +269,12 @@ class BasePlacement:
         # 40 ticks fewer than one beyond the latch (median 144 against 183 over the unseen homes'
         # pulled doors in the door benchmark, the same 18 of 21 opened)
         anchored = (anchored or [])[:AROUND_HANDLE_CANDIDATES]
-        rankings = (pull, anchored, by_point, by_arc) if pull else (anchored, by_hinge, by_point, by_arc)
+        side_on = (side_on or [])[:AROUND_HANDLE_CANDIDATES]
+        rankings = (pull, anchored, side_on, by_point, by_arc) if pull else (anchored, side_on, by_hinge, by_point, by_arc)
         for ranks in itertools.zip_longest(*rankings):
             for candidate in ranks:
                 if candidate is None:
                     continue
-                if candidate not in chosen and len(chosen) < REPOSITION_CANDIDATES + len(anchored):
+                if candidate not in chosen and len(chosen) < REPOSITION_CANDIDATES + len(anchored) + len(side_on):
                     chosen.append(candidate)
         return chosen

@@ -108,12 +108,14 @@ class PhysicalOpening:
         pull = self.placement.pull_candidates(grasp, normal) if pulled_door else None
         # a room door's poses laid out around its handle: in front of the doorway towards the
         # hinge for a push, beyond the latch-side jamb for a pull
-        anchored = None
+        anchored = side_on = None
         if isinstance(s.body, DoorBody):
             anchored = self.placement.latch_side_candidates(pre, normal) if pulled_door else self.placement.push_candidates(pre, normal)
+            if not pulled_door:  # and side-on, where the base can follow the handle sideways (a corridor too narrow to face the door from)
+                side_on = self.placement.side_on_candidates(pre, normal)
         try:
             preferred = tuple(pose for pose in preferred if _apart(pose, start))
-            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull, anchored)]
+            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull, anchored, side_on)]
             for i, pose in enumerate(poses):
                 if budget[0] <= 0 or (short and i > short_at[0] + SHORT_EXTRA_POSES):
                     break

@@ -18,6 +18,7 @@ from himos_skills.manipulation.arm_planner import CollisionChecker
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
 from himos_skills.manipulation.opening.geometry import ObjectJoint, part_frame
 from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningResult
+from himos_skills.manipulation.opening.turning import TurningSpots
 from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
@@ -58,6 +59,7 @@ class OpeningSession:
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
         self.checker = CollisionChecker(world, self.kinematics)
         self.joint = ObjectJoint(world, body)
+        self.turning = TurningSpots(self.stands_free)  # where the omnidirectional base turns on its way (legs_to)
         self.constraint: int | None = None  # the grasp (a point-to-point constraint), while held
         self.handle_point_local = np.zeros(3)  # the grasped point in the moving part's frame
         self.ticks = 0
@@ -141,6 +143,14 @@ class OpeningSession:
             return False
         return True
 
+    def stands_free(self, pose: BasePose) -> bool:
+        """Whether the robot, arm as it is, stands collision-free at ``pose`` (the base is put back)."""
+        before = self.base()
+        free = self.try_base(pose)
+        self.world.robot.set_pose(before)
+        self.restore()
+        return free
+
     def drive_base(self, goal: BasePose, via: tuple[BasePose, ...] = ()) -> Generator[float, None, bool]:
         """Move the base to ``goal`` (through the poses ``via`` first) in steps of at most ``base_step`` (and turns of 0.1 rad), each collision-checked.
 
@@ -172,15 +182,20 @@ class OpeningSession:
         return (yield from self._drive_straight(goal))
 
     def legs_to(self, goal: BasePose) -> tuple[BasePose, ...] | None:
-        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else those of the route; None if neither gets there.
+        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else a turn on the spot where there is room (an omnidirectional base, :mod:`.turning`), else those of the route; None if none gets there.
 
         Checked with :meth:`can_drive_via`. A handle-anchored pose for a pulled door in a small
         bathroom lay behind the washbasin from where navigation left the robot (it had
         snapped the approach point 0.6 m away from the furniture it fell on): no straight
-        drive got to any of them, a planned one does.
+        drive got to any of them, a planned one does. In a 1 m corridor TIAGo Pro could turn
+        to face a door only at a spot near the corridor's middle, not on the straight way.
         """
         if self.can_drive_via(goal, ()):
             return ()
+        if self.world.robot.spec.drive != "differential":  # turn where there is room, then on (see .turning)
+            turn = self.turning.via(self.base(), goal)
+            if turn is not None and self.can_drive_via(goal, turn):
+                return turn
         if self.route is None:
             return None
         via = self.route(self.base(), goal)
