@@ -424,10 +424,12 @@ def _parts(ctx: SkillContext, command: np.ndarray) -> list[np.ndarray]:
     the whole move is refused, tick after tick (from where local exploration left it, 43 of
     205 driven calls stuck "after 0 of N waypoints"). Where the turn has already wedged the
     body across a doorway, both parts are refused too (unseen_06: turned 0.8 rad of the 3.1
-    it wanted, and every later drive from there stuck the same way): the last fallbacks turn
+    it wanted, and every later drive from there stuck the same way): the last fallback turns
     the long axis back towards the nearer lengthwise heading of the move, with the
-    translation, else alone. A differential base gets none: its turn and its drive do not
-    separate so.
+    translation. Never alone: turning back in place, then forward again by the follower's
+    next command, cycled without a refused move until the drive's tick budget ran out (26
+    such timeouts in one episode, which stalled). A differential base gets none: its turn and
+    its drive do not separate so.
     """
     if ctx.world.robot.spec.drive != "omnidirectional":
         return []
@@ -438,7 +440,7 @@ def _parts(ctx: SkillContext, command: np.ndarray) -> list[np.ndarray]:
     heading_off = math.remainder(math.atan2(float(command[1]), float(command[0])), math.pi) if np.any(command[:2]) else 0.0
     if abs(heading_off) > ALIGN_TOLERANCE and math.copysign(1.0, heading_off) != math.copysign(1.0, float(command[2])):
         turn = math.copysign(max(abs(float(command[2])), ALIGN_TURN), heading_off)
-        parts += [np.array([command[0], command[1], turn]), np.array([0.0, 0.0, turn])]
+        parts.append(np.array([command[0], command[1], turn]))  # with the translation: a turn back alone, then the follower's turn on, went back and forth for a whole drive
     return [part for part in parts if np.any(part)]
 
 
