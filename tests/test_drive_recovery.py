@@ -12,7 +12,6 @@ import pybullet as p
 import pytest
 from conftest import make_context
 
-from himos_skills.sim.apartment import apartment_path, load_apartment
 from himos_skills.sim.episode import TargetPlacement
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.world import World
@@ -88,30 +87,6 @@ def test_the_omnidirectional_base_along_a_wall_moves_off_it_before_it_turns(two_
         assert outcome.status == Status.SUCCESS, outcome.message
         assert ctx.task.collisions == before  # no move refused: none replanned around
         assert ctx.pose.y > 1.8
-
-
-def test_the_omnidirectional_base_wedged_across_a_doorway_turns_back_to_lengthwise() -> None:
-    """unseen_06: TIAGo Pro backing along its path turned to face it and wedged its 0.77 m body
-    across a doorway (turned 0.8 rad of the 3.1 it wanted); the follower's move, its
-    translation and its turn were each refused, and every later drive from there got stuck
-    "after 0 waypoints" the same way. The drive's fallbacks turn the long axis back towards
-    the nearer lengthwise heading, which is free."""
-    with World(load_apartment(apartment_path("unseen_06")), robot="tiago_pro") as world:
-        ctx = make_context(world, start=(3.05, 9.23, -2.28))
-        command = np.array([-0.19, 0.23, 1.0])  # backing towards the path and turning to face along it
-        fallbacks = motion._parts(ctx, command)
-        assert world.base_move_collides(command) and all(world.base_move_collides(f) for f in fallbacks[:2])
-        result = ctx.drive(command, kind="drive", fallbacks=fallbacks)
-        assert not result.collided and result.command[2] < 0  # it turned back
-
-
-def test_an_aligned_move_gets_no_turn_back(two_rooms) -> None:
-    with World(two_rooms, robot="tiago_pro") as world:
-        ctx = make_context(world, start=(2.6, 2.0, 0.0))
-        assert len(motion._parts(ctx, np.array([-0.3, -0.02, 1.0]))) == 2  # backing along its long axis: translation and turn only
-        assert motion._parts(ctx, np.array([-0.3, 0.0, 0.0])) == [pytest.approx(np.array([-0.3, 0.0, 0.0]))]
-    with World(two_rooms, robot="tiago") as world:
-        assert motion._parts(make_context(world, start=(2.6, 2.0, 0.0)), np.array([0.3, 0.5])) == []
 
 
 def _run(steps):

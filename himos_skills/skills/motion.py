@@ -63,8 +63,6 @@ TOUCH_MARGIN = 0.05  # m beyond the planner's inflation that a touched point kee
 BACK_OFF_TICKS = 2  # ticks the base backs away from what it touched before the replan
 BACK_OFF_SPEED = 0.5  # of the base's top speed
 # a physical opening's way round to a base pose it cannot drive to straight (planned_route):
-ALIGN_TOLERANCE = 0.2  # rad the omnidirectional base's long axis may lie off its translation before a refused move turns it back (_parts)
-ALIGN_TURN = 0.5  # of the top turn rate at least, for that turn
 ROUTE_SPACING = 0.25  # m between its poses (each leg is driven straight, collision-checked)
 ROUTE_SNAP = 0.5  # m its end may lie from the pose it leads to (beside a door, inside the planner's inflated band)
 
@@ -422,25 +420,12 @@ def _parts(ctx: SkillContext, command: np.ndarray) -> list[np.ndarray]:
     The follower translates towards the path and turns to face along it in the same tick;
     TIAGo Pro's 0.77 by 0.55 m base standing along a wall swings a corner into it turning, and
     the whole move is refused, tick after tick (from where local exploration left it, 43 of
-    205 driven calls stuck "after 0 of N waypoints"). Where the turn has already wedged the
-    body across a doorway, both parts are refused too (unseen_06: turned 0.8 rad of the 3.1
-    it wanted, and every later drive from there stuck the same way): the last fallback turns
-    the long axis back towards the nearer lengthwise heading of the move, with the
-    translation. Never alone: turning back in place, then forward again by the follower's
-    next command, cycled without a refused move until the drive's tick budget ran out (26
-    such timeouts in one episode, which stalled). A differential base gets none: its turn and
-    its drive do not separate so.
+    205 driven calls stuck "after 0 of N waypoints"). A differential base gets none: its turn
+    and its drive do not separate so.
     """
     if ctx.world.robot.spec.drive != "omnidirectional":
         return []
-    parts = [np.array([command[0], command[1], 0.0]), np.array([0.0, 0.0, command[2]])]
-    # the base's long axis along the way it goes, backwards if that turns less: where turning
-    # to face along the path has wedged the 0.77 m body across a doorway, translation and turn
-    # are each refused, and turning back to the nearer lengthwise heading frees it
-    heading_off = math.remainder(math.atan2(float(command[1]), float(command[0])), math.pi) if np.any(command[:2]) else 0.0
-    if abs(heading_off) > ALIGN_TOLERANCE and math.copysign(1.0, heading_off) != math.copysign(1.0, float(command[2])):
-        turn = math.copysign(max(abs(float(command[2])), ALIGN_TURN), heading_off)
-        parts.append(np.array([command[0], command[1], turn]))  # with the translation: a turn back alone, then the follower's turn on, went back and forth for a whole drive
+    parts = (np.array([command[0], command[1], 0.0]), np.array([0.0, 0.0, command[2]]))
     return [part for part in parts if np.any(part)]
 
 
