@@ -96,7 +96,8 @@ def look_at_door(ctx: SkillContext, door_index: int) -> None:
 
 
 def attempt(
-    world: World, scene: str, door_index: int, side: float, seed: int, pose: tuple[float, float, float] | None = None, accounting: Accounting = "paper"
+    world: World, scene: str, door_index: int, side: float, seed: int, pose: tuple[float, float, float] | None = None, accounting: Accounting = "paper",
+    corridor_moves: bool = False,
 ) -> DoorAttempt | None:
     """One door from one side; ``pose`` (x, y, yaw): start exactly there instead (an episode record's ``base_pose``).
 
@@ -130,7 +131,7 @@ def attempt(
         return None
     aim = clear_position(ctx.traversability, door)
     began, ticks = time.perf_counter(), ctx.task.ticks
-    outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
+    outcome = OpenInstance(opening="physical", failure_probability=0.0, corridor_moves=corridor_moves).run(ctx, slot=mapped[0].slot)
     seconds = time.perf_counter() - began
     kind = str(outcome.details.get("kind", opening_kind(door, ctx.pose)))
     passable = keeps_connections(ctx.traversability, door)
@@ -169,6 +170,7 @@ def main() -> None:
     parser.add_argument("--accounting", default="paper", choices=ACCOUNTINGS, help="step accounting of the attempt's context (the physical trees': paper)")
     parser.add_argument("--csv", type=Path, help="write every attempt to this CSV file")
     parser.add_argument("--door", help="only this door (its name in the home's file)")
+    parser.add_argument("--corridor-moves", action="store_true", help="TIAGo Pro: side-on push poses and turning spots (OpenInstance corridor_moves, off by default)")
     parser.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "YAW"), help="with --door and one scene: start there (an episode record's base_pose)")
     args = parser.parse_args()
     scenes = args.scenes or list_apartments(split=args.split)
@@ -182,7 +184,7 @@ def main() -> None:
                 if door.locked or (args.door is not None and door.spec.name != args.door):
                     continue
                 for side in (1.0,) if args.pose is not None else (1.0, -1.0):
-                    result = attempt(world, scene, i, side, args.seed, tuple(args.pose) if args.pose is not None else None, args.accounting)
+                    result = attempt(world, scene, i, side, args.seed, tuple(args.pose) if args.pose is not None else None, args.accounting, args.corridor_moves)
                     if result is not None:
                         attempts.append(result)
                         print(" ".join(f"{k}={v}" for k, v in asdict(result).items()), flush=True)

@@ -112,11 +112,12 @@ def test_tiago_pro_pushes_a_corridor_door_side_on_after_turning_where_the_corrid
     with World(load_apartment(apartment_path("unseen_07")), robot="tiago_pro") as world:
         world.apply_layout(EpisodeLayout("unseen_07", 0, [], [], (10.074, 2.859, -0.043), shortest_path=math.inf))
         door = next(d for d in world.doors if d.spec.name == "door_corridor_bathroom_2")
-        opening = PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0))
+        opening = PhysicalOpening(world, door, OpeningConfig(corridor_moves=True), np.random.default_rng(0))
         s = opening.session
         grasp, normal = grasp_geometry(world, door, s.joint)
         pre = grasp + normal * OpeningConfig().pregrasp_distance
         start = s.base()
+        assert PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0)).placement.side_on_candidates(pre, normal) == []  # off by default
         chosen = opening.choose(pre, grasp, normal)
         assert not isinstance(chosen[0], OpeningFailure), chosen
         pose, legs = chosen[0], chosen[1]

@@ -51,6 +51,11 @@ class OpeningConfig:
     drawer_accept_margin: float = 0.02  # m past the open threshold, the same for a drawer
     ik_restarts: int = 40  # random IK seeds for the pre-grasp pose at the start
     max_ticks: int = 300  # low-level steps the whole opening may take
+    # the omnidirectional base's side-on push poses and turning spots (placement.side_on_candidates,
+    # turning.TurningSpots): they open Pro's two corridor doors from every pose where episodes
+    # had failed, but in episodes Pro then succeeded less often (docs/results.md, "Side-on
+    # pushes"), so they are off unless asked for
+    corridor_moves: bool = False
 
 
 @dataclass(frozen=True)

@@ -143,12 +143,12 @@ class BasePlacement:
         return self.around_handle(point, normal, PUSH_HINGE_SIDE)
 
     def side_on_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
-        """Base poses side-on to a room door, its handle on the arm's side, for an omnidirectional base's push; none for a differential one.
+        """Base poses side-on to a room door, its handle on the arm's side, for an omnidirectional base's push; none for a differential one (or without ``OpeningConfig.corridor_moves``).
 
         Ranked as :meth:`around_handle` ranks, the turn and bearing costs counted from the
         middle of the side-on poses that worked (``SIDE_ON_TURN``, ``SIDE_ON_BEARING``).
         """
-        if self.session.world.robot.spec.drive == "differential":
+        if self.session.world.robot.spec.drive == "differential" or not self.session.config.corridor_moves:
             return []
         shoulder = self.session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
         arm_side = -1.0 if shoulder[1] > 0 else 1.0  # turning counter-clockwise puts the leaf on the robot's right

@@ -182,7 +182,7 @@ class OpeningSession:
         return (yield from self._drive_straight(goal))
 
     def legs_to(self, goal: BasePose) -> tuple[BasePose, ...] | None:
-        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else a turn on the spot where there is room (an omnidirectional base, :mod:`.turning`), else those of the route; None if none gets there.
+        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else a turn on the spot where there is room (an omnidirectional base with ``OpeningConfig.corridor_moves``, :mod:`.turning`), else those of the route; None if none gets there.
 
         Checked with :meth:`can_drive_via`. A handle-anchored pose for a pulled door in a small
         bathroom lay behind the washbasin from where navigation left the robot (it had
@@ -192,7 +192,7 @@ class OpeningSession:
         """
         if self.can_drive_via(goal, ()):
             return ()
-        if self.world.robot.spec.drive != "differential":  # turn where there is room, then on (see .turning)
+        if self.config.corridor_moves and self.world.robot.spec.drive != "differential":  # turn where there is room, then on (see .turning)
             turn = self.turning.via(self.base(), goal)
             if turn is not None and self.can_drive_via(goal, turn):
                 return turn

@@ -10,7 +10,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field
 
-from himos_skills.manipulation.opening import ObjectJoint, OpeningFailure, open_physically, push_on_pose
+from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, open_physically, push_on_pose
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.sim.objects import Articulated, ContainerBody, DoorBody
 from himos_skills.sim.robot import BasePose
@@ -186,6 +186,10 @@ class OpenInstance(Skill):
         steps: int = Field(8, ge=1, le=100, description="low-level steps the opening motion takes")
         navigation: NavigationMode = Field("teleport", description="how the robot gets in front of the object")
         max_navigation_steps: int = Field(300, ge=1, description="step limit of the approach")
+        corridor_moves: bool = Field(
+            False,
+            description="physical, omnidirectional base: also try side-on push poses and turn where there is room on the way to a pose (off: measured worse in episodes, docs/results.md)",
+        )
         give_up_after: int = Field(
             3, ge=0, le=100, description="failed openings (and driven approaches that got stuck) after which the object is no longer offered to a selector (0: never give up)"
         )
@@ -265,7 +269,8 @@ class OpenInstance(Skill):
         aim = clear_position(ctx.traversability, body) if hinged and ctx.traversability is not None else None
         # poses the base cannot drive to straight are driven to round what stands between (planned)
         route = planned_route(ctx) if ctx.traversability is not None else None
-        steps = open_physically(ctx.world, body, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim, route=route)
+        config = OpeningConfig(corridor_moves=self.config.corridor_moves)
+        steps = open_physically(ctx.world, body, config, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim, route=route)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
@@ -301,7 +306,7 @@ class OpenInstance(Skill):
             ctx.note(push_on="not reached")
             return moved if moved.reason == FailureReason.TIMEOUT else None
         route = planned_route(ctx) if ctx.traversability is not None else None
-        steps = open_physically(ctx.world, body, rng=rng, preferred=(pose,), aim=aim, push=True, route=route)
+        steps = open_physically(ctx.world, body, OpeningConfig(corridor_moves=self.config.corridor_moves), rng=rng, preferred=(pose,), aim=aim, push=True, route=route)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
