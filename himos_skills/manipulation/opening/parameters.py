@@ -53,8 +53,8 @@ class OpeningConfig:
     max_ticks: int = 300  # low-level steps the whole opening may take
     # the omnidirectional base's side-on push poses and turning spots (placement.side_on_candidates,
     # turning.TurningSpots): they open Pro's two corridor doors from every pose where episodes
-    # had failed, but in episodes Pro then succeeded less often (docs/results.md, "Side-on
-    # pushes"), so they are off unless asked for
+    # had failed, and in episodes every push then opened, but success did not rise and two
+    # episodes stalled (docs/results.md, "Side-on pushes"), so they are off unless asked for
     corridor_moves: bool = False
 
 

@@ -188,7 +188,7 @@ class OpenInstance(Skill):
         max_navigation_steps: int = Field(300, ge=1, description="step limit of the approach")
         corridor_moves: bool = Field(
             False,
-            description="physical, omnidirectional base: also try side-on push poses and turn where there is room on the way to a pose (off: measured worse in episodes, docs/results.md)",
+            description="physical, omnidirectional base: also try side-on push poses and turn where there is room on the way to a pose (off: in episodes every push opened but success did not rise, docs/results.md)",
         )
         give_up_after: int = Field(
             3, ge=0, le=100, description="failed openings (and driven approaches that got stuck) after which the object is no longer offered to a selector (0: never give up)"
