@@ -29,8 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from himos_skills.manipulation.arm_planner import seed_planner
+from himos_skills.mapping.instances import MappedInstance
 from himos_skills.sim.apartment import apartment_path, list_apartments, load_apartment
 from himos_skills.sim.episode import EpisodeLayout
+from himos_skills.sim.objects import DoorBody
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
@@ -62,6 +64,11 @@ class DoorAttempt:
     message: str  # the skill's whole message on failure
 
 
+def mapped_door(ctx: SkillContext, door: DoorBody) -> list[MappedInstance]:
+    """The door's instances on the context's map (empty until the camera has shown it)."""
+    return [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
+
+
 def look_at_door(ctx: SkillContext, door_index: int) -> None:
     """Map the door from the episode pose's side if the camera does not show it from there.
 
@@ -72,7 +79,7 @@ def look_at_door(ctx: SkillContext, door_index: int) -> None:
     """
     world = ctx.world
     door = world.doors[door_index]
-    if any(ctx.registry.body_of(m) is door for m in ctx.registry.mapped(SemanticClass.DOOR)):
+    if mapped_door(ctx, door):
         return
     here = world.robot.pose
     centre = np.asarray(door.spec.center, dtype=float)
@@ -90,19 +97,26 @@ def look_at_door(ctx: SkillContext, door_index: int) -> None:
         if world.robot_in_collision():
             continue
         ctx._observe()  # noqa: SLF001 - one frame, outside the step counter
-        if any(ctx.registry.body_of(m) is door for m in ctx.registry.mapped(SemanticClass.DOOR)):
+        if mapped_door(ctx, door):
             break
     world.robot.set_pose(here)
 
 
 def attempt(
-    world: World, scene: str, door_index: int, side: float, seed: int, pose: tuple[float, float, float] | None = None, accounting: Accounting = "paper",
+    world: World,
+    scene: str,
+    door_index: int,
+    side: float,
+    seed: int,
+    pose: tuple[float, float, float] | None = None,
+    accounting: Accounting = "paper",
     corridor_moves: bool = False,
 ) -> DoorAttempt | None:
     """One door from one side; ``pose`` (x, y, yaw): start exactly there instead (an episode record's ``base_pose``).
 
     ``accounting`` as the episodes count (docs/task.md): ``paper``, as the physical trees, integrates
-    the camera once when the opening ends; ``strict`` at every tick (about 16 ms each)."""
+    the camera once when the opening ends; ``strict`` at every tick (about 16 ms each).
+    ``corridor_moves``: TIAGo Pro's side-on push poses and turning spots (off by default)."""
     door = world.doors[door_index]
     centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
     starts = [(np.array(pose[:2]), pose[2])] if pose is not None else []
@@ -124,7 +138,7 @@ def attempt(
         ctx = SkillContext.start(world, layout, mode="eval", seed=seed, task_config=TaskConfig(accounting=accounting))
         if pose is not None:
             look_at_door(ctx, door_index)
-        mapped = [m for m in ctx.registry.mapped(SemanticClass.DOOR) if ctx.registry.body_of(m) is door]
+        mapped = mapped_door(ctx, door)
         if mapped:
             break
     else:

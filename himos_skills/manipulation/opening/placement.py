@@ -148,7 +148,7 @@ class BasePlacement:
         Ranked as :meth:`around_handle` ranks, the turn and bearing costs counted from the
         middle of the side-on poses that worked (``SIDE_ON_TURN``, ``SIDE_ON_BEARING``).
         """
-        if self.session.world.robot.spec.drive == "differential" or not self.session.config.corridor_moves:
+        if not self.session.corridor_moves:
             return []
         shoulder = self.session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
         arm_side = -1.0 if shoulder[1] > 0 else 1.0  # turning counter-clockwise puts the leaf on the robot's right

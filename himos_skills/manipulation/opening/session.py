@@ -59,7 +59,9 @@ class OpeningSession:
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
         self.checker = CollisionChecker(world, self.kinematics)
         self.joint = ObjectJoint(world, body)
-        self.turning = TurningSpots(self.stands_free)  # where the omnidirectional base turns on its way (legs_to)
+        # the omnidirectional base's side-on push poses and turning spots, where asked for (OpeningConfig.corridor_moves)
+        self.corridor_moves = config.corridor_moves and world.robot.spec.drive != "differential"
+        self.turning = TurningSpots(self.stands_free)  # where that base turns on its way (legs_to)
         self.constraint: int | None = None  # the grasp (a point-to-point constraint), while held
         self.handle_point_local = np.zeros(3)  # the grasped point in the moving part's frame
         self.ticks = 0
@@ -192,7 +194,7 @@ class OpeningSession:
         """
         if self.can_drive_via(goal, ()):
             return ()
-        if self.config.corridor_moves and self.world.robot.spec.drive != "differential":  # turn where there is room, then on (see .turning)
+        if self.corridor_moves:  # turn where there is room, then on (see .turning)
             turn = self.turning.via(self.base(), goal)
             if turn is not None and self.can_drive_via(goal, turn):
                 return turn

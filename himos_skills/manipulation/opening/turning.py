@@ -52,7 +52,8 @@ class TurningSpots:
         the straight one. Only the turn is checked here; the caller plays the whole way.
         """
         turn = math.remainder(goal.yaw - start.yaw, math.tau)
-        headings = [start.yaw + turn * k / max(1, math.ceil(abs(turn) / TURN_STEP)) for k in range(math.ceil(abs(turn) / TURN_STEP) + 1)]
+        steps = math.ceil(abs(turn) / TURN_STEP)
+        headings = [start.yaw + turn * k / max(1, steps) for k in range(steps + 1)]
         # the middle of the turn first: where the base's length lies across a corridor it fails first
         headings.sort(key=lambda yaw: -abs(math.sin(yaw - start.yaw)) * abs(math.sin(goal.yaw - yaw)))
         for spot in self._spots(start, goal):

@@ -194,6 +194,10 @@ class OpenInstance(Skill):
             3, ge=0, le=100, description="failed openings (and driven approaches that got stuck) after which the object is no longer offered to a selector (0: never give up)"
         )
 
+    def _opening_config(self) -> OpeningConfig:
+        """The physical opening's parameters this skill's configuration sets (the rest as ``OpeningConfig`` has them)."""
+        return OpeningConfig(corridor_moves=self.config.corridor_moves)
+
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         mapped = ctx.instance(args["slot"])
         assert mapped is not None
@@ -269,8 +273,7 @@ class OpenInstance(Skill):
         aim = clear_position(ctx.traversability, body) if hinged and ctx.traversability is not None else None
         # poses the base cannot drive to straight are driven to round what stands between (planned)
         route = planned_route(ctx) if ctx.traversability is not None else None
-        config = OpeningConfig(corridor_moves=self.config.corridor_moves)
-        steps = open_physically(ctx.world, body, config, rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim, route=route)
+        steps = open_physically(ctx.world, body, self._opening_config(), rng=rng, preferred=(_facing(instance_goal(ctx, mapped)),), aim=aim, route=route)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
@@ -306,7 +309,7 @@ class OpenInstance(Skill):
             ctx.note(push_on="not reached")
             return moved if moved.reason == FailureReason.TIMEOUT else None
         route = planned_route(ctx) if ctx.traversability is not None else None
-        steps = open_physically(ctx.world, body, OpeningConfig(corridor_moves=self.config.corridor_moves), rng=rng, preferred=(pose,), aim=aim, push=True, route=route)
+        steps = open_physically(ctx.world, body, self._opening_config(), rng=rng, preferred=(pose,), aim=aim, push=True, route=route)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
