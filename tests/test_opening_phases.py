@@ -125,6 +125,7 @@ def test_tiago_pro_pushes_a_corridor_door_side_on_after_turning_where_the_corrid
         assert abs(math.remainder(pose.yaw - facing, math.tau)) > 1.0  # side-on, not facing the leaf
         assert len(legs) == 2 and legs[0].xy.tolist() == legs[1].xy.tolist() and abs(math.remainder(legs[1].yaw - start.yaw, math.tau)) > 1.0
         assert s.base() == start  # choosing moves nothing
+        assert s.legs_to(pose, may_turn=True) == legs and s.legs_to(pose) is None  # a turn only where the caller offers it (room doors, not cabinets)
 
 
 @pytest.mark.parametrize(

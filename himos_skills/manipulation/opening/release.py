@@ -142,7 +142,7 @@ class Release:
         turn = math.remainder(s.start.yaw - pose.yaw, math.tau)  # the short way round
         if float(np.linalg.norm(pose.xy - s.start.xy)) > 1e-3 or abs(turn) > 1e-3:
             goal = BasePose(s.start.x, s.start.y, pose.yaw + turn)
-            yield from s.drive_base(goal, s.legs_to(goal) or ())  # round again where the way there was planned
+            yield from s.drive_base(goal, s.legs_to(goal, may_turn=s.turns_back) or ())  # round again where the way there was planned or turned
 
     def fail_and_retract(self, failure: OpeningFailure, message: str) -> OpeningSteps:
         """Report a failure after bringing the arm back (a robot must not drive off with it out)."""

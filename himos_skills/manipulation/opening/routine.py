@@ -109,7 +109,8 @@ class PhysicalOpening:
         # a room door's poses laid out around its handle: in front of the doorway towards the
         # hinge for a push, beyond the latch-side jamb for a pull
         anchored = side_on = None
-        if isinstance(s.body, DoorBody):
+        room_door = isinstance(s.body, DoorBody)  # the only kind the base turns on a spot for (see OpeningSession.legs_to)
+        if room_door:
             anchored = self.placement.latch_side_candidates(pre, normal) if pulled_door else self.placement.push_candidates(pre, normal)
             if not pulled_door:  # and side-on, where the base can follow the handle sideways (a corridor too narrow to face the door from)
                 side_on = self.placement.side_on_candidates(pre, normal)
@@ -125,7 +126,7 @@ class PhysicalOpening:
                 if i > 0:  # only poses the base can drive to from where it stands (execute drives there)
                     s.world.robot.set_pose(start)
                     s.restore()
-                    legs = s.legs_to(pose)
+                    legs = s.legs_to(pose, may_turn=room_door)
                     if legs is None or not s.try_base(pose):
                         continue
                 rehearsed: list[Reason] = []
@@ -224,6 +225,7 @@ class PhysicalOpening:
         s = self.session
         goal, legs, path, s.motion = chosen
         s.trail = []  # the arm is tucked here: the way back starts now
+        s.turns_back = bool(legs) and isinstance(s.body, DoorBody)
         # 2. the base to the chosen pose, the arm along its path to the pre-grasp pose
         if goal != s.base():
             moved = yield from s.drive_base(goal, legs)

@@ -62,6 +62,7 @@ class OpeningSession:
         # the omnidirectional base's side-on push poses and turning spots, where asked for (OpeningConfig.corridor_moves)
         self.corridor_moves = config.corridor_moves and world.robot.spec.drive != "differential"
         self.turning = TurningSpots(self.stands_free)  # where that base turns on its way (legs_to)
+        self.turns_back = False  # the way to the chosen pose turned on a spot: the way back may too (Release.return_to_start)
         self.constraint: int | None = None  # the grasp (a point-to-point constraint), while held
         self.handle_point_local = np.zeros(3)  # the grasped point in the moving part's frame
         self.ticks = 0
@@ -183,18 +184,21 @@ class OpeningSession:
             return True
         return (yield from self._drive_straight(goal))
 
-    def legs_to(self, goal: BasePose) -> tuple[BasePose, ...] | None:
-        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else a turn on the spot where there is room (an omnidirectional base with ``OpeningConfig.corridor_moves``, :mod:`.turning`), else those of the route; None if none gets there.
+    def legs_to(self, goal: BasePose, may_turn: bool = False) -> tuple[BasePose, ...] | None:
+        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else a turn on the spot where there is room (``may_turn``, an omnidirectional base with ``OpeningConfig.corridor_moves``, :mod:`.turning`), else those of the route; None if none gets there.
 
         Checked with :meth:`can_drive_via`. A handle-anchored pose for a pulled door in a small
         bathroom lay behind the washbasin from where navigation left the robot (it had
         snapped the approach point 0.6 m away from the furniture it fell on): no straight
         drive got to any of them, a planned one does. In a 1 m corridor TIAGo Pro could turn
         to face a door only at a spot near the corridor's middle, not on the straight way.
+        Only room doors' poses turn (the caller says so with ``may_turn``): offered for
+        cabinets too, turning spots took Pro to a cabinet pose from which its arm found no way
+        back to the tuck (two stalled episodes in 84).
         """
         if self.can_drive_via(goal, ()):
             return ()
-        if self.corridor_moves:  # turn where there is room, then on (see .turning)
+        if may_turn and self.corridor_moves:  # turn where there is room, then on (see .turning)
             turn = self.turning.via(self.base(), goal)
             if turn is not None and self.can_drive_via(goal, turn):
                 return turn
