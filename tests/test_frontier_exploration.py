@@ -27,7 +27,8 @@ from himos_skills.sim.episode import sample_episode
 from himos_skills.sim.occupancy import Grid, rasterize, traversable
 from himos_skills.sim.world import World
 from himos_skills.skills.builtin import FrontierExploration
-from himos_skills.skills.context import SkillContext
+from himos_skills.skills.builtin.frontier_exploration import FRONTIER_TRIES
+from himos_skills.skills.context import FRONTIER_VISITED_RADIUS, SkillContext
 from himos_skills.task.config import TaskConfig
 
 STEP_BUDGET = 800
@@ -135,3 +136,23 @@ def test_frontier_exploration_with_doors_closed_stays_in_the_start_rooms(episode
     beyond = everywhere & behind_doors & ~ndimage.binary_dilation(rooms, iterations=int(round(1.0 / 0.05)))
     if beyond.any():
         assert coverage(ctx, beyond, closed) < 0.02
+
+
+def test_a_frontier_whose_move_failed_on_the_way_is_kept_until_a_second_move_near_it_fails() -> None:
+    """A move that got stuck or met a blocked waypoint has not looked at its frontier.
+
+    Given up at the first such failure, TIAGo Pro's stuck drives took whole rooms with them
+    (the episode then ran local exploration until its step limit). The second failed move
+    within ``FRONTIER_VISITED_RADIUS`` of the first gives the frontier up, so a frontier
+    that cannot be reached does not draw the robot forever.
+    """
+    with World(load_apartment(apartment_path("seen_02")), robot="tiago") as world:
+        ctx = start(world, 0)
+        FrontierExploration._count_failed_move(ctx, (1.0, 1.0))
+        assert ctx.visited_frontiers == []  # still a frontier
+        FrontierExploration._count_failed_move(ctx, (3.0, 1.0))  # another frontier's first failure
+        assert ctx.visited_frontiers == []
+        near = (1.0 + 0.8 * FRONTIER_VISITED_RADIUS, 1.0)
+        FrontierExploration._count_failed_move(ctx, near)
+        assert ctx.visited_frontiers == [near]
+        assert FRONTIER_TRIES == 2

@@ -87,6 +87,7 @@ class SkillContext:
     traversability: TraversabilityCache | None = None
     navigation_goal: tuple[tuple[float, float], float] | None = None  # (xy, tolerance) of the last navigation
     visited_frontiers: list[tuple[float, float]] = field(default_factory=list)  # goals already driven to
+    failed_frontiers: list[tuple[float, float]] = field(default_factory=list)  # goals a move to failed once (FrontierExploration)
     last_step: StepMethod | None = None  # how the last low-level step was made (pictures draw teleported paths dashed)
     _ledger: _Ledger | None = None
     _observation_due: bool = False  # interaction ticks went by unobserved (paper accounting): see _after_step

@@ -2,17 +2,22 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from pydantic import Field
 
 from himos_skills.mapping.frontiers import DEFAULT_STRATEGY, Strategy
 from himos_skills.skills import conditions as C
-from himos_skills.skills.context import FRONTIER_STANDOFF, SkillContext
+from himos_skills.skills.context import FRONTIER_STANDOFF, FRONTIER_VISITED_RADIUS, SkillContext
 from himos_skills.skills.contract import Contract
 from himos_skills.skills.motion import Goal, NavigationMode, go_to
 from himos_skills.skills.outcome import FailureReason, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
+
+
+# moves to a frontier that may fail in execution (stuck, a waypoint blocked) before it is given up
+FRONTIER_TRIES = 2
 
 
 class FrontierExploration(Skill):
@@ -61,6 +66,22 @@ class FrontierExploration(Skill):
         goal = Goal(frontier.point, FRONTIER_STANDOFF, look_at=frontier.point)
         result = yield from go_to(ctx, goal, self.config.mode, self.config.max_steps)
         # reached and looked at, or not reachable: either way never this frontier again
-        if result.status == Status.SUCCESS or result.reason in (FailureReason.PLANNING, FailureReason.EXECUTION):
+        if result.status == Status.SUCCESS or result.reason == FailureReason.PLANNING:
             ctx.visited_frontiers.append(frontier.point)
+        elif result.reason == FailureReason.EXECUTION:
+            self._count_failed_move(ctx, frontier.point)
         return result
+
+    @staticmethod
+    def _count_failed_move(ctx: SkillContext, point: tuple[float, float]) -> None:
+        """A move that failed on its way (stuck, a waypoint blocked) has not looked at the frontier: it stays, until ``FRONTIER_TRIES`` moves near it have failed.
+
+        Giving a frontier up at its first failed move dropped whole rooms: TIAGo Pro's driven
+        moves stuck at 0.7-4 per episode (TIAGo's at none), each took the frontier with it,
+        and in the episodes lost against magic opening the robot ran local exploration for
+        800-990 of its 1000 steps, no frontier left, the target's room never seen.
+        """
+        earlier = sum(math.dist(point, failed) <= FRONTIER_VISITED_RADIUS for failed in ctx.failed_frontiers)
+        ctx.failed_frontiers.append(point)
+        if earlier + 1 >= FRONTIER_TRIES:
+            ctx.visited_frontiers.append(point)
