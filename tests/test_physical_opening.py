@@ -72,9 +72,9 @@ def _layout():
 def test_physical_failures_map_onto_skill_reasons() -> None:
     from himos_skills.skills.builtin.open_instance import PHYSICAL_FAILURES
 
-    assert PHYSICAL_FAILURES[OpeningFailure.NO_PLAN] == FailureReason.PLANNING
-    assert PHYSICAL_FAILURES[OpeningFailure.IK_FAILURE] == FailureReason.PLANNING
-    assert {PHYSICAL_FAILURES[f] for f in (OpeningFailure.LOST_GRASP, OpeningFailure.COLLISION, OpeningFailure.JOINT_LIMIT)} == {FailureReason.EXECUTION}
+    # every physical failure is a failed try (the selectors retry it), none a sign the object is unreachable
+    assert set(PHYSICAL_FAILURES) == set(OpeningFailure)
+    assert set(PHYSICAL_FAILURES.values()) == {FailureReason.EXECUTION}
 
 
 def test_arm_planning_is_budgeted_in_checks_not_seconds(world) -> None:

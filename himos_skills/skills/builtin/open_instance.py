@@ -27,10 +27,15 @@ from himos_skills.skills.traversability import clear_position
 
 MAGIC_FAILURE_PROBABILITY = 0.15  # paper supplementary Sec. B
 DOOR_REWARD = 3.0  # paper Sec. IV-C: +3 per door opened
-# typed failures of the physical opening as the skill's failure reasons
+# typed failures of the physical opening as the skill's failure reasons: every one is a failed
+# try of the object (EXECUTION), none says it is unreachable. An arm that found no plan or no
+# IK solution from the poses it tried drew random restarts and OMPL samples; the next try
+# draws others. Reported as PLANNING, the selectors took the object for unreachable until a
+# door opened: Greedy on TIAGo Pro gave up unseen_04's bathroom door after one rehearsal
+# stopped at 0.24 rad, in two episodes whose other seeds opened it from the same pose.
 PHYSICAL_FAILURES = {
-    OpeningFailure.NO_PLAN: FailureReason.PLANNING,
-    OpeningFailure.IK_FAILURE: FailureReason.PLANNING,
+    OpeningFailure.NO_PLAN: FailureReason.EXECUTION,
+    OpeningFailure.IK_FAILURE: FailureReason.EXECUTION,
     OpeningFailure.LOST_GRASP: FailureReason.EXECUTION,
     OpeningFailure.COLLISION: FailureReason.EXECUTION,
     OpeningFailure.JOINT_LIMIT: FailureReason.EXECUTION,
@@ -177,7 +182,7 @@ class OpenInstance(Skill):
         preconditions=(C.INSTANCE_MAPPED, C.INSTANCE_OPENABLE, C.INSTANCE_CLOSED),
         effects=(C.INSTANCE_OPEN, C.CONTAINER_SEARCHED),
         failures=(FailureReason.PRECONDITION, FailureReason.PLANNING, FailureReason.EXECUTION, FailureReason.TIMEOUT),
-        notes="EXECUTION failures: the magic opening failed (p = 0.15), the door is locked, or the robot blocks the swing; physical opening: lost grasp, collision or joint limit (EXECUTION), no arm plan or IK failure (PLANNING).",
+        notes="EXECUTION failures: the magic opening failed (p = 0.15), the door is locked, or the robot blocks the swing; physical opening: lost grasp, collision, joint limit, no arm plan or IK failure (EXECUTION).",
     )
 
     class Config(SkillConfig):
