@@ -34,3 +34,17 @@ def test_considered_leaves_out_an_object_waiting_for_a_door_or_given_up(world: W
     assert greedy.select(ctx, actions, mask) in (LOCAL_EXPLORATION, FRONTIER_EXPLORATION)
     shown = greedy.considered(ctx, mask)
     assert not shown[action] and shown[LOCAL_EXPLORATION] and shown[FRONTIER_EXPLORATION]
+
+
+@pytest.mark.parametrize("reason", [FailureReason.EXECUTION, FailureReason.TIMEOUT])
+def test_an_object_whose_try_failed_or_ran_out_of_time_is_tried_again_up_to_retries_times(world: World, reason: FailureReason) -> None:
+    """A failed opening, or an approach that did not arrive in its tick budget, keeps the object
+    first for ``retries`` more tries; after that it is given up and Greedy explores."""
+    ctx, _, action, mask = one_mapped_door(world)
+    greedy = Greedy(retries=2)
+    actions = default_actions("train")
+    greedy.reset(ctx, actions, np.random.default_rng(0))
+    for _ in range(3):
+        assert greedy.select(ctx, actions, mask) == action
+        greedy.observe(action, SkillOutcome("open_instance", {}, Status.FAILURE, reason, "failed"))
+    assert greedy.select(ctx, actions, mask) in (LOCAL_EXPLORATION, FRONTIER_EXPLORATION)

@@ -12,11 +12,19 @@ from himos_skills.skills.context import SkillContext
 from himos_skills.skills.outcome import FailureReason, SkillOutcome
 
 
+# failures after which an object stays first in the queue, up to ``retries`` times. A driven
+# approach that did not arrive in its tick budget (TIMEOUT) is a failed try too: dropped at
+# once, a door TIAGo Pro's drive had timed out on at the episode's first step was never tried
+# again, and with every frontier behind it the robot ran local exploration for 986 steps.
+RETRIED = (FailureReason.EXECUTION, FailureReason.TIMEOUT)
+
+
 class Greedy(SelectorBackend):
     """Drives to any newly mapped task object (door, container, target) as soon as one is valid,
     in the order they were mapped, and otherwise picks local or frontier exploration with
-    equal probability. An opening that failed in execution (the 15% magic failure) is tried
-    again up to ``retries`` times before the object is given up.
+    equal probability. An opening that failed in execution (the 15% magic failure), or whose
+    approach ran out of time on the way, is tried again up to ``retries`` times before the
+    object is given up.
 
     In a tree::
 
@@ -82,7 +90,7 @@ class Greedy(SelectorBackend):
         label = self._queue[0]
         if outcome.succeeded:
             self._queue.pop(0)
-        elif outcome.reason == FailureReason.EXECUTION and self._failures.get(label, 0) < self.config.retries:
+        elif outcome.reason in RETRIED and self._failures.get(label, 0) < self.config.retries:
             self._failures[label] = self._failures.get(label, 0) + 1  # stays first: try again
         elif outcome.reason == FailureReason.PLANNING:
             self._blocked.append(self._queue.pop(0))
