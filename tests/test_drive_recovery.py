@@ -115,3 +115,48 @@ def test_an_object_whose_driven_approach_keeps_getting_stuck_is_given_up(two_roo
             outcome = skill.run(ctx, slot=drawer.slot)
             assert not outcome.succeeded and outcome.details.get("drive_stuck"), outcome.message
         assert drawer.given_up  # no selector is offered it again
+
+
+def test_tiago_pro_wedged_diagonally_in_a_small_bathroom_slides_to_where_it_can_turn_and_leaves() -> None:
+    """unseen_04's 1.5 by 1.45 m bathroom, where a driven episode left TIAGo Pro at (1.29, 3.32)
+    facing -0.85 rad: the turn to face out through the door touches a wall, the translation
+    out touches it too, and the episode's last 12 frontier explorations stuck "after 0 of N
+    waypoints". The drive slides the base to a spot where every heading of the turn is free,
+    turns there and drives out."""
+    import math
+
+    from himos_skills.sim.apartment import apartment_path, load_apartment
+    from himos_skills.sim.episode import EpisodeLayout
+    from himos_skills.skills.context import SkillContext
+
+    with World(load_apartment(apartment_path("unseen_04")), robot="tiago_pro") as world:
+        ctx = SkillContext.start(world, EpisodeLayout("unseen_04", 0, [], [], (1.29, 3.32, -0.85), shortest_path=math.inf), mode="eval", seed=0)
+        door = next(d for d in world.doors if d.spec.name == "door_living_room_bathroom_2")
+        world.set_open(door, 1.35)
+        ctx.traversability.invalidate()
+        out = np.array([[1.9, 3.4], [2.4, 3.4], [2.9, 3.4]])  # through the doorway into the living room
+        follower = motion.PathFollower.for_robot(world.robot.spec)
+        command = follower.command(ctx.pose, np.vstack([ctx.pose.xy, out]))
+        assert all(world.base_move_collides(c) for c in (command, *motion._parts(ctx, command)))  # wedged: nothing the follower does is free
+        ticks = _run(motion.turn_where_there_is_room(ctx, follower, np.vstack([ctx.pose.xy, out])))
+        assert ticks is not None and not world.robot_in_collision()
+        assert abs(math.remainder(ctx.pose.yaw - follower.heading(ctx.pose, np.vstack([ctx.pose.xy, out])), math.tau)) < 0.3
+        outcome = _run(motion.go_to(ctx, motion.Goal((2.9, 3.4), 0.15), "drive", 200))
+        assert outcome.status == Status.SUCCESS, outcome.message
+
+
+@pytest.mark.parametrize("turns", [0, motion.DRIVE_TURNS])
+def test_the_wedged_drive_out_of_the_small_bathroom_sticks_without_a_turn_where_there_is_room(turns: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    import math
+
+    from himos_skills.sim.apartment import apartment_path, load_apartment
+    from himos_skills.sim.episode import EpisodeLayout
+    from himos_skills.skills.context import SkillContext
+
+    monkeypatch.setattr(motion, "DRIVE_TURNS", turns)
+    with World(load_apartment(apartment_path("unseen_04")), robot="tiago_pro") as world:
+        ctx = SkillContext.start(world, EpisodeLayout("unseen_04", 0, [], [], (1.29, 3.32, -0.85), shortest_path=math.inf), mode="eval", seed=0)
+        world.set_open(next(d for d in world.doors if d.spec.name == "door_living_room_bathroom_2"), 1.35)
+        ctx.traversability.invalidate()
+        outcome = _run(motion.go_to(ctx, motion.Goal((2.9, 3.4), 0.15), "drive", 200))
+        assert (outcome.status == Status.SUCCESS) == (turns > 0), outcome.message

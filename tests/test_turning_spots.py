@@ -1,4 +1,4 @@
-"""Where an omnidirectional base turns on its way to a placement pose (himos_skills.manipulation.opening.turning).
+"""Where an omnidirectional base turns on its way to a placement pose (himos_skills.planning.turning_spots).
 
 A synthetic corridor: the base stands free facing along it or across it anywhere, but turns
 between the two only in a band 2 cm wide; the spots found lie in that band, nearest the
@@ -11,8 +11,8 @@ import math
 
 import pytest
 
-from himos_skills.manipulation.opening import turning
-from himos_skills.manipulation.opening.turning import TurningSpots
+from himos_skills.planning import turning_spots as turning
+from himos_skills.planning.turning_spots import TurningSpots
 from himos_skills.sim.robot import BasePose
 
 BAND = 2.92  # m: the corridor's line where the base can turn

@@ -250,6 +250,16 @@ class PathFollower:
         vxy, w = self._omnidirectional(pose, target, direction, speed)
         return self._normalise(vxy, w)
 
+    def heading(self, pose: BasePose, path: np.ndarray) -> float | None:
+        """The heading the omnidirectional base turns to now: the path's direction at the lookahead point (None when done or directionless)."""
+        path = np.asarray(path, dtype=float).reshape(-1, 2)
+        if self.done(pose, path):
+            return None
+        tracker = self._tracker_for(path)
+        tracker.update(pose.xy)
+        _, direction = tracker.lookahead(pose.xy, self.lookahead)
+        return math.atan2(float(direction[1]), float(direction[0])) if np.any(direction) else None
+
     def _speed_cap(self, remaining: float) -> float:
         """Full speed, slowing down linearly over the last stretch so the end is not overshot."""
         return min(self.max_linear, max(APPROACH_GAIN * remaining, MIN_APPROACH_SPEED))

@@ -26,6 +26,7 @@ from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset, tuck_arm
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.planning.grid_planner import plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
+from himos_skills.planning.turning_spots import TURN_SPOT_STEP, TurningSpots
 from himos_skills.sim.apartment_check import segments_distance
 from himos_skills.sim.occupancy import Grid
 from himos_skills.sim.robot import BasePose
@@ -62,6 +63,8 @@ DRIVE_REPLANS = 3  # replans per driven navigation
 TOUCH_MARGIN = 0.05  # m beyond the planner's inflation that a touched point keeps the robot's centre away, per replan
 BACK_OFF_TICKS = 2  # ticks the base backs away from what it touched before the replan
 BACK_OFF_SPEED = 0.5  # of the base's top speed
+DRIVE_TURNS = 2  # turns on a spot with room per driven navigation (omnidirectional base, before a replan)
+TURN_MIN = 0.1  # rad off the path's heading below which a stuck base is not turned
 # a physical opening's way round to a base pose it cannot drive to straight (planned_route):
 ROUTE_SPACING = 0.25  # m between its poses (each leg is driven straight, collision-checked)
 ROUTE_SNAP = 0.5  # m its end may lie from the pose it leads to (beside a door, inside the planner's inflated band)
@@ -369,7 +372,7 @@ def _drive_along(
     budget = _drive_budget(path, max_steps)
     next_waypoint, last_reached = 0, ctx.pose.xy.copy()
     counted = 0  # waypoints reached over every path of the call
-    stuck = replans = ticks = 0
+    stuck = replans = ticks = turns = 0
     touched = np.zeros((0, 2))
     while not follower.done(ctx.pose, path):
         if ticks >= budget:
@@ -389,6 +392,14 @@ def _drive_along(
             counted += 1
             last_reached = points[next_waypoint].copy()
             next_waypoint += 1
+        if stuck >= STUCK_BEFORE_REPLAN and turns < DRIVE_TURNS and ctx.world.robot.spec.drive == "omnidirectional":
+            turns += 1
+            turned = yield from turn_where_there_is_room(ctx, follower, path)
+            if turned is not None:
+                ctx.note(drive_turns=turns)
+                ticks += turned
+                stuck = 0
+                continue
         if stuck >= STUCK_BEFORE_REPLAN and replan is not None and replans < DRIVE_REPLANS:
             touched = np.vstack([touched, ctx.world.contact_points(ctx.world.robot.integrate(command, ctx.world.config.control_dt))])
             ticks += yield from _back_off(ctx, touched)
@@ -427,6 +438,65 @@ def _parts(ctx: SkillContext, command: np.ndarray) -> list[np.ndarray]:
         return []
     parts = (np.array([command[0], command[1], 0.0]), np.array([0.0, 0.0, command[2]]))
     return [part for part in parts if np.any(part)]
+
+
+def turn_where_there_is_room(ctx: SkillContext, follower: PathFollower, path: np.ndarray) -> Generator[None, None, int | None]:
+    """Where the omnidirectional base is stuck turning to face along its path: slide to the nearest spot where the turn is free, turn there; the ticks taken, or None.
+
+    The follower turns TIAGo Pro's 0.77 by 0.55 m base to face along its path while it
+    translates. In unseen_04's 1.5 by 1.45 m bathroom a turn left it diagonal between the
+    walls: the turn to leave (through a heading that touches the corner), the move along the
+    path, its translation and its turn alone were each refused, backing off and replanning
+    around what it touched did not help, and 12 frontier explorations in a row stuck "after 0
+    of N waypoints" for the last 650 steps of the episode. Every heading of the turn is
+    checked at the spot first (:class:`~himos_skills.planning.turning_spots.TurningSpots`),
+    and the slide there at ``TURN_SPOT_STEP``; each tick of both is the world's checked move.
+    """
+    pose = ctx.pose
+    heading = follower.heading(pose, path)
+    if heading is None or abs(math.remainder(heading - pose.yaw, math.tau)) < TURN_MIN:
+        return None
+    world = ctx.world
+
+    def free(candidate: BasePose) -> bool:
+        before = world.robot.pose
+        world.robot.set_pose(candidate)
+        clear = not world.robot_in_collision()
+        world.robot.set_pose(before)
+        return clear
+
+    def reach(start: BasePose, spot: BasePose) -> bool:
+        samples = max(1, math.ceil(float(np.linalg.norm(spot.xy - start.xy)) / TURN_SPOT_STEP))
+        return all(free(BasePose(start.x + (spot.x - start.x) * k / samples, start.y + (spot.y - start.y) * k / samples, start.yaw)) for k in range(1, samples + 1))
+
+    ahead = pose.xy + 0.3 * np.array([math.cos(heading), math.sin(heading)])  # spots towards the way on first
+    via = TurningSpots(free).via(pose, BasePose(float(ahead[0]), float(ahead[1]), heading), reach=reach)
+    if via is None:
+        return None
+    spot, turned = via
+    spec, dt = world.robot.spec, world.config.control_dt
+    ticks = 0
+    while float(np.linalg.norm(spot.xy - ctx.pose.xy)) > 1e-3:  # slide there, heading kept
+        if ctx.steps_left == 0:
+            return ticks
+        offset = spot.xy - ctx.pose.xy
+        c, s_ = math.cos(ctx.pose.yaw), math.sin(ctx.pose.yaw)
+        body = np.array([c * offset[0] + s_ * offset[1], -s_ * offset[0] + c * offset[1]]) / (spec.max_linear_velocity * dt)
+        body /= max(1.0, float(np.linalg.norm(body)))
+        result = ctx.drive(np.array([body[0], body[1], 0.0]), kind="drive")
+        ticks += 1
+        yield
+        if result.collided:
+            return ticks
+    while abs(remaining := math.remainder(turned.yaw - ctx.pose.yaw, math.tau)) > 1e-3:  # and turn on the spot
+        if ctx.steps_left == 0:
+            return ticks
+        result = ctx.drive(np.array([0.0, 0.0, float(np.clip(remaining / (spec.max_angular_velocity * dt), -1.0, 1.0))]), kind="drive")
+        ticks += 1
+        yield
+        if result.collided:
+            return ticks
+    return ticks
 
 
 def _back_off(ctx: SkillContext, touched: np.ndarray) -> Generator[None, None, int]:

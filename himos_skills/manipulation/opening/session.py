@@ -18,7 +18,7 @@ from himos_skills.manipulation.arm_planner import CollisionChecker
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
 from himos_skills.manipulation.opening.geometry import ObjectJoint, part_frame
 from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningResult
-from himos_skills.manipulation.opening.turning import TurningSpots
+from himos_skills.planning.turning_spots import TurningSpots
 from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
@@ -185,7 +185,7 @@ class OpeningSession:
         return (yield from self._drive_straight(goal))
 
     def legs_to(self, goal: BasePose, may_turn: bool = False) -> tuple[BasePose, ...] | None:
-        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else a turn on the spot where there is room (``may_turn``, an omnidirectional base with ``OpeningConfig.corridor_moves``, :mod:`.turning`), else those of the route; None if none gets there.
+        """The poses :meth:`drive_base` passes on its way to ``goal``: none (straight there), else a turn on the spot where there is room (``may_turn``, an omnidirectional base with ``OpeningConfig.corridor_moves``, :mod:`himos_skills.planning.turning_spots`), else those of the route; None if none gets there.
 
         Checked with :meth:`can_drive_via`. A handle-anchored pose for a pulled door in a small
         bathroom lay behind the washbasin from where navigation left the robot (it had
@@ -198,7 +198,7 @@ class OpeningSession:
         """
         if self.can_drive_via(goal, ()):
             return ()
-        if may_turn and self.corridor_moves:  # turn where there is room, then on (see .turning)
+        if may_turn and self.corridor_moves:  # turn where there is room, then on (see planning.turning_spots)
             turn = self.turning.via(self.base(), goal)
             if turn is not None and self.can_drive_via(goal, turn):
                 return turn

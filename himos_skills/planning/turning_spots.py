@@ -1,4 +1,4 @@
-"""Where an omnidirectional base turns on the spot on its way to a placement pose.
+"""Where an omnidirectional base turns on the spot: on its way to a placement pose, and where a driven path wedged it.
 
 An omnidirectional base moves straight to a placement pose, turning as it goes. In a corridor
 that straight move fails: TIAGo Pro's base is 0.77 m long and 0.55 m wide, and in unseen_07's
@@ -10,6 +10,11 @@ that door failed in episodes; stood facing it, Pro pushes it open. :class:`Turni
 finds the nearest spot from which the base can turn from its heading to the goal's: it
 drives there, turns on the spot and drives on to the goal, every step checked as the
 straight move's are.
+
+Driven navigation uses it too (:func:`himos_skills.skills.motion.turn_where_there_is_room`):
+Pro's path follower turns the base to face along its path, and a turn in a small room can
+wedge the long base diagonally between a wall and furniture, where neither the turn nor the
+move along the path is free and every later drive from there stuck "after 0 of N waypoints".
 """
 
 from __future__ import annotations
@@ -29,12 +34,14 @@ TURN_STEP = 0.1  # rad between the headings checked at a spot (the base's kinema
 TURN_CHECK_BUDGET = 3000
 
 FreePose = Callable[[BasePose], bool]  # whether the robot stands collision-free at a base pose
+Reach = Callable[[BasePose, BasePose], bool]  # whether the base gets from one pose to another
 
 
 class TurningSpots:
     """Spots where the base turns on the spot between two headings, nearest the straight way first.
 
-    ``free`` checks one base pose (the opening session's ``try_base`` with the base put back).
+    ``free`` checks one base pose (the opening session's ``try_base`` with the base put back,
+    or the world's collision check for a driven path).
     Results are remembered per spot and heading, so the candidate poses of one opening share
     the checks.
     """
@@ -44,12 +51,13 @@ class TurningSpots:
         self.checks_left = TURN_CHECK_BUDGET
         self._known: dict[tuple[int, int, int], bool] = {}
 
-    def via(self, start: BasePose, goal: BasePose) -> tuple[BasePose, BasePose] | None:
+    def via(self, start: BasePose, goal: BasePose, reach: Reach | None = None) -> tuple[BasePose, BasePose] | None:
         """The two poses at the nearest spot where the base turns from ``start``'s heading to ``goal``'s, or None.
 
         The spots lie on a grid of ``TURN_SPOT_STEP`` over the box of ``start`` and ``goal``
         grown by ``TURN_SPOT_MARGIN``, tried by how much longer the way through them is than
-        the straight one. Only the turn is checked here; the caller plays the whole way.
+        the straight one. Only the turn is checked here, and ``reach`` (whether the base gets
+        from ``start`` to the spot, if given); the caller plays the whole way.
         """
         turn = math.remainder(goal.yaw - start.yaw, math.tau)
         steps = math.ceil(abs(turn) / TURN_STEP)
@@ -61,7 +69,8 @@ class TurningSpots:
                 return None
             if all(self._free_at(spot, yaw) for yaw in headings):
                 x, y = float(spot[0]), float(spot[1])
-                return BasePose(x, y, start.yaw), BasePose(x, y, start.yaw + turn)
+                if reach is None or reach(start, BasePose(x, y, start.yaw)):
+                    return BasePose(x, y, start.yaw), BasePose(x, y, start.yaw + turn)
         return None
 
     def _spots(self, start: BasePose, goal: BasePose) -> list[np.ndarray]:
