@@ -16,7 +16,7 @@ from himos_skills.skills.outcome import FailureReason, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 
 
-# moves to a frontier that may fail in execution (stuck, a waypoint blocked) before it is given up
+# moves to a frontier that may fail on their way (stuck, a waypoint blocked, out of time) before it is given up
 FRONTIER_TRIES = 2
 
 
@@ -68,18 +68,21 @@ class FrontierExploration(Skill):
         # reached and looked at, or not reachable: either way never this frontier again
         if result.status == Status.SUCCESS or result.reason == FailureReason.PLANNING:
             ctx.visited_frontiers.append(frontier.point)
-        elif result.reason == FailureReason.EXECUTION:
+        elif result.reason in (FailureReason.EXECUTION, FailureReason.TIMEOUT):
             self._count_failed_move(ctx, frontier.point)
         return result
 
     @staticmethod
     def _count_failed_move(ctx: SkillContext, point: tuple[float, float]) -> None:
-        """A move that failed on its way (stuck, a waypoint blocked) has not looked at the frontier: it stays, until ``FRONTIER_TRIES`` moves near it have failed.
+        """A move that failed on its way (stuck, a waypoint blocked, out of time) has not looked at the frontier: it stays, until ``FRONTIER_TRIES`` moves near it have failed.
 
         Giving a frontier up at its first failed move dropped whole rooms: TIAGo Pro's driven
         moves stuck at 0.7-4 per episode (TIAGo's at none), each took the frontier with it,
         and in the episodes lost against magic opening the robot ran local exploration for
-        800-990 of its 1000 steps, no frontier left, the target's room never seen.
+        800-990 of its 1000 steps, no frontier left, the target's room never seen. A drive that
+        runs out of its tick budget counts too: never given up, one frontier took 45 timed-out
+        drives (each a waypoint or none, hundreds of ticks) until the episode's tick guard
+        stalled it.
         """
         earlier = sum(math.dist(point, failed) <= FRONTIER_VISITED_RADIUS for failed in ctx.failed_frontiers)
         ctx.failed_frontiers.append(point)
