@@ -310,8 +310,12 @@ class World:
 
     def base_move_collides(self, command: np.ndarray) -> bool:
         """Whether one control step of ``command`` would be refused by :meth:`move_base` (nothing moves)."""
+        return self.base_collides_at(self.robot.integrate(command, self.config.control_dt))
+
+    def base_collides_at(self, pose: BasePose) -> bool:
+        """Whether the robot, as it is, would touch something with its base at ``pose`` (nothing moves)."""
         before = self.robot.pose
-        self.robot.set_pose(self.robot.integrate(command, self.config.control_dt))
+        self.robot.set_pose(pose)
         collides = self.robot_in_collision()
         self.robot.set_pose(before)
         return collides

@@ -459,11 +459,7 @@ def turn_where_there_is_room(ctx: SkillContext, follower: PathFollower, path: np
     world = ctx.world
 
     def free(candidate: BasePose) -> bool:
-        before = world.robot.pose
-        world.robot.set_pose(candidate)
-        clear = not world.robot_in_collision()
-        world.robot.set_pose(before)
-        return clear
+        return not world.base_collides_at(candidate)
 
     def reach(start: BasePose, spot: BasePose) -> bool:
         samples = max(1, math.ceil(float(np.linalg.norm(spot.xy - start.xy)) / TURN_SPOT_STEP))
@@ -474,29 +470,31 @@ def turn_where_there_is_room(ctx: SkillContext, follower: PathFollower, path: np
     if via is None:
         return None
     spot, turned = via
-    spec, dt = world.robot.spec, world.config.control_dt
+    slid, ticks = yield from _step_to(ctx, spot)  # slide there, heading kept
+    if not slid:
+        return ticks
+    _, turning = yield from _step_to(ctx, BasePose(ctx.pose.x, ctx.pose.y, turned.yaw))  # and turn on the spot
+    return ticks + turning
+
+
+def _step_to(ctx: SkillContext, target: BasePose) -> Generator[None, None, tuple[bool, int]]:
+    """Drive the omnidirectional base to ``target`` in checked ticks at its top speeds; (arrived, ticks). It stops at a refused move or the episode's end."""
+    spec, dt = ctx.world.robot.spec, ctx.world.config.control_dt
     ticks = 0
-    while float(np.linalg.norm(spot.xy - ctx.pose.xy)) > 1e-3:  # slide there, heading kept
+    while float(np.linalg.norm(target.xy - ctx.pose.xy)) > 1e-3 or abs(math.remainder(target.yaw - ctx.pose.yaw, math.tau)) > 1e-3:
         if ctx.steps_left == 0:
-            return ticks
-        offset = spot.xy - ctx.pose.xy
-        c, s_ = math.cos(ctx.pose.yaw), math.sin(ctx.pose.yaw)
-        body = np.array([c * offset[0] + s_ * offset[1], -s_ * offset[0] + c * offset[1]]) / (spec.max_linear_velocity * dt)
+            return False, ticks
+        offset = target.xy - ctx.pose.xy
+        c, s = math.cos(ctx.pose.yaw), math.sin(ctx.pose.yaw)
+        body = np.array([c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]]) / (spec.max_linear_velocity * dt)
         body /= max(1.0, float(np.linalg.norm(body)))
-        result = ctx.drive(np.array([body[0], body[1], 0.0]), kind="drive")
+        turn = float(np.clip(math.remainder(target.yaw - ctx.pose.yaw, math.tau) / (spec.max_angular_velocity * dt), -1.0, 1.0))
+        result = ctx.drive(np.array([body[0], body[1], turn]), kind="drive")
         ticks += 1
         yield
         if result.collided:
-            return ticks
-    while abs(remaining := math.remainder(turned.yaw - ctx.pose.yaw, math.tau)) > 1e-3:  # and turn on the spot
-        if ctx.steps_left == 0:
-            return ticks
-        result = ctx.drive(np.array([0.0, 0.0, float(np.clip(remaining / (spec.max_angular_velocity * dt), -1.0, 1.0))]), kind="drive")
-        ticks += 1
-        yield
-        if result.collided:
-            return ticks
-    return ticks
+            return False, ticks
+    return True, ticks
 
 
 def _back_off(ctx: SkillContext, touched: np.ndarray) -> Generator[None, None, int]:

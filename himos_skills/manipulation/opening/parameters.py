@@ -52,7 +52,7 @@ class OpeningConfig:
     ik_restarts: int = 40  # random IK seeds for the pre-grasp pose at the start
     max_ticks: int = 300  # low-level steps the whole opening may take
     # the omnidirectional base's side-on push poses and turning spots (placement.side_on_candidates,
-    # turning.TurningSpots): they open Pro's two corridor doors from every pose where episodes
+    # planning.turning_spots.TurningSpots): they open Pro's two corridor doors from every pose where episodes
     # had failed, and in episodes every push then opened, but success did not rise and two
     # episodes stalled (docs/results.md, "Side-on pushes"), so they are off unless asked for
     corridor_moves: bool = False
