@@ -3,8 +3,9 @@
 ``tests/test_physical_opening.py`` checks whole openings; these check what each phase promises
 the next: the grasp normal faces the robot, placement offers reachable poses, a rehearsal
 leaves the world as it found it and ends where the push may stop, a locked door is found
-within a few ticks of pushing, the way back offers the moves each base can make, and a door
-pulled part of the way is pushed on from its other face.
+within a few ticks of pushing, the way back offers the moves each base can make (and where it
+is blocked partway the arm plans home from there), and a door pulled part of the way is pushed
+on from its other face.
 """
 
 from __future__ import annotations
@@ -226,6 +227,33 @@ def test_where_no_path_to_the_tuck_is_planned_the_arm_goes_back_the_way_it_came(
     opening = PhysicalOpening(world, world.doors[0], OpeningConfig(), np.random.default_rng(0))
     result = run_opening(opening.run(), lambda: step_world(world))
     assert result.opened and result.failure is None, result.message
+    assert result.arm_tucked and arm_is_tucked(world.robot)
+    assert not world.robot_in_collision()
+
+
+def test_where_the_way_back_is_blocked_partway_the_arm_plans_home_from_where_it_stopped(world, monkeypatch: pytest.MonkeyPatch) -> None:
+    from himos_skills.manipulation import arm_planner
+    from himos_skills.manipulation.opening import release
+    from himos_skills.manipulation.tuck import arm_is_tucked
+
+    cabinet = _with(world, CABINET)
+    opening = PhysicalOpening(world, cabinet, OpeningConfig(), np.random.default_rng(0))
+    calls = []
+
+    # TIAGo Pro beside a cabinet it had pulled open (unseen_03): OMPL found no plan home where
+    # the pull left the base, and the way the arm came ran through where the open door now
+    # stands. Here: no plan for any try of the retract; the retrace meets the open door
+    def plan_arm_motion(*args, **kwargs):
+        calls.append(opening.session.q())
+        if len(calls) <= release.RETRACT_TRIES:
+            return arm_planner.ArmPlan(None, "Approximate solution", 0.0, 0)
+        return arm_planner.plan_arm_motion(*args, **kwargs)
+
+    monkeypatch.setattr(release, "plan_arm_motion", plan_arm_motion)
+    result = run_opening(opening.run(), lambda: step_world(world))
+    assert result.opened and result.failure is None, result.message
+    assert len(calls) > release.RETRACT_TRIES  # it planned again, from where the retrace stopped
+    assert not np.allclose(calls[-1], calls[0])
     assert result.arm_tucked and arm_is_tucked(world.robot)
     assert not world.robot_in_collision()
 

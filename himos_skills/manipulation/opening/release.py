@@ -3,7 +3,8 @@
 The robot must never drive off with its arm out: after every opening, successful or not, the
 gripper backs off straight along its approach axis, OMPL plans the arm back to its rest
 configuration (from inside a doorway or beside an open cabinet door the way back is narrow:
-the base steps away between tries), and the base drives, arm tucked, back to where navigation
+the base steps away between tries; where none is found, the arm retraces the way it came, and
+plans again from where that is blocked), and the base drives, arm tucked, back to where navigation
 left it.
 """
 
@@ -21,6 +22,7 @@ from himos_skills.manipulation.tuck import TUCK_TOLERANCE
 from himos_skills.sim.robot import BasePose
 
 RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base stepping away between them
+RETRACE_PLANS = 2  # plans back to the tuck from where a retrace stopped (see Release.retract)
 ESCAPE_TURN = 0.15  # rad the base turns between retract plans where it cannot back off (see Release.escape_moves)
 
 
@@ -40,7 +42,11 @@ class Release:
         s.body.hold()
 
     def retract(self) -> Generator[float, None, Reason | None]:
-        """Back off along the gripper's approach axis, then plan to the rest configuration."""
+        """Back off along the gripper's approach axis, then plan to the rest configuration.
+
+        Where no plan is found, the arm retraces the way it came (:meth:`retrace`); where that
+        is blocked partway, it plans home again from where the retrace stopped.
+        """
         s = self.session
         start, axis = s.kinematics.forward(s.q(), s.base())
         n = max(1, int(math.ceil(s.config.pregrasp_distance / APPROACH_STEP)))
@@ -61,10 +67,35 @@ class Release:
         # contacts with the object stay off (OpeningSession.contacts_off_with_object): the
         # kinematic arm sweeping past an open cabinet door on its way back, with contacts on,
         # pushed it from 1.22 to 1.08 rad (closed again by the threshold)
+        status = yield from self.plan_home(RETRACT_TRIES, escape=True)
+        if status is None:
+            return None
+        stopped_at = s.q()
+        retraced = yield from self.retrace()
+        if retraced:
+            return None
+        if not np.array_equal(s.q(), stopped_at):
+            # the retrace went part of the way and met the part it opened, which now stands where
+            # the arm reached in before (TIAGo Pro beside a cabinet it had pulled open: the tuck was
+            # free where it began, not where the pull left the base): plan home from there
+            if s.checker.collisions(s.q()):
+                s.checker.ignore_gripper_contacts([s.body.body])
+            s.restore()
+            retrace_status = yield from self.plan_home(RETRACE_PLANS, escape=False)
+            s.checker.ignored.clear()
+            if retrace_status is None:
+                return None
+        return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {s.body.joint_position:.2f}; {status})")
+
+    def plan_home(self, tries: int, escape: bool) -> Generator[float, None, str | None]:
+        """Plan the arm to its rest configuration and execute the plan: None once there, else the last plan's status.
+
+        From inside a doorway or beside an open cabinet door the way back is narrow: each try
+        after the first gets a double budget and (``escape``) the base steps away before the next.
+        """
+        s = self.session
         status = "not planned"
-        for attempt in range(1, RETRACT_TRIES + 1):
-            # from inside a doorway or beside an open cabinet door the way back is narrow: each
-            # try after the first gets a double budget, and the base backs off a step before the next
+        for attempt in range(1, tries + 1):
             plan = plan_arm_motion(s.checker, s.q(), s.kinematics.rest, s.config.plan_time, s.config.plan_checks * min(attempt, 2))
             if plan.found:
                 for q in interpolate(plan.path)[1:]:
@@ -73,12 +104,9 @@ class Release:
                 return None
             status = plan.status
             before = s.base()  # step away from the object and try again (the tuck may touch an open door)
-            if any(s.try_base(pose) for pose in self.escape_moves()):
+            if escape and any(s.try_base(pose) for pose in self.escape_moves()):
                 yield from s.tick(float(np.linalg.norm(s.base().xy - before.xy)))
-        retraced = yield from self.retrace()
-        if retraced:
-            return None
-        return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {s.body.joint_position:.2f}; {status})")
+        return status
 
     def retrace(self) -> Generator[float, None, bool]:
         """Go back the way the arm came: every configuration since the tuck, last first, each at
