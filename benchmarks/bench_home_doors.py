@@ -110,13 +110,13 @@ def attempt(
     seed: int,
     pose: tuple[float, float, float] | None = None,
     accounting: Accounting = "paper",
-    corridor_moves: bool = False,
+    corridor_moves: bool = True,
 ) -> DoorAttempt | None:
     """One door from one side; ``pose`` (x, y, yaw): start exactly there instead (an episode record's ``base_pose``).
 
     ``accounting`` as the episodes count (docs/task.md): ``paper``, as the physical trees, integrates
     the camera once when the opening ends; ``strict`` at every tick (about 16 ms each).
-    ``corridor_moves``: TIAGo Pro's side-on push poses and turning spots (off by default)."""
+    ``corridor_moves``: TIAGo Pro's side-on push poses and turning spots (on by default, as in ``OpenInstance``)."""
     door = world.doors[door_index]
     centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
     starts = [(np.array(pose[:2]), pose[2])] if pose is not None else []
@@ -184,7 +184,9 @@ def main() -> None:
     parser.add_argument("--accounting", default="paper", choices=ACCOUNTINGS, help="step accounting of the attempt's context (the physical trees': paper)")
     parser.add_argument("--csv", type=Path, help="write every attempt to this CSV file")
     parser.add_argument("--door", help="only this door (its name in the home's file)")
-    parser.add_argument("--corridor-moves", action="store_true", help="TIAGo Pro: side-on push poses and turning spots (OpenInstance corridor_moves, off by default)")
+    parser.add_argument(
+        "--corridor-moves", action=argparse.BooleanOptionalAction, default=True, help="TIAGo Pro: side-on push poses and turning spots (OpenInstance corridor_moves, on by default)"
+    )
     parser.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "YAW"), help="with --door and one scene: start there (an episode record's base_pose)")
     args = parser.parse_args()
     scenes = args.scenes or list_apartments(split=args.split)

@@ -118,7 +118,7 @@ def test_tiago_pro_pushes_a_corridor_door_side_on_after_turning_where_the_corrid
         grasp, normal = grasp_geometry(world, door, s.joint)
         pre = grasp + normal * OpeningConfig().pregrasp_distance
         start = s.base()
-        assert PhysicalOpening(world, door, OpeningConfig(), np.random.default_rng(0)).placement.side_on_candidates(pre, normal) == []  # off by default
+        assert PhysicalOpening(world, door, OpeningConfig(corridor_moves=False), np.random.default_rng(0)).placement.side_on_candidates(pre, normal) == []  # off where asked
         chosen = opening.choose(pre, grasp, normal)
         assert not isinstance(chosen[0], OpeningFailure), chosen
         pose, legs = chosen[0], chosen[1]

@@ -51,11 +51,12 @@ class OpeningConfig:
     drawer_accept_margin: float = 0.02  # m past the open threshold, the same for a drawer
     ik_restarts: int = 40  # random IK seeds for the pre-grasp pose at the start
     max_ticks: int = 300  # low-level steps the whole opening may take
-    # the omnidirectional base's side-on push poses and turning spots (placement.side_on_candidates,
-    # planning.turning_spots.TurningSpots): they open Pro's two corridor doors from every pose where episodes
-    # had failed, and in episodes every push then opened, but success did not rise and two
-    # episodes stalled (docs/results.md, "Side-on pushes"), so they are off unless asked for
-    corridor_moves: bool = False
+    # the omnidirectional base's side-on push poses for room doors and the turning spots that reach
+    # them (placement.side_on_candidates, planning.turning_spots.TurningSpots): Pro's corridor doors
+    # open from every pose where episodes had failed; with them, Pro's episodes opened 99 % of
+    # pushes (without: 70 %) at the same success (docs/results.md, "Corridor moves on by default").
+    # A differential base ignores them
+    corridor_moves: bool = True
 
 
 @dataclass(frozen=True)

@@ -192,8 +192,8 @@ class OpenInstance(Skill):
         navigation: NavigationMode = Field("teleport", description="how the robot gets in front of the object")
         max_navigation_steps: int = Field(300, ge=1, description="step limit of the approach")
         corridor_moves: bool = Field(
-            False,
-            description="physical, omnidirectional base: also try side-on push poses and turn where there is room on the way to a pose (off: in episodes every push opened but success did not rise, docs/results.md)",
+            True,
+            description="physical, omnidirectional base: also try side-on push poses for room doors and turn where there is room on the way to them (TIAGo Pro's episodes: 99 % of pushes opened, 70 % without; docs/results.md)",
         )
         give_up_after: int = Field(
             3, ge=0, le=100, description="failed openings (and driven approaches that got stuck) after which the object is no longer offered to a selector (0: never give up)"
