@@ -45,3 +45,14 @@ def test_nothing_beyond_maximum_depth(world) -> None:
     frame = world.camera.render(position, rotation)
     assert frame.depth.max() <= 5.6 + 1e-5
     assert (~frame.valid).any()  # the far corner is out of range
+
+
+def test_a_pixel_the_renderer_left_not_a_number_returned_nothing() -> None:
+    from himos_skills.sim.camera import linear_depth
+
+    cfg = CameraConfig()
+    buffer = np.array([[0.5, np.nan], [1.0, 0.0]], dtype=np.float32)  # TinyRenderer beside a door leaf left NaNs
+    depth, returned = linear_depth(buffer, cfg.near, cfg.max_depth)
+    assert returned.tolist() == [[True, False], [False, True]]
+    assert np.isfinite(depth).all() and depth[0, 1] == depth[1, 0] == pytest.approx(cfg.max_depth)
+    assert depth[1, 1] == pytest.approx(cfg.near)

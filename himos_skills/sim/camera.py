@@ -41,6 +41,20 @@ class Frame:
         return self.body >= 0
 
 
+def linear_depth(buffer: np.ndarray, near: float, far: float) -> tuple[np.ndarray, np.ndarray]:
+    """Metric depth from an OpenGL depth buffer, and which pixels returned something.
+
+    Beyond ``far`` (0.1 % short of it, for rounding) nothing returned; the depth there is
+    ``far``. TinyRenderer also leaves a few pixels not a number where the camera stands
+    against a surface (270 of one frame's 16384, TIAGo Pro's head beside a door leaf in
+    unseen_04): those returned nothing either, rather than a NaN point whose cast to a map
+    cell is undefined (on x86 it lands outside the map, on ARM at its corner).
+    """
+    depth = far * near / (far - (far - near) * buffer)  # design.md section 6
+    returned = np.isfinite(depth) & (depth < far * 0.999)
+    return np.where(returned, depth, far).astype(np.float32), returned
+
+
 def camera_rotation(link_orientation: tuple[float, ...], optical: bool) -> np.ndarray:
     """Rotation whose columns are the camera's right, down and forward axes in the world.
 
@@ -83,12 +97,8 @@ class Camera:
         )
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)[:, :, :3]
         buffer = np.asarray(depth_buffer, dtype=np.float32).reshape(cfg.height, cfg.width)
-        far, near = cfg.max_depth, cfg.near
-        depth = far * near / (far - (far - near) * buffer)  # design.md section 6
-        body = np.asarray(seg, dtype=np.int32).reshape(cfg.height, cfg.width)
-        beyond = depth >= far * 0.999
-        depth = np.where(beyond, far, depth).astype(np.float32)
-        body = np.where(beyond, -1, body)
+        depth, returned = linear_depth(buffer, cfg.near, cfg.max_depth)
+        body = np.where(returned, np.asarray(seg, dtype=np.int32).reshape(cfg.height, cfg.width), -1)
         return Frame(rgb=np.ascontiguousarray(rgb), depth=depth, body=body, position=position, rotation=rotation)
 
     def intrinsics(self) -> tuple[float, float, float, float]:
