@@ -120,6 +120,21 @@ def test_a_target_reached_but_not_seen_fails_and_is_given_up_until_it_is_seen(tw
         assert ctx.task.success
 
 
+def test_a_driven_navigation_that_keeps_timing_out_gives_its_instance_up(two_rooms_world) -> None:
+    """The shipped HIMOS selector on TIAGo Pro chose one driven navigation 87 times in unseen_06,
+    each timing out and going back to where it began, until the episode stalled."""
+    ctx = make_context(two_rooms_world, start=(1.0, 1.0, 0.0))
+    door = next(iter(ctx.registry.mapped(SemanticClass.DOOR)))
+    navigate = NavigateToInstance(mode="drive", max_steps=2, give_up_after=3)
+    for visit in range(1, 4):
+        ctx.prepare_decision()
+        assert navigate.run(ctx, slot=door.slot).reason == FailureReason.TIMEOUT
+        assert door.failed_visits == visit
+    assert door.given_up
+    ctx.prepare_decision()
+    assert ctx.instance(door.slot) is None  # no selector is offered it
+
+
 def test_sgolam_gives_an_unseeable_target_up_instead_of_stalling(two_rooms) -> None:
     from himos_skills.paths import TREES_DIR
     from himos_skills.tree.loader import load_tree

@@ -143,3 +143,18 @@ def test_an_object_that_keeps_failing_to_open_is_given_up_and_leaves_its_slot(tw
         else:
             assert not door.given_up and offered and ctx.instance(slot) is door
 
+
+
+def test_a_driven_approach_that_keeps_timing_out_gives_its_object_up(two_rooms_world) -> None:
+    """TIAGo Pro's driven approach to a cabinet in unseen_05 timed out 100 times in a row (each
+    time back to where it began), and the learned selector chose it again each time until the
+    episode stalled: a timed-out approach is a failed try too."""
+    ctx = make_context(two_rooms_world, start=(1.0, 1.0, 0.0))
+    slot = slot_of(ctx, SemanticClass.DOOR)
+    door = ctx.instance(slot)
+    skill = OpenInstance(navigation="drive", max_navigation_steps=2, give_up_after=3)
+    for attempt in range(1, 4):
+        ctx.prepare_decision()
+        assert skill.run(ctx, slot=slot).reason == FailureReason.TIMEOUT
+        assert door.failed_openings == attempt
+    assert door.given_up and ctx.registry.body_of(door).joint_position == 0.0  # it never got there

@@ -48,7 +48,7 @@ class MappedInstance:
     searched: bool = False  # containers: opened and looked into
     released: bool = False  # done, its slot given back (drawn in its kind's "done" colour)
     failed_openings: int = 0  # openings tried from in front of it that left it closed
-    failed_visits: int = 0  # targets: navigations that ended within reach with it still not seen
+    failed_visits: int = 0  # navigations to it that changed nothing: a target still unseen within reach, or a drive that stuck or timed out
     # no longer offered to a selector: too many failed openings, or too many visits to a target
     # that left it unseen (hidden under or behind furniture from where the robot can stand)
     given_up: bool = False
@@ -63,7 +63,7 @@ class MappedInstance:
         self._give_up_at(self.failed_openings, give_up_after)
 
     def count_failed_visit(self, give_up_after: int) -> None:
-        """A navigation ended within reach of this target, still unseen; give it up at ``give_up_after`` (0: never)."""
+        """A navigation changed nothing (ended within reach of this target, still unseen, or its drive stuck or timed out); give it up at ``give_up_after`` (0: never)."""
         self.failed_visits += 1
         self._give_up_at(self.failed_visits, give_up_after)
 

@@ -35,7 +35,8 @@ class NavigateToInstance(Skill):
     at it) is an EXECUTION failure: the map shows the selector nothing new, and a selector
     that chose it again would repeat a visit that changes nothing until the step limit.
     After ``give_up_after`` such visits the target is given up: its slot is freed at the
-    next decision. It is offered again once it becomes seen from elsewhere.
+    next decision. It is offered again once it becomes seen from elsewhere. A driven
+    navigation that got stuck or timed out counts as such a visit, for any instance.
     """
 
     name = "navigate_to_instance"
@@ -54,13 +55,20 @@ class NavigateToInstance(Skill):
         mode: NavigationMode = Field("teleport", description="teleport along waypoints (training) or drive them (physical)")
         max_steps: int = Field(300, ge=1, description="waypoints (teleport) or steps (drive) before a TIMEOUT")
         give_up_after: int = Field(
-            3, ge=0, le=100, description="visits that leave a target unseen after which it is no longer offered until it is seen (0: never give up)"
+            3, ge=0, le=100, description="visits that leave a target unseen (or driven navigations to an instance that got stuck or timed out) after which it is no longer offered until it is seen (0: never give up)"
         )
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         mapped = ctx.instance(args["slot"])
         assert mapped is not None  # the precondition
         result = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.mode, self.config.max_steps)
+        if result.status != Status.SUCCESS and (ctx.noted("drive_stuck") or result.reason == FailureReason.TIMEOUT):
+            # the base could not drive there (stuck, or not there within its tick budget and
+            # back where it began): a selector choosing it again repeats the same drive. The
+            # shipped HIMOS selector on TIAGo Pro did so 87 times in unseen_06 (k = 2, seed 0)
+            # until the episode stalled, each call one step and 100 ticks
+            mapped.count_failed_visit(self.config.give_up_after)
+            return result
         if result.status != Status.SUCCESS or mapped.kind != SemanticClass.TARGET or ctx.target_found(mapped):
             return result
         return self._unseen_on_arrival(ctx, mapped)

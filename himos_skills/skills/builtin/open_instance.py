@@ -196,7 +196,7 @@ class OpenInstance(Skill):
             description="physical, omnidirectional base: also try side-on push poses for room doors and turn where there is room on the way to them (TIAGo Pro's episodes: 99 % of pushes opened, 70 % without; docs/results.md)",
         )
         give_up_after: int = Field(
-            3, ge=0, le=100, description="failed openings (and driven approaches that got stuck) after which the object is no longer offered to a selector (0: never give up)"
+            3, ge=0, le=100, description="failed openings (and driven approaches that got stuck or timed out) after which the object is no longer offered to a selector (0: never give up)"
         )
 
     def _opening_config(self) -> OpeningConfig:
@@ -212,12 +212,13 @@ class OpenInstance(Skill):
         approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
         if approach.status != Status.SUCCESS:
             ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
-            if ctx.noted("drive_stuck"):
-                # the base cannot drive there (it backed off, replanned and stuck again): a
-                # failed try like an opening that failed, so the object is given up after a
-                # few. Else a selector can choose it again and again: the shipped HIMOS
-                # selector drove at one cabinet 457 times in unseen_07 (k = 6, seed 1) until
-                # the episode stalled.
+            if ctx.noted("drive_stuck") or approach.reason == FailureReason.TIMEOUT:
+                # the base cannot drive there (it backed off, replanned and stuck again, or did
+                # not arrive within its tick budget and went back to where it began): a failed
+                # try like an opening that failed, so the object is given up after a few. Else
+                # a selector can choose it again and again: the shipped HIMOS selector drove at
+                # one cabinet 457 times in unseen_07 (k = 6, seed 1) until the episode stalled,
+                # and on TIAGo Pro timed out at one 100 times in unseen_05 (k = 1, seed 0)
                 mapped.count_failed_opening(self.config.give_up_after)
             return approach
         # what the episode records keep of each opening (benchmarks/openings_in_episodes.py)
