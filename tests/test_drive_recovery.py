@@ -31,8 +31,8 @@ def _unmapped_pillar(world: World) -> None:
     world.semantics.rebuild(world.client.getNumBodies())
 
 
-def _drive_to_plant(world: World):
-    ctx = make_context(world, targets=[TargetPlacement("plant", 6.9, 2.0)], start=(2.6, 2.0, 0.0))
+def _drive_to_plant(world: World, yaw: float = 0.0):
+    ctx = make_context(world, targets=[TargetPlacement("plant", 6.9, 2.0)], start=(2.6, 2.0, yaw))
     world.set_open(world.doors[0])
     ctx.traversability.invalidate()
     ctx.wait()
@@ -49,6 +49,18 @@ def test_a_drive_that_runs_into_an_unmapped_obstacle_replans_around_it_and_arriv
         assert outcome.details.get("drive_replans", 0) >= 1
         assert outcome.found == ["plant"]
         assert not world.robot_in_collision()
+
+
+def test_an_omnidirectional_base_whose_move_is_refused_while_it_faces_its_path_replans_too(two_rooms) -> None:
+    """TIAGo Pro's approach in unseen_05 stood still for its whole tick budget, 100 times in a
+    row: its move was refused, its turn alone was taken (it already faced along the path, so the
+    turn left it where it was), and no collision was counted. Started a hair off the path's
+    heading, it meets the pillar facing along the path, turning by less than a thousandth of a
+    radian a tick: a step that leaves the base where it was counts as refused."""
+    with World(two_rooms, robot="tiago_pro") as world:
+        ctx, outcome = _drive_to_plant(world, yaw=0.01)
+        assert outcome.succeeded, outcome.message
+        assert outcome.details.get("drive_replans", 0) >= 1
 
 
 def test_without_replanning_the_same_drive_is_stuck(two_rooms, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -59,6 +59,8 @@ DRIVE_STEPS_PER_METRE = 40  # driving budget: generous for a 0.6 m/s base at 10 
 DRIVE_STUCK_COLLISIONS = 8  # consecutive collisions after which driving gives up
 WAYPOINT_REACHED = 0.3  # m: a waypoint counts as reached within this distance when driving
 STUCK_BEFORE_REPLAN = 3  # consecutive refused moves after which the drive replans around what it touched
+STILL_DISTANCE = 1e-4  # m and ...
+STILL_TURN = 1e-4  # ... rad: a step that moved the base less than both stood still (a refused move, see _stood_still)
 DRIVE_REPLANS = 3  # replans per driven navigation
 TOUCH_MARGIN = 0.05  # m beyond the planner's inflation that a touched point keeps the robot's centre away, per replan
 BACK_OFF_TICKS = 2  # ticks the base backs away from what it touched before the replan
@@ -381,11 +383,11 @@ def _drive_along(
             return Execution.failure(FailureReason.TIMEOUT, f"did not arrive within {budget} ticks")
         if ctx.steps_left == 0:
             return Execution.failure(FailureReason.TIMEOUT, "the episode ran out of steps while driving")
-        command = follower.command(ctx.pose, path)
+        command, before = follower.command(ctx.pose, path), ctx.pose
         result = ctx.drive(command, kind="drive", fallbacks=_parts(ctx, command))
         ticks += 1
         yield
-        stuck = stuck + 1 if result.collided else 0
+        stuck = stuck + 1 if result.collided or _stood_still(before, ctx.pose) else 0
         while next_waypoint < len(points) and np.linalg.norm(ctx.pose.xy - points[next_waypoint]) <= WAYPOINT_REACHED:
             ctx.reward(RewardComponent.WAYPOINT, WAYPOINT_PENALTY)
             ctx.count_waypoint()
@@ -423,6 +425,18 @@ def _drive_along(
         ctx.count_waypoint()
         next_waypoint += 1
     return Execution.success()
+
+
+def _stood_still(before: BasePose, after: BasePose) -> bool:
+    """Whether a step left the base where it was: a refused move whose fallback changed nothing.
+
+    Where TIAGo Pro's translation towards its path is refused and its turn alone is taken
+    (:func:`_parts`) while it already faces along the path, the step is no collision, yet the
+    base stands still. Counted as refused, it starts the same recovery as a collision; before,
+    the drive stood still until its tick budget ran out, went back to where it began, and a
+    selector chose it again (an approach in unseen_05 timed out 100 times in a row).
+    """
+    return float(np.linalg.norm(after.xy - before.xy)) < STILL_DISTANCE and abs(math.remainder(after.yaw - before.yaw, math.tau)) < STILL_TURN
 
 
 def _parts(ctx: SkillContext, command: np.ndarray) -> list[np.ndarray]:
