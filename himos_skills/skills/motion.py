@@ -33,7 +33,7 @@ from himos_skills.sim.robot import BasePose
 from himos_skills.sim.robots import DoorApproach
 from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills.context import SkillContext
-from himos_skills.skills.outcome import FailureReason, RewardComponent
+from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, StepGenerator
 
 T = TypeVar("T")
@@ -228,6 +228,16 @@ def tuck_before_moving(ctx: SkillContext) -> StepGenerator:
     if why is not None:
         return Execution.failure(FailureReason.EXECUTION, f"the arm is out ({offset:.2f} off its tuck) and {why}: the base does not move with it out")
     return Execution.success()
+
+
+def could_not_get_there(ctx: SkillContext, outcome: Execution) -> bool:
+    """Whether a :func:`go_to` the running call made failed because the base could not get there:
+    its drive stuck (it backed off, replanned and stuck again) or timed out (back where it began).
+
+    A selector choosing the same goal again repeats the same drive, so the skills count it as a
+    failed try of the instance (``give_up_after``).
+    """
+    return outcome.status != Status.SUCCESS and (bool(ctx.noted("drive_stuck")) or outcome.reason == FailureReason.TIMEOUT)
 
 
 def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -> StepGenerator:

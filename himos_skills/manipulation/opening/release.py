@@ -59,11 +59,7 @@ class Release:
             if k % APPROACH_STEPS_PER_TICK == 0 or k == n:
                 yield from s.tick()
         s.checker.ignored.clear()
-        if s.checker.collisions(s.q()):
-            # the hand could not back off all the way and still touches the handle: OMPL
-            # would reject the start as invalid, so the gripper may touch the object on the way
-            s.checker.ignore_gripper_contacts([s.body.body])
-        s.restore()
+        self._let_the_gripper_touch_where_it_does()
         # contacts with the object stay off (OpeningSession.contacts_off_with_object): the
         # kinematic arm sweeping past an open cabinet door on its way back, with contacts on,
         # pushed it from 1.22 to 1.08 rad (closed again by the threshold)
@@ -78,14 +74,20 @@ class Release:
             # the retrace went part of the way and met the part it opened, which now stands where
             # the arm reached in before (TIAGo Pro beside a cabinet it had pulled open: the tuck was
             # free where it began, not where the pull left the base): plan home from there
-            if s.checker.collisions(s.q()):
-                s.checker.ignore_gripper_contacts([s.body.body])
-            s.restore()
+            self._let_the_gripper_touch_where_it_does()
             retrace_status = yield from self.plan_home(RETRACE_PLANS, escape=False)
             s.checker.ignored.clear()
             if retrace_status is None:
                 return None
         return (OpeningFailure.NO_PLAN, f"no arm path back to the rest configuration (object at {s.body.joint_position:.2f}; {status})")
+
+    def _let_the_gripper_touch_where_it_does(self) -> None:
+        """Where the arm, as it is, touches the object (the hand still at the handle): OMPL would
+        reject the start as invalid, so the gripper may touch the object on the way home."""
+        s = self.session
+        if s.checker.collisions(s.q()):
+            s.checker.ignore_gripper_contacts([s.body.body])
+        s.restore()
 
     def plan_home(self, tries: int, escape: bool) -> Generator[float, None, str | None]:
         """Plan the arm to its rest configuration and execute the plan: None once there, else the last plan's status.

@@ -11,7 +11,7 @@ from himos_skills.sim.semantics import SemanticClass
 from himos_skills.skills import conditions as C
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract, Parameter
-from himos_skills.skills.motion import NavigationMode, go_to, instance_goal
+from himos_skills.skills.motion import NavigationMode, could_not_get_there, go_to, instance_goal
 from himos_skills.skills.outcome import FailureReason, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 
@@ -62,11 +62,9 @@ class NavigateToInstance(Skill):
         mapped = ctx.instance(args["slot"])
         assert mapped is not None  # the precondition
         result = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.mode, self.config.max_steps)
-        if result.status != Status.SUCCESS and (ctx.noted("drive_stuck") or result.reason == FailureReason.TIMEOUT):
-            # the base could not drive there (stuck, or not there within its tick budget and
-            # back where it began): a selector choosing it again repeats the same drive. The
-            # shipped HIMOS selector on TIAGo Pro did so 87 times in unseen_06 (k = 2, seed 0)
-            # until the episode stalled, each call one step and 100 ticks
+        if could_not_get_there(ctx, result):
+            # the shipped HIMOS selector on TIAGo Pro chose such a drive 87 times in unseen_06
+            # (k = 2, seed 0) until the episode stalled, each call one step and 100 ticks
             mapped.count_failed_visit(self.config.give_up_after)
             return result
         if result.status != Status.SUCCESS or mapped.kind != SemanticClass.TARGET or ctx.target_found(mapped):

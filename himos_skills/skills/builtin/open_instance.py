@@ -20,7 +20,7 @@ from himos_skills.skills import conditions as C
 from himos_skills.skills.builtin.navigate_to_instance import SLOT
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract
-from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, go_to, instance_goal, planned_route, play_motion
+from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, could_not_get_there, go_to, instance_goal, planned_route, play_motion
 from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 from himos_skills.skills.traversability import clear_position
@@ -212,10 +212,8 @@ class OpenInstance(Skill):
         approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
         if approach.status != Status.SUCCESS:
             ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
-            if ctx.noted("drive_stuck") or approach.reason == FailureReason.TIMEOUT:
-                # the base cannot drive there (it backed off, replanned and stuck again, or did
-                # not arrive within its tick budget and went back to where it began): a failed
-                # try like an opening that failed, so the object is given up after a few. Else
+            if could_not_get_there(ctx, approach):
+                # a failed try like an opening that failed, so the object is given up after a few. Else
                 # a selector can choose it again and again: the shipped HIMOS selector drove at
                 # one cabinet 457 times in unseen_07 (k = 6, seed 1) until the episode stalled,
                 # and on TIAGo Pro timed out at one 100 times in unseen_05 (k = 1, seed 0)
