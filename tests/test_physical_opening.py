@@ -316,3 +316,34 @@ def test_an_opening_ended_mid_pull_lets_go_and_the_next_episode_starts_untethere
     world.client.createConstraint(drawer.body, drawer.joint, -1, -1, pybullet.JOINT_POINT2POINT, [0, 0, 0], [0, 0, 0], [2.0, 0.8, 0.4])
     world.apply_layout(_layout())
     assert world.client.getNumConstraints() == 0
+
+
+def test_a_door_that_no_pose_pulls_open_is_pulled_ajar_and_pushed_open_from_inside_the_room() -> None:
+    """unseen_02's first bathroom: its door swings into the bathroom beside the bathtub, and TIAGo
+    Pro's 0.77 m base cannot back away round the hinge (no pose of a 99-pose grid pulls it open;
+    every pull of it in the protocol runs failed). From where those episodes began the skill
+    pulls the leaf ajar, lets go, and pushes it open from its other face without leaving the room."""
+    from himos_skills.evaluation.episode import EpisodeSpec, start_episode
+    from himos_skills.sim.world_cache import WorldCache
+
+    worlds = WorldCache()
+    try:
+        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_02", 1, 0, 0, robot="tiago_pro"), worlds, mode="eval")
+        world = ctx.world
+        index = next(i for i, d in enumerate(world.doors) if d.spec.name == "door_bathroom_1_corridor")
+        door = world.doors[index]
+        assert world.teleport_base(BasePose(1.17, 3.29, 0.46))  # where the failed pulls began
+        ctx.traversability.invalidate()
+        label = next(i.label for i in world.semantics.instances.values() if i.kind == SemanticClass.DOOR and i.index == index)
+        counts = np.zeros(256, dtype=np.int64)
+        counts[label] = 100
+        ctx.registry.update(ctx.semantic_map, ctx.steps, counts)  # the door as if seen
+        outcome = OpenInstance(opening="physical", navigation="drive").run(ctx, slot=ctx.registry.by_label[label].slot)
+        assert outcome.status == Status.SUCCESS, outcome.message
+        assert "pulled ajar" in outcome.message and outcome.details["kind"] == "door pulled" and outcome.details["push_on"] == "pushed"
+        assert door.joint_position > door.open_threshold and keeps_connections(ctx.traversability, door)
+        centre, normal = np.asarray(door.spec.center), np.asarray(door.spec.normal)
+        assert float((ctx.pose.xy - centre) @ normal) > 0  # still in the bathroom: pushed from inside
+        assert not world.robot_in_collision()
+    finally:
+        worlds.close()

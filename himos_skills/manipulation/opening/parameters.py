@@ -57,6 +57,11 @@ class OpeningConfig:
     # pushes (without: 70 %) at the same success (docs/results.md, "Corridor moves on by default").
     # A differential base ignores them
     corridor_moves: bool = True
+    # a room door that swings towards the robot and that no pose pulls open is pulled ajar
+    # (routine.PULL_AJAR), let go, and pushed on from its other face by the skill
+    # (OpenInstance's push-on): Pro's 0.77 m base cannot back away round the hinge of
+    # unseen_02's first bathroom door, which no pose of a 99-pose grid pulls open
+    pull_ajar: bool = True
 
 
 @dataclass(frozen=True)
@@ -70,6 +75,7 @@ class OpeningResult:
     ticks: int
     base_travel: float  # m the base moved while opening
     arm_tucked: bool = True  # the arm ended in its tuck (if not, navigation tucks it before the base moves, or refuses to)
+    ajar: bool = False  # a room door pulled only ajar (OpeningConfig.pull_ajar): not open, to be pushed on from its other face
 
 
 OpeningSteps = Generator[float, None, OpeningResult]

@@ -87,6 +87,12 @@ SIDE_ON_TURN, SIDE_ON_BEARING = 1.5, -0.25  # the middle of what worked, where t
 # of them tried at most, on top of REPOSITION_CANDIDATES (interleaved with them, first): in
 # place of some of those, a door that opened from a pose near the arrival pose no longer did
 AROUND_HANDLE_CANDIDATES = 20
+# A room door pulled ajar (routine.PULL_AJAR) and pushed on from inside the room it swings
+# into: the leaf's other face still faces the doorway, and every pose facing that face stands
+# beyond it. The pose that works stands beyond the latch-side jamb and faces along the wall
+# towards the hinge, the handle ahead on the arm's side (unseen_02's first bathroom, TIAGo Pro:
+# 1 of 155 poses of a 0.2 m grid with 8 headings around it, at 0.4 m from the wall and the jamb)
+AJAR_TURNS = (0.0, 0.3, -0.3, 0.6, -0.6)  # rad the heading turns from facing along the wall towards the hinge
 SIDESTEP_COST = 0.15  # m of travel that the differential base's turn-drive-turn manoeuvre counts as, besides its length
 
 
@@ -159,6 +165,22 @@ class BasePlacement:
     def latch_side_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
         """Base poses around the handle, beyond the latch-side jamb, from which a closed room door that swings towards the robot can be pulled."""
         return self.around_handle(point, normal, PULL_LATCH_SIDE)
+
+    def ajar_candidates(self, point: np.ndarray) -> list[BasePose]:
+        """Base poses from which a room door's leaf, pulled ajar, is pushed on from inside the room it swings into.
+
+        Laid out around the handle as :meth:`around_handle` lays them out, but facing along the
+        doorway's wall towards the hinge instead of facing the leaf, and only those on the
+        robot's side of the wall (see ``AJAR_TURNS``).
+        """
+        session = self.session
+        door = session.body.spec
+        towards_latch = np.asarray(door.latch, dtype=float) - np.asarray(door.hinge, dtype=float)
+        towards_latch /= float(np.linalg.norm(towards_latch))
+        centre, normal = np.asarray(door.center, dtype=float), np.asarray(door.normal, dtype=float)
+        side = float(np.sign((session.base().xy - centre) @ normal))
+        candidates = self.around_handle(point, np.array([towards_latch[0], towards_latch[1], 0.0]), 0.0, AJAR_TURNS)
+        return [c for c in candidates if float((c.xy - centre) @ normal) * side > 0.0]
 
     def around_handle(
         self,

@@ -10,6 +10,10 @@
    then replayed with physics.
 5. Release and retract (:mod:`.release`): let go, back off, plan back to the tuck, drive back
    to where navigation left the robot.
+
+A room door swinging towards the robot that no pose pulls open is pulled only ajar
+(``PULL_AJAR``); the result says so (``ajar``) and the skill pushes the leaf on from its
+other face, from inside the room (``push=True``, the poses of ``BasePlacement.ajar_candidates``).
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from collections.abc import Generator
 import numpy as np
 
 from himos_skills.manipulation.arm_planner import interpolate, plan_arm_motion
-from himos_skills.manipulation.opening.geometry import grasp_geometry
+from himos_skills.manipulation.opening.geometry import grasp_geometry, push_on_pose
 from himos_skills.manipulation.opening.grasp import Grasp
 from himos_skills.manipulation.opening.parameters import GOAL_TOLERANCE, OpeningConfig, OpeningFailure, OpeningSteps, Reason
 from himos_skills.manipulation.opening.placement import BasePlacement
@@ -54,6 +58,12 @@ LOCKED_MOTION = 0.02  # rad or m: a grasped object that moved less under the pus
 # doors to 1.20-1.32 rad from the first such pose, short of the 1.26-1.45 their doorways need,
 # where other poses push them there; the short one is taken if none of these does better
 SHORT_EXTRA_POSES = 4
+# where a room door that swings towards the robot and that no pose pulls open is pulled to
+# instead (OpeningConfig.pull_ajar), let go and pushed on from its other face by the skill:
+# in unseen_02's first bathroom TIAGo Pro's base cannot back away round the hinge (0 of 99
+# poses pull it open, the arm losing the handle at 0.56-0.80 rad), and from inside the room
+# its leaf is pushed on from behind when ajar at 0.5 rad, not at 0.7 (docs/manipulation.md)
+PULL_AJAR = 0.5  # rad
 
 # a chosen base pose, the poses the drive there passes (none: straight there), the arm's path
 # to the pre-grasp pose from the tuck, and the rehearsed push
@@ -110,7 +120,10 @@ class PhysicalOpening:
         # hinge for a push, beyond the latch-side jamb for a pull
         anchored = side_on = None
         room_door = isinstance(s.body, DoorBody)  # the only kind the base turns on a spot for (see OpeningSession.legs_to)
-        if room_door:
+        if room_door and s.push and _on_swing_side(s.body, start) and not _on_swing_side(s.body, push_on_pose(s.world, s.body, s.joint)):
+            # pulled ajar: the face to push still faces the doorway, and the push-on pose lies beyond it
+            pull, anchored = None, self.placement.ajar_candidates(pre)
+        elif room_door:
             anchored = self.placement.latch_side_candidates(pre, normal) if pulled_door else self.placement.push_candidates(pre, normal)
             if not pulled_door:  # and side-on, where the base can follow the handle sideways (a corridor too narrow to face the door from)
                 side_on = self.placement.side_on_candidates(pre, normal)
@@ -196,6 +209,14 @@ class PhysicalOpening:
             grasp, normal = grasp_geometry(s.world, s.body, s.joint, push=s.push)
             pre = grasp + normal * s.config.pregrasp_distance
             chosen = self.choose(pre, grasp, normal, preferred, tuple(tried))
+            if isinstance(chosen[0], OpeningFailure) and failed is None and self._may_pull_ajar(grasp):
+                if s.body.joint_position >= PULL_AJAR - s.config.door_increment:  # ajar already (an earlier call's push-on failed)
+                    return s.result(None, f"ajar at {s.body.joint_position:.2f}: no pose pulls it open, its other face is pushed next", ajar=True)
+                s.ajar, s.aim = PULL_AJAR, None  # the push-on from the other face takes it on to the caller's aim
+                ajar = self.choose(pre, grasp, normal, preferred, tuple(tried))
+                if isinstance(ajar[0], OpeningFailure):
+                    return s.result(chosen[0], f"{chosen[1]}; not even ajar ({ajar[1]})")  # type: ignore[arg-type]
+                chosen = ajar
             if isinstance(chosen[0], OpeningFailure):
                 if failed is not None:  # the first execution's failure says more than "nothing else worked"
                     return s.result(failed[0], f"{failed[1]}; from no other pose either ({chosen[1]})")
@@ -216,9 +237,19 @@ class PhysicalOpening:
         if retracted is not None:
             return s.result(*retracted)
         yield from self.release.return_to_start()
+        if s.ajar is not None and s.body.joint_position >= s.accept_position():
+            return s.result(None, f"pulled ajar to {s.body.joint_position:.2f}: no pose pulls it open, its other face is pushed next", ajar=True)
         if not s.body.is_open:
             return s.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {s.body.joint_position:.2f}, short of {s.body.open_threshold:.2f}")
         return s.result(None, f"opened to {s.body.joint_position:.2f}")
+
+    def _may_pull_ajar(self, grasp: np.ndarray) -> bool:
+        """Whether a failed choice is tried again as a pull to ``PULL_AJAR`` (or, ajar already, left to the push-on): a room door whose handle comes towards the robot."""
+        s = self.session
+        if not (s.config.pull_ajar and isinstance(s.body, DoorBody) and not s.push and s.ajar is None):
+            return False
+        towards = s.joint.move_point(grasp, s.config.door_increment)[:2] - grasp[:2]
+        return float(towards @ (s.start.xy - grasp[:2])) > 0.0
 
     def execute(self, chosen: Choice, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Generator[float, None, Reason | None]:
         """Phases 2-4 from a chosen pose: go there, reach, grasp, push or pull. None if the push ended with the object open."""
@@ -252,6 +283,12 @@ class PhysicalOpening:
         if failed is not None and not s.body.is_open:
             return failed
         return None
+
+
+def _on_swing_side(door: DoorBody, pose: BasePose) -> bool:
+    """Whether the base stands on the side of a room door's wall that its leaf swings into."""
+    centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
+    return float((pose.xy - centre) @ normal) > 0.0
 
 
 def _apart(a: BasePose, b: BasePose) -> bool:

@@ -17,7 +17,7 @@ import numpy as np
 from himos_skills.manipulation.arm_planner import CollisionChecker
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
 from himos_skills.manipulation.opening.geometry import ObjectJoint, part_frame
-from himos_skills.manipulation.opening.parameters import OpeningConfig, OpeningFailure, OpeningResult
+from himos_skills.manipulation.opening.parameters import GOAL_TOLERANCE, OpeningConfig, OpeningFailure, OpeningResult
 from himos_skills.planning.turning_spots import TurningSpots
 from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
 from himos_skills.sim.objects import Articulated, DoorBody
@@ -55,6 +55,7 @@ class OpeningSession:
         self.route = route  # the way round where a straight drive is blocked (see legs_to)
         self.aim = aim  # where the caller wants the joint at least, if the arm gets it there (see goal_and_increment)
         self.push = push  # grasp a hinged part on the face its handle moves away from (geometry.grasp_geometry)
+        self.ajar: float | None = None  # where a pull stops that only sets a room door ajar (routine.PULL_AJAR), once no pose pulls it open
         self.kinematics = ArmKinematics(world.robot)
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
         self.checker = CollisionChecker(world, self.kinematics)
@@ -77,7 +78,7 @@ class OpeningSession:
         self.start = world.robot.pose  # where navigation left the robot (the base returns there afterwards)
 
     # ----------------------------------------------------------------- outcome and clock
-    def result(self, failure: OpeningFailure | None, message: str) -> OpeningResult:
+    def result(self, failure: OpeningFailure | None, message: str, ajar: bool = False) -> OpeningResult:
         return OpeningResult(
             opened=self.body.is_open and failure is None,
             failure=failure,
@@ -86,6 +87,7 @@ class OpeningSession:
             ticks=self.ticks,
             base_travel=self.base_travel,
             arm_tucked=arm_is_tucked(self.world.robot),
+            ajar=ajar,
         )
 
     def tick(self, moved: float = 0.0) -> Generator[float, None, None]:
@@ -260,9 +262,12 @@ class OpeningSession:
         The aim is past the open threshold, or the caller's ``aim`` where that is further (a
         room door open enough for the navigation planner to pass its doorway), short of the
         joint's limit. Where the arm cannot follow that far, :meth:`accept_position` decides.
+        A pull that only sets the door ajar aims at ``ajar`` and no further.
         """
         config = self.config
         margin, increment = (config.door_margin, config.door_increment) if self.joint.revolute else (config.drawer_margin, config.drawer_increment)
+        if self.ajar is not None:
+            return self.ajar, increment
         goal = max(self.body.open_threshold + margin, self.aim if self.aim is not None else -math.inf)
         return min(goal, self.joint.upper - JOINT_LIMIT_MARGIN), increment
 
@@ -273,6 +278,8 @@ class OpeningSession:
         or into a joint limit short of that aim but well past the threshold (a room door at
         1.28 of 1.35 rad), the rehearsal passes and the execution stops there.
         """
+        if self.ajar is not None:
+            return self.ajar - GOAL_TOLERANCE * self.config.door_increment
         margin = self.config.door_accept_margin if self.joint.revolute else self.config.drawer_accept_margin
         return self.body.open_threshold + margin
 

@@ -140,6 +140,12 @@ def opening_kind(body: Articulated, pose: BasePose) -> str:
     return _kind_of(body)
 
 
+def _same_side(door: DoorBody, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two points lie on the same side of a room door's wall (not across its doorway)."""
+    centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
+    return float((np.asarray(a) - centre) @ normal) * float((np.asarray(b) - centre) @ normal) > 0.0
+
+
 def _kind_of(body: Articulated) -> str:
     return "room door" if isinstance(body, DoorBody) else str(getattr(body, "kind", "container"))
 
@@ -195,13 +201,17 @@ class OpenInstance(Skill):
             True,
             description="physical, omnidirectional base: also try side-on push poses for room doors and turn where there is room on the way to them (TIAGo Pro's episodes: 99 % of pushes opened, 70 % without; docs/results.md)",
         )
+        pull_ajar: bool = Field(
+            True,
+            description="physical: a room door that swings towards the robot and that no pose pulls open is pulled ajar, let go and pushed open from its other face, from inside the room (docs/manipulation.md)",
+        )
         give_up_after: int = Field(
             3, ge=0, le=100, description="failed openings (and driven approaches that got stuck or timed out) after which the object is no longer offered to a selector (0: never give up)"
         )
 
     def _opening_config(self) -> OpeningConfig:
         """The physical opening's parameters this skill's configuration sets (the rest as ``OpeningConfig`` has them)."""
-        return OpeningConfig(corridor_moves=self.config.corridor_moves)
+        return OpeningConfig(corridor_moves=self.config.corridor_moves, pull_ajar=self.config.pull_ajar)
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         mapped = ctx.instance(args["slot"])
@@ -284,6 +294,15 @@ class OpenInstance(Skill):
         # the opening tucks the arm before it returns; where it found no way back, the next
         # navigation tucks it before the base moves, or refuses to move (skills.motion.go_to)
         out = "" if outcome.arm_tucked else "; the arm is still out: navigation tucks it before the base moves, or refuses to move"
+        if outcome.ajar and isinstance(body, DoorBody):  # no pose pulls it open: pulled ajar, pushed on from behind
+            ajar_at = body.joint_position
+            timeout = yield from self._push_on(ctx, body, aim, rng)
+            if timeout is not None:
+                return timeout
+            if body.is_open:
+                return Execution.success(f"opened the {_kind_of(body)} physically to {_joint_text(body)} (pulled ajar to {ajar_at:.2f} rad, then pushed from its other face)")
+            ctx.note(failure=OpeningFailure.JOINT_LIMIT.value)
+            return Execution.failure(FailureReason.EXECUTION, f"physical opening failed: pulled ajar to {ajar_at:.2f} rad, and its other face was not pushed open (push-on: {ctx.noted('push_on')})")
         if outcome.failure is not None or not body.is_open:
             reason = outcome.failure or OpeningFailure.JOINT_LIMIT
             ctx.note(failure=reason.value)
@@ -307,13 +326,19 @@ class OpenInstance(Skill):
         """
         before = body.joint_position
         pose = push_on_pose(ctx.world, body, ObjectJoint(ctx.world, body))
-        ahead = (pose.x + math.cos(pose.yaw), pose.y + math.sin(pose.yaw))
-        moved = yield from go_to(ctx, Goal((pose.x, pose.y), GOAL_TOLERANCE, ahead), self.config.navigation, self.config.max_navigation_steps)
-        if moved.status != Status.SUCCESS:
-            ctx.note(push_on="not reached")
-            return moved if moved.reason == FailureReason.TIMEOUT else None
+        preferred: tuple[BasePose, ...] = ()
+        if _same_side(body, ctx.world.robot.pose.xy, pose.xy):
+            ahead = (pose.x + math.cos(pose.yaw), pose.y + math.sin(pose.yaw))
+            moved = yield from go_to(ctx, Goal((pose.x, pose.y), GOAL_TOLERANCE, ahead), self.config.navigation, self.config.max_navigation_steps)
+            if moved.status != Status.SUCCESS:
+                ctx.note(push_on="not reached")
+                return moved if moved.reason == FailureReason.TIMEOUT else None
+            preferred = (pose,)
+        # else a door pulled ajar: that pose lies beyond the doorway (its leaf's other face still
+        # faces the doorway), and the leaf is pushed on from where the robot stands, its edge
+        # reached from inside the room (the opening's own placement picks the pose)
         route = planned_route(ctx) if ctx.traversability is not None else None
-        steps = open_physically(ctx.world, body, self._opening_config(), rng=rng, preferred=(pose,), aim=aim, push=True, route=route)
+        steps = open_physically(ctx.world, body, self._opening_config(), rng=rng, preferred=preferred, aim=aim, push=True, route=route)
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
