@@ -47,3 +47,41 @@ def test_seeding_after_the_first_plan_is_refused(two_rooms) -> None:
 
     arm_planner._mark_planner_started()  # as any plan in this test process does
     assert arm_planner.seed_planner(12345) is False
+
+
+def test_a_segment_that_collides_is_replanned_alone_and_the_free_ones_are_kept(two_rooms) -> None:
+    """A coarse path that clips an obstacle at the fine resolution keeps its free segments; each
+    colliding one is re-planned between its own (valid) ends at the fine resolution and spliced in."""
+    import numpy as np
+
+    from himos_skills.manipulation.arm_planner import CHECK_RESOLUTION, CollisionChecker, _repair_clipped, segment_valid
+    from himos_skills.manipulation.kinematics import ArmKinematics
+    from himos_skills.sim.robot import BasePose
+    from himos_skills.sim.world import World
+
+    with World(two_rooms) as world:
+        world.robot.set_pose(BasePose(3.3, 2.0, 0.0))  # in front of the wall between the rooms, beside the doorway
+        kinematics = ArmKinematics(world.robot)
+        checker = CollisionChecker(world, kinematics)
+        step = CHECK_RESOLUTION * float(np.sqrt(np.sum((kinematics.upper - kinematics.lower) ** 2)))
+        rng = np.random.default_rng(0)
+
+        def sample() -> np.ndarray:
+            while True:
+                q = kinematics.lower + (kinematics.upper - kinematics.lower) * rng.random(len(kinematics.lower))
+                if checker.valid(q):
+                    return q
+
+        rest = kinematics.rest
+        near = rest + 0.05 * (sample() - rest)  # a short free move out of the tuck
+        assert segment_valid(checker, rest, near, step)
+        while True:  # a free configuration whose straight way from there collides
+            far = sample()
+            if not segment_valid(checker, near, far, step):
+                break
+        path = np.array([rest, near, far])
+        repaired = _repair_clipped(checker, path, step, 60.0, 3000)
+        assert repaired is not None
+        assert np.array_equal(repaired[0], rest) and np.array_equal(repaired[1], near) and np.array_equal(repaired[-1], far)
+        assert len(repaired) > 3  # a detour replaced the colliding segment
+        assert all(segment_valid(checker, a, b, step) for a, b in zip(repaired[:-1], repaired[1:]))

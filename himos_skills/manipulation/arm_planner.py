@@ -26,7 +26,8 @@ from himos_skills.sim.world import World
 
 CHECK_RESOLUTION = 0.002  # of the space's maximum extent, per motion check (design.md section 6)
 # the search itself checks motions at a 5x coarser resolution (5x fewer checks); the final
-# path is then re-checked at CHECK_RESOLUTION and the search repeated at it if that fails
+# path is then re-checked at CHECK_RESOLUTION, its clipped segments re-planned at it, and only
+# where that fails the whole search repeated at it
 SEARCH_RESOLUTION = 0.01
 PLAN_TIME_LIMIT = 60.0  # s of wall clock for RRTConnect: a safety cap only, the check budget decides
 # The search is budgeted in validity checks, not seconds: a 1 s limit found plans on an idle
@@ -37,6 +38,13 @@ PLAN_CHECK_BUDGET = 3000
 # seed simplify differently beside a training job); the time limit is a safety cap only.
 SIMPLIFY_CHECK_BUDGET = 800
 SIMPLIFY_TIME_LIMIT = 5.0
+# A coarse path that clips an obstacle at the fine resolution is mostly free: its clipped
+# segments are re-planned alone at the fine resolution and spliced in, each within this share
+# of the budget, before the whole search is repeated at it. TIAGo Pro's plans in the two-room
+# benchmark clipped in 9 of 13 queries, and the fine search took 3,000-7,300 of their
+# 4,100-10,700 checks (docs/benchmarks.md, "Where a TIAGo Pro opening's wall time goes")
+REPAIR_BUDGET_SHARE = 0.25
+REPAIR_SIMPLIFY_CHECKS = 200  # shortcutting checks per re-planned segment
 WORLD_MARGIN = 0.005  # m: a robot link closer than this to an obstacle collides (as the base check)
 SELF_MARGIN = 0.0  # m: robot links collide with each other only when they interpenetrate
 REST_CONTACT_MARGIN = 0.001  # m: pairs this close in the rest configuration are never checked (the tuck)
@@ -290,13 +298,42 @@ def plan_arm_motion(
         step = CHECK_RESOLUTION * extent
         if all(segment_valid(checker, a, b, step) for a, b in zip(path[:-1], path[1:])):
             break
+        if resolution == SEARCH_RESOLUTION:
+            repaired = _repair_clipped(checker, path, step, time_limit, max(1, int(max_checks * REPAIR_BUDGET_SHARE)))
+            if repaired is not None:
+                path, status = repaired, f"{status}; its clipped segments re-planned at the fine resolution"
+                break
         path, status = None, "the coarse path clipped an obstacle at the fine resolution"
     kinematics.write_pybullet(start)
     return ArmPlan(path=path, status=status, seconds=time.perf_counter() - began, checks=checker.checks - checks_before)
 
 
+def _repair_clipped(checker: CollisionChecker, path: np.ndarray, step: float, time_limit: float, max_checks: int) -> np.ndarray | None:
+    """``path`` with each segment that collides at ``step`` re-planned alone at the fine resolution (None if one cannot be).
+
+    The waypoints are valid states (the coarse search checked them); only what lies between
+    two of them was checked too coarsely.
+    """
+    repaired = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        if segment_valid(checker, a, b, step):
+            repaired.append(b)
+            continue
+        detour, _, _ = _rrt_connect(checker, a, b, time_limit, max_checks, CHECK_RESOLUTION, REPAIR_SIMPLIFY_CHECKS)
+        if detour is None or not all(segment_valid(checker, c, d, step) for c, d in zip(detour[:-1], detour[1:])):
+            return None
+        repaired.extend(detour[1:])
+    return np.array(repaired)
+
+
 def _rrt_connect(
-    checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, max_checks: int, resolution: float
+    checker: CollisionChecker,
+    start: np.ndarray,
+    goal: np.ndarray,
+    time_limit: float,
+    max_checks: int,
+    resolution: float,
+    simplify_checks: int = SIMPLIFY_CHECK_BUDGET,
 ) -> tuple[np.ndarray | None, str, float]:
     """One RRTConnect query; returns the simplified path (or None), the status and the space's extent."""
     from ompl import base as ob
@@ -328,7 +365,7 @@ def _rrt_connect(
         simplify_began, simplify_check = time.perf_counter(), checker.checks
         setup.simplifySolution(
             ob.PlannerTerminationCondition(
-                lambda: checker.checks - simplify_check >= SIMPLIFY_CHECK_BUDGET or time.perf_counter() - simplify_began >= SIMPLIFY_TIME_LIMIT
+                lambda: checker.checks - simplify_check >= simplify_checks or time.perf_counter() - simplify_began >= SIMPLIFY_TIME_LIMIT
             )
         )
         solution = setup.getSolutionPath()
