@@ -123,6 +123,8 @@ def test_the_example_in_the_format_reference_loads(tmp_path: Path) -> None:
     entrance = apartment.doors[0]
     assert entrance.locked and entrance.normal[1] > 0.99  # swings into the room (+y)
     assert abs(entrance.latch[0] - 2.5) < 1e-6
+    x, y = entrance.center
+    assert entrance.swing_side((x, y + 0.4)) == pytest.approx(0.4) and entrance.swing_side((x + 0.3, y - 0.2)) == pytest.approx(-0.2)  # metres, + where it swings
 
 
 def test_names_are_drawn_as_plain_text(tmp_path: Path) -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections.abc import Sequence
 from functools import cached_property
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -197,6 +198,11 @@ class Door(_Strict):
         """Unit normal of the doorway pointing to the side the door swings into."""
         s = self.swing_sign
         return (-s * math.sin(self.yaw), s * math.cos(self.yaw))
+
+    def swing_side(self, xy: Sequence[float]) -> float:
+        """Signed distance of a point from the doorway's line: positive on the side the leaf swings into."""
+        (cx, cy), (nx, ny) = self.center, self.normal
+        return (float(xy[0]) - cx) * nx + (float(xy[1]) - cy) * ny
 
 
 class Legs(_Strict):

@@ -177,10 +177,9 @@ class BasePlacement:
         door = session.body.spec
         towards_latch = np.asarray(door.latch, dtype=float) - np.asarray(door.hinge, dtype=float)
         towards_latch /= float(np.linalg.norm(towards_latch))
-        centre, normal = np.asarray(door.center, dtype=float), np.asarray(door.normal, dtype=float)
-        side = float(np.sign((session.base().xy - centre) @ normal))
+        side = door.swing_side(session.base().xy)
         candidates = self.around_handle(point, np.array([towards_latch[0], towards_latch[1], 0.0]), 0.0, AJAR_TURNS)
-        return [c for c in candidates if float((c.xy - centre) @ normal) * side > 0.0]
+        return [c for c in candidates if door.swing_side(c.xy) * side > 0.0]
 
     def around_handle(
         self,

@@ -120,7 +120,7 @@ class PhysicalOpening:
         # hinge for a push, beyond the latch-side jamb for a pull
         anchored = side_on = None
         room_door = isinstance(s.body, DoorBody)  # the only kind the base turns on a spot for (see OpeningSession.legs_to)
-        if room_door and s.push and _on_swing_side(s.body, start) and not _on_swing_side(s.body, push_on_pose(s.world, s.body, s.joint)):
+        if room_door and s.push and s.body.spec.swing_side(start.xy) > 0 and s.body.spec.swing_side(push_on_pose(s.world, s.body, s.joint).xy) <= 0:
             # pulled ajar: the face to push still faces the doorway, and the push-on pose lies beyond it
             pull, anchored = None, self.placement.ajar_candidates(pre)
         elif room_door:
@@ -283,12 +283,6 @@ class PhysicalOpening:
         if failed is not None and not s.body.is_open:
             return failed
         return None
-
-
-def _on_swing_side(door: DoorBody, pose: BasePose) -> bool:
-    """Whether the base stands on the side of a room door's wall that its leaf swings into."""
-    centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
-    return float((pose.xy - centre) @ normal) > 0.0
 
 
 def _apart(a: BasePose, b: BasePose) -> bool:

@@ -135,15 +135,8 @@ def opening_kind(body: Articulated, pose: BasePose) -> str:
     if isinstance(body, DoorBody):
         if body.locked:
             return "locked door"
-        towards = float(np.dot(pose.xy - np.array(body.spec.center), np.array(body.spec.normal))) > 0  # the normal points where it swings
-        return "door pulled" if towards else "door pushed"
+        return "door pulled" if body.spec.swing_side(pose.xy) > 0 else "door pushed"
     return _kind_of(body)
-
-
-def _same_side(door: DoorBody, a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two points lie on the same side of a room door's wall (not across its doorway)."""
-    centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
-    return float((np.asarray(a) - centre) @ normal) * float((np.asarray(b) - centre) @ normal) > 0.0
 
 
 def _kind_of(body: Articulated) -> str:
@@ -327,7 +320,7 @@ class OpenInstance(Skill):
         before = body.joint_position
         pose = push_on_pose(ctx.world, body, ObjectJoint(ctx.world, body))
         preferred: tuple[BasePose, ...] = ()
-        if _same_side(body, ctx.world.robot.pose.xy, pose.xy):
+        if body.spec.swing_side(ctx.world.robot.pose.xy) * body.spec.swing_side(pose.xy) > 0:  # not across the doorway
             ahead = (pose.x + math.cos(pose.yaw), pose.y + math.sin(pose.yaw))
             moved = yield from go_to(ctx, Goal((pose.x, pose.y), GOAL_TOLERANCE, ahead), self.config.navigation, self.config.max_navigation_steps)
             if moved.status != Status.SUCCESS:
