@@ -111,12 +111,14 @@ def attempt(
     pose: tuple[float, float, float] | None = None,
     accounting: Accounting = "paper",
     corridor_moves: bool = True,
+    mirrored_search: bool = True,
 ) -> DoorAttempt | None:
     """One door from one side; ``pose`` (x, y, yaw): start exactly there instead (an episode record's ``base_pose``).
 
     ``accounting`` as the episodes count (docs/task.md): ``paper``, as the physical trees, integrates
     the camera once when the opening ends; ``strict`` at every tick (about 16 ms each).
-    ``corridor_moves``: TIAGo Pro's side-on push poses and turning spots (on by default, as in ``OpenInstance``)."""
+    ``corridor_moves``: TIAGo Pro's side-on push poses and turning spots (on by default, as in ``OpenInstance``);
+    ``mirrored_search``: the arm planner's searches on the coal mirror (on by default, as in ``OpenInstance``)."""
     door = world.doors[door_index]
     centre, normal = np.asarray(door.spec.center, dtype=float), np.asarray(door.spec.normal, dtype=float)
     starts = [(np.array(pose[:2]), pose[2])] if pose is not None else []
@@ -145,7 +147,8 @@ def attempt(
         return None
     aim = clear_position(ctx.traversability, door)
     began, ticks = time.perf_counter(), ctx.task.ticks
-    outcome = OpenInstance(opening="physical", failure_probability=0.0, corridor_moves=corridor_moves).run(ctx, slot=mapped[0].slot)
+    skill = OpenInstance(opening="physical", failure_probability=0.0, corridor_moves=corridor_moves, mirrored_search=mirrored_search)
+    outcome = skill.run(ctx, slot=mapped[0].slot)
     seconds = time.perf_counter() - began
     kind = str(outcome.details.get("kind", opening_kind(door, ctx.pose)))
     passable = keeps_connections(ctx.traversability, door)
@@ -187,6 +190,9 @@ def main() -> None:
     parser.add_argument(
         "--corridor-moves", action=argparse.BooleanOptionalAction, default=True, help="TIAGo Pro: side-on push poses and turning spots (OpenInstance corridor_moves, on by default)"
     )
+    parser.add_argument(
+        "--mirrored-search", action=argparse.BooleanOptionalAction, default=True, help="the arm planner searches on the coal mirror (OpenInstance mirrored_search, on by default)"
+    )
     parser.add_argument("--pose", type=float, nargs=3, metavar=("X", "Y", "YAW"), help="with --door and one scene: start there (an episode record's base_pose)")
     args = parser.parse_args()
     scenes = args.scenes or list_apartments(split=args.split)
@@ -200,7 +206,7 @@ def main() -> None:
                 if door.locked or (args.door is not None and door.spec.name != args.door):
                     continue
                 for side in (1.0,) if args.pose is not None else (1.0, -1.0):
-                    result = attempt(world, scene, i, side, args.seed, tuple(args.pose) if args.pose is not None else None, args.accounting, args.corridor_moves)
+                    result = attempt(world, scene, i, side, args.seed, tuple(args.pose) if args.pose is not None else None, args.accounting, args.corridor_moves, args.mirrored_search)
                     if result is not None:
                         attempts.append(result)
                         print(" ".join(f"{k}={v}" for k, v in asdict(result).items()), flush=True)

@@ -88,11 +88,12 @@ def door_variant(kind: str, seed: int) -> tuple[str, bool]:
     return kind, kind in SIDES and seed % 2 == 1
 
 
-def attempt(world: World, kind: str, seed: int, mirrored_world: World | None = None) -> Attempt:
+def attempt(world: World, kind: str, seed: int, mirrored_world: World | None = None, mirrored_search: bool = True) -> Attempt:
     """One seeded attempt of the physical opening of ``kind``, from the pose navigation delivers.
 
     ``door`` pushes for even seeds and pulls for odd ones (recorded as the side it ran), in
     ``mirrored_world`` (the door on its other jamb) for every other pair of seeds.
+    ``mirrored_search``: the arm planner's searches on the coal mirror (``OpenInstance``'s default).
     """
     kind, mirror = door_variant(kind, seed)
     if mirror:
@@ -117,7 +118,7 @@ def attempt(world: World, kind: str, seed: int, mirrored_world: World | None = N
     if not mapped:
         return Attempt(world.robot.spec.name, kind, seed, False, False, "not mapped from the start pose", 0.0, 0.0, "", mirror)
     began = time.perf_counter()
-    outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=mapped[0].slot)
+    outcome = OpenInstance(opening="physical", failure_probability=0.0, mirrored_search=mirrored_search).run(ctx, slot=mapped[0].slot)
     seconds = time.perf_counter() - began
     body = world.doors[0] if door else world.containers[0]
     opened = body.is_open  # read from the joint, whatever the skill said
@@ -170,6 +171,9 @@ def main() -> None:
     parser.add_argument("--robot", default="tiago")
     parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=[*KINDS, *SIDES])
     parser.add_argument("--csv", type=Path, help="append every attempt to this CSV file (to merge runs with --table-from)")
+    parser.add_argument(
+        "--mirrored-search", action=argparse.BooleanOptionalAction, default=True, help="the arm planner searches on the coal mirror (OpenInstance mirrored_search, on by default)"
+    )
     parser.add_argument("--table-from", type=Path, nargs="+", help="print the table of earlier runs' CSV files instead of running")
     args = parser.parse_args()
     if args.table_from:
@@ -189,7 +193,7 @@ def main() -> None:
             writer.writeheader()
         for kind in args.kinds:
             for seed in tqdm(range(args.first_seed, args.first_seed + args.attempts), desc=f"{args.robot} {kind}"):
-                result = attempt(world, kind, seed, mirrored_world)
+                result = attempt(world, kind, seed, mirrored_world, args.mirrored_search)
                 attempts.append(result)
                 writer.writerow(asdict(result))
                 handle.flush()

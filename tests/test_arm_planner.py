@@ -80,7 +80,7 @@ def test_a_segment_that_collides_is_replanned_alone_and_the_free_ones_are_kept(t
             if not segment_valid(checker, near, far, step):
                 break
         path = np.array([rest, near, far])
-        repaired = _repair_clipped(checker, path, step, 60.0, 3000)
+        repaired = _repair_clipped(lambda a, b: segment_valid(checker, a, b, step), checker, path, 60.0, 3000)
         assert repaired is not None
         assert np.array_equal(repaired[0], rest) and np.array_equal(repaired[1], near) and np.array_equal(repaired[-1], far)
         assert len(repaired) > 3  # a detour replaced the colliding segment

@@ -8,19 +8,23 @@ checks let the executed path clip through thin panels). Queries use ``getClosest
 between link pairs whose bounding boxes overlap, which keeps one check near a millisecond.
 A query whose straight joint-space segment is free takes that segment, checked at
 ``CHECK_RESOLUTION`` (RRTConnect's shortcutting ended on it anyway); the others go to
-RRTConnect.
+RRTConnect. The searches and the fine-resolution checks run on a coal mirror of this checker
+(``coal_checker.CoalMirror``, ten times cheaper a check); PyBullet's own checks decide the
+start, the goal and a path's states at the search resolution (``CollisionChecker.mirrored``).
 """
 
 from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import pybullet as p
 
+from himos_skills.manipulation.coal_checker import CoalMirror, RobotGeometry
 from himos_skills.manipulation.kinematics import ArmKinematics
 from himos_skills.sim.world import World
 
@@ -101,6 +105,15 @@ def _ancestry(link: int, parents: dict[int, int]) -> list[int]:
     return out
 
 
+class ValidityCheck(Protocol):
+    """What a search needs of its states: the checker, or its coal mirror."""
+
+    kinematics: ArmKinematics
+    checks: int
+
+    def valid(self, q: np.ndarray) -> bool: ...
+
+
 @dataclass
 class CollisionChecker:
     """Robot-vs-world and arm self-collision checks for arm configurations.
@@ -120,6 +133,11 @@ class CollisionChecker:
     ignored: set[tuple[int, int]] = field(default_factory=set)
     checks: int = 0
     ignore_padding: bool = False
+    # the planner's searches check states on a coal mirror of this checker (coal_checker.py,
+    # 6-7x cheaper a check), every path they return re-checked here
+    mirrored: bool = True
+    obstacle_shapes: dict = field(default_factory=dict)  # the mirror's obstacle shapes per (body, link), read once
+    _robot_geometry: RobotGeometry | None = None
 
     def __post_init__(self) -> None:
         robot = self.world.robot
@@ -238,6 +256,16 @@ class CollisionChecker:
     def valid(self, q: np.ndarray) -> bool:
         return not self.collisions(q)
 
+    def mirror(self) -> CoalMirror | None:
+        """The world as it is now, mirrored in coal for a plan's searches (None if ``mirrored`` is off)."""
+        return CoalMirror(self) if self.mirrored else None
+
+    def robot_geometry(self) -> RobotGeometry:
+        """The robot's side of the mirror, built at the first plan that uses it."""
+        if self._robot_geometry is None:
+            self._robot_geometry = RobotGeometry(self)
+        return self._robot_geometry
+
     def ignore_gripper_contacts(self, bodies: Iterable[int]) -> None:
         """Let the gripper touch these bodies (the handle's object while grasping)."""
         for other in bodies:
@@ -251,7 +279,8 @@ class ArmPlan:
     path: np.ndarray | None  # (n, dof) waypoints from start to goal, or None
     status: str
     seconds: float
-    checks: int
+    checks: int  # PyBullet validity checks
+    mirrored_checks: int = 0  # checks on the search's coal mirror (coal_checker.py)
 
     @property
     def found(self) -> bool:
@@ -282,52 +311,75 @@ def plan_arm_motion(
     if blocked:  # OMPL would search until its budget ran out (minutes beside a training job) and say "Invalid goal"
         kinematics.write_pybullet(start)
         return ArmPlan(path=None, status=f"the goal configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=2)
+    mirror = checker.mirror()
+    if mirror is not None and not (mirror.valid(start) and mirror.valid(goal)):
+        mirror = None  # the two engines disagree at an end (within a millimetre of contact): search on PyBullet's
+    search = mirror if mirror is not None else checker
+
+    def done(path: np.ndarray | None, status: str) -> ArmPlan:
+        kinematics.write_pybullet(start)
+        mirrored = mirror.checks if mirror is not None else 0
+        return ArmPlan(path=path, status=status, seconds=time.perf_counter() - began, checks=checker.checks - checks_before, mirrored_checks=mirrored)
+
+    extent = float(np.sqrt(np.sum((kinematics.upper - kinematics.lower) ** 2)))  # OMPL's maximum extent of the space
+    fine, coarse = CHECK_RESOLUTION * extent, SEARCH_RESOLUTION * extent
+
+    def segment_free(states: ValidityCheck) -> Callable[[np.ndarray, np.ndarray], bool]:
+        """What a segment searched on ``states`` must pass: PyBullet's checks at the fine
+        resolution, or the mirror's at the fine one and PyBullet's at the coarse one (a second
+        engine's word on every fifth state: a shape the mirror lacked would show there)."""
+        if states is checker:
+            return lambda a, b: segment_valid(checker, a, b, fine)
+        return lambda a, b: segment_valid(states, a, b, fine) and segment_valid(checker, a, b, coarse)
+
     # the straight joint-space segment first: from the tuck to a pre-grasp pose and back it is
     # free in most queries (15 of 19 in the two-room benchmark), where RRTConnect and its
     # shortcutting spent 290-1200 checks to end on that same segment; checking it costs
     # 100-190, and a blocked one is usually found within a few dozen
-    extent = float(np.sqrt(np.sum((kinematics.upper - kinematics.lower) ** 2)))  # OMPL's maximum extent of the space
-    if segment_valid(checker, start, goal, CHECK_RESOLUTION * extent):
-        kinematics.write_pybullet(start)
-        path = np.array([np.asarray(start, dtype=float), np.asarray(goal, dtype=float)])
-        return ArmPlan(path=path, status="direct: the straight segment is free", seconds=time.perf_counter() - began, checks=checker.checks - checks_before)
-    for resolution in (SEARCH_RESOLUTION, CHECK_RESOLUTION):
-        path, status, extent = _rrt_connect(checker, start, goal, time_limit, max_checks, resolution)
+    if segment_free(search)(start, goal):
+        return done(np.array([np.asarray(start, dtype=float), np.asarray(goal, dtype=float)]), "direct: the straight segment is free")
+    # coarse, then fine; on the mirror, a last fine search on PyBullet's own checks where the
+    # mirror's paths still fail (the two engines differ within a millimetre or two of contact)
+    searches = [(SEARCH_RESOLUTION, search), (CHECK_RESOLUTION, search)] + ([(CHECK_RESOLUTION, checker)] if search is not checker else [])
+    for number, (resolution, states) in enumerate(searches):
+        path, status, extent = _rrt_connect(states, start, goal, time_limit, max_checks, resolution)
         if path is None:
             break  # a finer search will not find what the coarse one missed in time
-        step = CHECK_RESOLUTION * extent
-        if all(segment_valid(checker, a, b, step) for a, b in zip(path[:-1], path[1:])):
+        free = segment_free(states)
+        if all(free(a, b) for a, b in zip(path[:-1], path[1:])):
             break
-        if resolution == SEARCH_RESOLUTION:
-            repaired = _repair_clipped(checker, path, step, time_limit, max(1, int(max_checks * REPAIR_BUDGET_SHARE)))
+        if number == 0:
+            repaired = _repair_clipped(free, states, path, time_limit, max(1, int(max_checks * REPAIR_BUDGET_SHARE)))
             if repaired is not None:
                 path, status = repaired, f"{status}; its clipped segments re-planned at the fine resolution"
                 break
         path, status = None, "the coarse path clipped an obstacle at the fine resolution"
-    kinematics.write_pybullet(start)
-    return ArmPlan(path=path, status=status, seconds=time.perf_counter() - began, checks=checker.checks - checks_before)
+    return done(path, status)
 
 
-def _repair_clipped(checker: CollisionChecker, path: np.ndarray, step: float, time_limit: float, max_checks: int) -> np.ndarray | None:
-    """``path`` with each segment that collides at ``step`` re-planned alone at the fine resolution (None if one cannot be).
+def _repair_clipped(
+    segment_free: Callable[[np.ndarray, np.ndarray], bool], states: ValidityCheck, path: np.ndarray, time_limit: float, max_checks: int
+) -> np.ndarray | None:
+    """``path`` with each segment that ``segment_free`` refuses re-planned alone at the fine resolution (None if one cannot be).
 
     The waypoints are valid states (the coarse search checked them); only what lies between
-    two of them was checked too coarsely.
+    two of them was checked too coarsely. The detours are searched on ``states`` (the
+    checker or its mirror).
     """
     repaired = [path[0]]
     for a, b in zip(path[:-1], path[1:]):
-        if segment_valid(checker, a, b, step):
+        if segment_free(a, b):
             repaired.append(b)
             continue
-        detour, _, _ = _rrt_connect(checker, a, b, time_limit, max_checks, CHECK_RESOLUTION, REPAIR_SIMPLIFY_CHECKS)
-        if detour is None or not all(segment_valid(checker, c, d, step) for c, d in zip(detour[:-1], detour[1:])):
+        detour, _, _ = _rrt_connect(states, a, b, time_limit, max_checks, CHECK_RESOLUTION, REPAIR_SIMPLIFY_CHECKS)
+        if detour is None or not all(segment_free(c, d) for c, d in zip(detour[:-1], detour[1:])):
             return None
         repaired.extend(detour[1:])
     return np.array(repaired)
 
 
 def _rrt_connect(
-    checker: CollisionChecker,
+    checker: ValidityCheck,
     start: np.ndarray,
     goal: np.ndarray,
     time_limit: float,
@@ -382,7 +434,7 @@ def interpolate(path: np.ndarray, max_step: float = EXECUTION_STEP) -> np.ndarra
     return np.array(points)
 
 
-def segment_valid(checker: CollisionChecker, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
+def segment_valid(checker: ValidityCheck, a: np.ndarray, b: np.ndarray, resolution: float) -> bool:
     """Whether the straight joint-space segment a-b is collision-free at the given resolution."""
     n = max(1, int(np.ceil(np.linalg.norm(b - a) / resolution)))
     return all(checker.valid(a + (b - a) * k / n) for k in range(1, n + 1))

@@ -62,6 +62,10 @@ class OpeningConfig:
     # (OpenInstance's push-on): Pro's 0.77 m base cannot back away round the hinge of
     # unseen_02's first bathroom door, which no pose of a 99-pose grid pulls open
     pull_ajar: bool = True
+    # the arm planner's searches check states on a coal mirror of the PyBullet checker
+    # (manipulation/coal_checker.py), their paths re-checked on PyBullet's; off, every check is
+    # PyBullet's, as before (docs/manipulation.md, "The arm planner")
+    mirrored_search: bool = True
 
 
 @dataclass(frozen=True)

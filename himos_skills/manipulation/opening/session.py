@@ -58,7 +58,7 @@ class OpeningSession:
         self.ajar: float | None = None  # where a pull stops that only sets a room door ajar (routine.PULL_AJAR), once no pose pulls it open
         self.kinematics = ArmKinematics(world.robot)
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
-        self.checker = CollisionChecker(world, self.kinematics)
+        self.checker = CollisionChecker(world, self.kinematics, mirrored=config.mirrored_search)
         self.joint = ObjectJoint(world, body)
         # the omnidirectional base's side-on push poses and turning spots, where asked for (OpeningConfig.corridor_moves)
         self.corridor_moves = config.corridor_moves and world.robot.spec.drive != "differential"

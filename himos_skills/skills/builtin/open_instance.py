@@ -198,13 +198,17 @@ class OpenInstance(Skill):
             True,
             description="physical: a room door that swings towards the robot and that no pose pulls open is pulled ajar, let go and pushed open from its other face, from inside the room (docs/manipulation.md)",
         )
+        mirrored_search: bool = Field(
+            True,
+            description="physical: the arm planner searches on a coal mirror of the PyBullet collision checks (several times cheaper a check) and re-checks its paths on PyBullet's; false: every check on PyBullet (docs/manipulation.md)",
+        )
         give_up_after: int = Field(
             3, ge=0, le=100, description="failed openings (and driven approaches that got stuck or timed out) after which the object is no longer offered to a selector (0: never give up)"
         )
 
     def _opening_config(self) -> OpeningConfig:
         """The physical opening's parameters this skill's configuration sets (the rest as ``OpeningConfig`` has them)."""
-        return OpeningConfig(corridor_moves=self.config.corridor_moves, pull_ajar=self.config.pull_ajar)
+        return OpeningConfig(corridor_moves=self.config.corridor_moves, pull_ajar=self.config.pull_ajar, mirrored_search=self.config.mirrored_search)
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         mapped = ctx.instance(args["slot"])
