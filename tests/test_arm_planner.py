@@ -85,3 +85,34 @@ def test_a_segment_that_collides_is_replanned_alone_and_the_free_ones_are_kept(t
         assert np.array_equal(repaired[0], rest) and np.array_equal(repaired[1], near) and np.array_equal(repaired[-1], far)
         assert len(repaired) > 3  # a detour replaced the colliding segment
         assert all(segment_valid(checker, a, b, step) for a, b in zip(repaired[:-1], repaired[1:]))
+
+
+def test_two_boxes_of_the_robot_that_interpenetrate_collide(two_rooms) -> None:
+    """TIAGo's hand padding box pushed into its torso column is a self-collision (PyBullet's
+    query at distance 0 returns nothing for two boxes of one body; the checker asks further out)."""
+    import numpy as np
+    import pybullet as p
+
+    from himos_skills.manipulation.arm_planner import CollisionChecker
+    from himos_skills.manipulation.kinematics import ArmKinematics
+    from himos_skills.sim.robot import BasePose
+    from himos_skills.sim.world import World
+
+    with World(two_rooms) as world:
+        world.robot.set_pose(BasePose(2.0, 2.0, 0.0))  # in the open: only the robot itself to touch
+        kinematics = ArmKinematics(world.robot)
+        checker = CollisionChecker(world, kinematics)
+        body, cid = world.robot.body, world.client._client
+        hand, column = world.robot.links["hand_safety_box"], world.robot.links["torso_fixed_column_link"]
+        assert (hand, column) in checker.self_pairs
+        rng = np.random.default_rng(0)
+        for _ in range(2000):
+            q = kinematics.rest + 0.15 * (kinematics.lower + (kinematics.upper - kinematics.lower) * rng.random(len(kinematics.rest)) - kinematics.rest)
+            kinematics.write_pybullet(q)
+            depth = min((pt[8] for pt in p.getClosestPoints(body, body, 0.01, linkIndexA=hand, linkIndexB=column, physicsClientId=cid)), default=1.0)
+            if depth < -0.005:
+                break
+        else:
+            raise AssertionError("no state with the hand's box 5 mm into the torso column")
+        named = " ".join(checker.collisions(q, first_only=False))
+        assert f"links {hand} and {column}" in named or f"links {column} and {hand}" in named

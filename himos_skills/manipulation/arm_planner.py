@@ -51,6 +51,11 @@ REPAIR_BUDGET_SHARE = 0.25
 REPAIR_SIMPLIFY_CHECKS = 200  # shortcutting checks per re-planned segment
 WORLD_MARGIN = 0.005  # m: a robot link closer than this to an obstacle collides (as the base check)
 SELF_MARGIN = 0.0  # m: robot links collide with each other only when they interpenetrate
+# PyBullet's getClosestPoints within one body returns nothing at a distance of 0 for two boxes,
+# however deep they interpenetrate (TIAGo's hand padding 11 mm into its torso column passed,
+# 143 of 1331 self-contacts of 400 random states; meshes were found): self pairs are queried
+# this far out and decided by the distances returned
+SELF_QUERY_DISTANCE = 1e-4  # m
 REST_CONTACT_MARGIN = 0.001  # m: pairs this close in the rest configuration are never checked (the tuck)
 ADJACENCY_HOPS = 2  # links this close in the kinematic tree overlap at their joints by design
 PADDING_MARKER = "safety"  # robot links with this in their name are padding volumes (TIAGo's hand_safety_box), no real geometry
@@ -247,7 +252,8 @@ class CollisionChecker:
             overlap &= ~self._padding_pairs
         for i in np.flatnonzero(overlap):
             la, lb = self.self_pairs[i]
-            if p.getClosestPoints(body, body, SELF_MARGIN, linkIndexA=la, linkIndexB=lb, physicsClientId=cid):
+            points = p.getClosestPoints(body, body, SELF_QUERY_DISTANCE, linkIndexA=la, linkIndexB=lb, physicsClientId=cid)
+            if any(point[8] < SELF_MARGIN for point in points):
                 found.append(f"the robot itself (links {la} and {lb})")
                 if first_only:
                     return found

@@ -45,6 +45,11 @@ REACH_SLACK = 0.05  # m
 # (Bullet's convex-hull shapes keep their margin outside the points; boxes and cylinders keep
 # it inside); without it the mirror passed configurations PyBullet found 0.5-1.4 mm deep.
 HULL_MARGIN = 0.001  # m
+# PyBullet reports no contact for shapes that only touch (the hand's padding box flush on the
+# torso column in TIAGo's tuck); coal counts distance 0 as a collision. Every margin is this
+# much smaller, so touching is free on both (near the tuck the mirror refused 1.1 % of the
+# states PyBullet passed, all within 0.11 mm of the margin)
+TOUCHING = 2e-4  # m
 
 
 @cache
@@ -238,7 +243,7 @@ class CoalMirror:
         self.geometry = geometry
         self.geometry_data = geometry.createData()
         for request, margin in zip(self.geometry_data.collisionRequests, margins):
-            request.security_margin = margin
+            request.security_margin = margin - TOUCHING
         self.pairs = len(margins)
         self.broadphase = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, self.geometry, self.geometry_data)
         self.checks = 0
