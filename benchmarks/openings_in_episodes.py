@@ -36,6 +36,8 @@ class KindStats:
     approach_failed: int = 0
     ticks: list[int] = field(default_factory=list)  # of each successful opening
     wall: list[float] = field(default_factory=list)  # s, of each successful opening
+    tries_wall: list[float] = field(default_factory=list)  # s, of every attempt (a locked door's tries open nothing)
+    held_fast: int = 0  # attempts that felt the grasped object held (a locked door: given up at once)
     failures: Counter = field(default_factory=Counter)
 
     @property
@@ -66,6 +68,8 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int]:
                 stats.approach_failed += 1
                 continue
             stats.attempts += 1
+            stats.tries_wall.append(float(call.get("wall_time", call.get("opening_wall_time", 0.0))))
+            stats.held_fast += bool(call.get("held_fast"))
             if call.get("opened"):
                 stats.opened += 1
                 stats.ticks.append(int(call.get("opening_ticks", 0)))
@@ -80,15 +84,16 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int]:
 def table(records: list[dict]) -> str:
     kinds, stuck, navigating = gather(records)
     lines = [
-        "| kind | attempts | opened | opened % | cut short | approach failed | median ticks | median wall s | main failures |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| kind | attempts | opened | opened % | cut short | approach failed | median ticks | median wall s | wall s per try (median, sum) | held fast | main failures |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for kind, s in kinds.items():
         rate = "–" if s.rate is None else f"{100 * s.rate:.0f}"
         ticks = f"{statistics.median(s.ticks):.0f}" if s.ticks else "–"
         wall = f"{statistics.median(s.wall):.2f}" if s.wall else "–"
         failures = "; ".join(f"{name} ({n})" for name, n in s.failures.most_common(3)) or "–"
-        lines.append(f"| {kind} | {s.attempts} | {s.opened} | {rate} | {s.cut_short} | {s.approach_failed} | {ticks} | {wall} | {failures} |")
+        tries = f"{statistics.median(s.tries_wall):.2f}, {sum(s.tries_wall):.0f}" if s.tries_wall else "–"
+        lines.append(f"| {kind} | {s.attempts} | {s.opened} | {rate} | {s.cut_short} | {s.approach_failed} | {ticks} | {wall} | {tries} | {s.held_fast} | {failures} |")
     per_100 = 100 * stuck / navigating if navigating else 0.0
     lines.append("")
     lines.append(f"Driven navigation stuck in {stuck} of {navigating} calls of the navigating skills ({per_100:.1f} per 100). Episodes: {len(records)}.")

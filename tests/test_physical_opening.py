@@ -347,3 +347,27 @@ def test_a_door_that_no_pose_pulls_open_is_pulled_ajar_and_pushed_open_from_insi
         assert not world.robot_in_collision()
     finally:
         worlds.close()
+
+
+@pytest.mark.parametrize("robot_name", ["tiago", "tiago_pro"])
+def test_a_locked_door_is_felt_held_fast_and_given_up_at_once(two_rooms, robot_name: str) -> None:
+    """A grasped handle that does not move is a lock the robot feels: no further try can move it.
+
+    Magic opening cannot tell a locked door from an unlucky one and tries ``give_up_after``
+    times; the physical one gives it up after the first (``give_up_held_fast``), or tries
+    again with the option off.
+    """
+    from himos_skills.sim.world import World
+
+    data = two_rooms.model_dump()
+    data["doors"][0]["locked"] = True
+    with World(type(two_rooms).model_validate(data), robot=robot_name) as world:
+        ctx = make_context(world, start=(2.6, 2.0, 0.0))
+        slot = next(m.slot for m in ctx.registry.mapped(SemanticClass.DOOR))
+        door = ctx.instance(slot)
+        tried = OpenInstance(opening="physical", failure_probability=0.0, give_up_held_fast=False).run(ctx, slot=slot)
+        assert tried.reason == FailureReason.EXECUTION and tried.details["held_fast"] and tried.details["failure"] == "lost_grasp"
+        assert door.failed_openings == 1 and not door.given_up
+        felt = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=slot)
+        assert felt.details["held_fast"] and door.given_up and door.failed_openings == 2
+        assert world.doors[0].joint_position == pytest.approx(0.0, abs=0.02) and world.robot_in_collision() is False

@@ -62,6 +62,10 @@ class MappedInstance:
         self.failed_openings += 1
         self._give_up_at(self.failed_openings, give_up_after)
 
+    def give_up(self) -> None:
+        """No longer offered to a selector, whatever the counts (an opening found it held fast: locked)."""
+        self.given_up = True
+
     def count_failed_visit(self, give_up_after: int) -> None:
         """A navigation changed nothing (ended within reach of this target, still unseen, or its drive stuck or timed out); give it up at ``give_up_after`` (0: never)."""
         self.failed_visits += 1

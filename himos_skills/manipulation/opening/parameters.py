@@ -80,6 +80,9 @@ class OpeningResult:
     base_travel: float  # m the base moved while opening
     arm_tucked: bool = True  # the arm ended in its tuck (if not, navigation tucks it before the base moves, or refuses to)
     ajar: bool = False  # a room door pulled only ajar (OpeningConfig.pull_ajar): not open, to be pushed on from its other face
+    # the grasped object did not move under the push or pull (a locked door, or one held by
+    # something): what the robot felt, so no other try from anywhere moves it
+    held_fast: bool = False
 
 
 OpeningSteps = Generator[float, None, OpeningResult]

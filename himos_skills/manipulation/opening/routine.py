@@ -18,6 +18,7 @@ other face, from inside the room (``push=True``, the poses of ``BasePlacement.aj
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Generator
 
@@ -228,8 +229,10 @@ class PhysicalOpening:
                 break
             moved = abs(s.body.joint_position - s.normal_joint)
             retract = yield from self.release.fail_and_retract(*failed)
-            if last or s.out_of_time or not retract.arm_tucked or (failed[0] == OpeningFailure.LOST_GRASP and moved < LOCKED_MOTION):
-                return retract  # locked or blocked (it did not move), out of time, or the arm stuck out: no retry
+            if failed[0] == OpeningFailure.LOST_GRASP and moved < LOCKED_MOTION:
+                return dataclasses.replace(retract, held_fast=True)  # locked or blocked (it did not move): no retry
+            if last or s.out_of_time or not retract.arm_tucked:
+                return retract  # out of time, or the arm stuck out: no retry
             s.checker.ignored.clear()
             s.checker.ignore_padding = False  # the next choice plans with the hand's padding, as the first did
         # 5. back off and go back to the rest configuration

@@ -202,6 +202,10 @@ class OpenInstance(Skill):
             True,
             description="physical: the arm planner searches on a coal mirror of the PyBullet collision checks (several times cheaper a check) and re-checks its paths on PyBullet's; false: every check on PyBullet (docs/manipulation.md)",
         )
+        give_up_held_fast: bool = Field(
+            True,
+            description="physical: an object whose grasped handle did not move under the push or pull (a locked door) is given up at once, not after give_up_after tries: the robot felt it held (a magic opening cannot tell a locked door from an unlucky one)",
+        )
         give_up_after: int = Field(
             3, ge=0, le=100, description="failed openings (and driven approaches that got stuck or timed out) after which the object is no longer offered to a selector (0: never give up)"
         )
@@ -303,6 +307,10 @@ class OpenInstance(Skill):
         if outcome.failure is not None or not body.is_open:
             reason = outcome.failure or OpeningFailure.JOINT_LIMIT
             ctx.note(failure=reason.value)
+            if outcome.held_fast:
+                ctx.note(held_fast=True)
+                if self.config.give_up_held_fast:
+                    mapped.give_up()
             return Execution.failure(PHYSICAL_FAILURES[reason], f"physical opening failed ({reason.value}): {outcome.message}{out}")
         if isinstance(body, DoorBody) and aim is not None and body.joint_position < aim - PUSH_ON_SHORTFALL:  # a cabinet's handle is on one face only
             timeout = yield from self._push_on(ctx, body, aim, rng)
