@@ -18,9 +18,10 @@ from conftest import make_context
 
 from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, PhysicalOpening, grasp_geometry, push_on_pose, run_opening, step_world
 from himos_skills.manipulation.opening.geometry import handle_frame, opening_tangent
-from himos_skills.manipulation.opening.placement import PUSH_REACHES, BasePlacement, REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
+from himos_skills.manipulation.opening.placement import PUSH_REACHES, BasePlacement, FreePoses, REPOSITION_CANDIDATES, REPOSITION_MAX_REACH, REPOSITION_MIN_REACH
 from himos_skills.sim.apartment import apartment_path, load_apartment
 from himos_skills.sim.episode import ContainerPlacement, EpisodeLayout
+from himos_skills.sim.robot import BasePose
 from himos_skills.sim.world import World
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.motion import planned_route
@@ -61,11 +62,29 @@ def test_placement_offers_distinct_poses_from_which_the_arm_reaches_the_pre_gras
     opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))
     grasp, normal = grasp_geometry(world, drawer, opening.session.joint)
     pre = grasp + normal * 0.12
-    candidates = opening.placement.candidates(pre, [pre, pre, pre])
+    candidates = list(opening.placement.candidates(pre, [pre, pre, pre]))
     assert 0 < len(candidates) <= REPOSITION_CANDIDATES and len(set(candidates)) == len(candidates)
     for pose in candidates:
         reach = float(np.linalg.norm(pre[:2] - opening.session.kinematics.shoulder(pose)[:2]))
         assert REPOSITION_MIN_REACH <= reach <= REPOSITION_MAX_REACH
+
+
+def test_free_poses_are_checked_only_when_reached_and_come_in_the_ranking_order() -> None:
+    """A door's ranking holds up to 125 poses and the opening usually works from one of the first: the rest are never checked."""
+    ranked = [BasePose(float(x), 0.0, 0.0) for x in range(10)]
+    checked: list[float] = []
+
+    def free(pose: BasePose) -> bool:
+        checked.append(pose.x)
+        return pose.x % 3 != 1  # 1, 4 and 7 stand in collision
+
+    poses = FreePoses(ranked, free)
+    first = next(iter(poses))
+    assert first.x == 0.0 and checked == [0.0]
+    assert [p.x for p in poses[:3]] == [0.0, 2.0, 3.0] and checked == [0.0, 1.0, 2.0, 3.0]
+    assert len(poses) == 7 and checked == [float(x) for x in range(10)]  # each pose checked once
+    assert poses == [pose for pose in ranked if pose.x % 3 != 1]
+    assert not FreePoses(ranked, lambda pose: False) and FreePoses((), free) == []
 
 
 def test_a_door_pushed_from_a_narrow_corridor_is_offered_free_poses_around_its_handle_from_which_the_arm_reaches_it() -> None:

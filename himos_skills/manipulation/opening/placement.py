@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -108,6 +109,62 @@ def pose_around_handle(point: np.ndarray, facing: float, shoulder: np.ndarray, r
     return point[:2] - reach * np.array([math.cos(yaw + bearing), math.sin(yaw + bearing)]) - mount, yaw
 
 
+class FreePoses:
+    """Ranked base poses, those where the robot stands in collision left out, each checked only when it is reached.
+
+    A door's ranking holds 60-125 poses and the opening usually works from one of the first
+    few: checking them all up front cost over a thousand PyBullet checks an episode (about 1 s
+    of an episode's 21 s of openings, TIAGo Pro, unseen_03, k = 3). A pose is checked once; the
+    order and the poses are those of checking every pose first (the check depends on the pose
+    and the arm's configuration alone, which choosing a pose does not change).
+    """
+
+    def __init__(self, ranked: Iterable[BasePose], free: Callable[[BasePose], bool]) -> None:
+        self._pending = iter(ranked)
+        self._free = free
+        self._found: list[BasePose] = []
+
+    def _reach(self, count: int | None) -> None:
+        """Check poses until ``count`` free ones are known (all of them for None)."""
+        while count is None or len(self._found) < count:
+            pose = next(self._pending, None)
+            if pose is None:
+                return
+            if self._free(pose):
+                self._found.append(pose)
+
+    def __iter__(self) -> Iterator[BasePose]:
+        index = 0
+        while True:
+            self._reach(index + 1)
+            if index >= len(self._found):
+                return
+            yield self._found[index]
+            index += 1
+
+    def __getitem__(self, index: int | slice) -> BasePose | list[BasePose]:
+        if isinstance(index, slice):
+            self._reach(None if index.stop is None or index.stop < 0 else index.stop)
+        else:
+            self._reach(None if index < 0 else index + 1)
+        return self._found[index]
+
+    def __len__(self) -> int:
+        self._reach(None)
+        return len(self._found)
+
+    def __bool__(self) -> bool:
+        self._reach(1)
+        return bool(self._found)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, FreePoses):
+            return list(self) == list(other)
+        return isinstance(other, list) and list(self) == other
+
+    __hash__ = None  # type: ignore[assignment]
+
+
 def towards_hinge(door: Door, xy: np.ndarray) -> float:
     """How far ``xy`` lies from the doorway's centre along it, towards the hinge (negative: towards the latch)."""
     direction = np.asarray(door.hinge, dtype=float) - np.asarray(door.latch, dtype=float)
@@ -144,29 +201,29 @@ class BasePlacement:
             candidates.append(BasePose(float(xy[0]), float(xy[1]), facing - hinge_turn * turn))
         return candidates
 
-    def push_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+    def push_candidates(self, point: np.ndarray, normal: np.ndarray) -> FreePoses:
         """Base poses around the handle from which a room door that swings away can be pushed, best first (see :meth:`around_handle`)."""
         return self.around_handle(point, normal, PUSH_HINGE_SIDE)
 
-    def side_on_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+    def side_on_candidates(self, point: np.ndarray, normal: np.ndarray) -> FreePoses:
         """Base poses side-on to a room door, its handle on the arm's side, for an omnidirectional base's push; none for a differential one (or without ``OpeningConfig.corridor_moves``).
 
         Ranked as :meth:`around_handle` ranks, the turn and bearing costs counted from the
         middle of the side-on poses that worked (``SIDE_ON_TURN``, ``SIDE_ON_BEARING``).
         """
         if not self.session.corridor_moves:
-            return []
+            return FreePoses((), self.session.stands_free)
         shoulder = self.session.kinematics.shoulder(BasePose(0.0, 0.0, 0.0))[:2]
         arm_side = -1.0 if shoulder[1] > 0 else 1.0  # turning counter-clockwise puts the leaf on the robot's right
         turns = tuple(arm_side * turn for turn in SIDE_ON_TURNS)
         bearings = tuple(arm_side * bearing for bearing in SIDE_ON_BEARINGS)
         return self.around_handle(point, normal, PUSH_HINGE_SIDE, turns, bearings, (arm_side * SIDE_ON_TURN, arm_side * SIDE_ON_BEARING))
 
-    def latch_side_candidates(self, point: np.ndarray, normal: np.ndarray) -> list[BasePose]:
+    def latch_side_candidates(self, point: np.ndarray, normal: np.ndarray) -> FreePoses:
         """Base poses around the handle, beyond the latch-side jamb, from which a closed room door that swings towards the robot can be pulled."""
         return self.around_handle(point, normal, PULL_LATCH_SIDE)
 
-    def ajar_candidates(self, point: np.ndarray) -> list[BasePose]:
+    def ajar_candidates(self, point: np.ndarray) -> FreePoses:
         """Base poses from which a room door's leaf, pulled ajar, is pushed on from inside the room it swings into.
 
         Laid out around the handle as :meth:`around_handle` lays them out, but facing along the
@@ -178,8 +235,8 @@ class BasePlacement:
         towards_latch = np.asarray(door.latch, dtype=float) - np.asarray(door.hinge, dtype=float)
         towards_latch /= float(np.linalg.norm(towards_latch))
         side = door.swing_side(session.base().xy)
-        candidates = self.around_handle(point, np.array([towards_latch[0], towards_latch[1], 0.0]), 0.0, AJAR_TURNS)
-        return [c for c in candidates if door.swing_side(c.xy) * side > 0.0]
+        ranked = self.around_handle(point, np.array([towards_latch[0], towards_latch[1], 0.0]), 0.0, AJAR_TURNS, checked=False)
+        return FreePoses((c for c in ranked if door.swing_side(c.xy) * side > 0.0), session.stands_free)
 
     def around_handle(
         self,
@@ -189,7 +246,8 @@ class BasePlacement:
         turns: tuple[float, ...] = PUSH_TURNS,
         bearings: tuple[float, ...] = PUSH_BEARINGS,
         centre: tuple[float, float] = (0.0, 0.0),
-    ) -> list[BasePose]:
+        checked: bool = True,
+    ) -> FreePoses | list[BasePose]:
         """Base poses laid out around a room door's handle, best first.
 
         The pre-grasp ``point`` lies at one of ``PUSH_REACHES`` from the shoulder and one of
@@ -201,7 +259,8 @@ class BasePlacement:
         for a pull: where the openings of a grid of poses around three doors worked). Only poses where the robot stands collision-free are returned: in a corridor most are
         not, and the caller tries a limited number. ``turns`` and ``bearings`` replace the
         ``PUSH_*`` ones, their costs counted from ``centre`` (turn, bearing) instead of zero
-        (:meth:`side_on_candidates`).
+        (:meth:`side_on_candidates`). Each pose is checked when it is first read (:class:`FreePoses`);
+        unless ``checked``, none is and the whole ranking is returned.
         """
         session = self.session
         pose = session.base()
@@ -217,16 +276,17 @@ class BasePlacement:
             if door is not None:
                 cost += DOORWAY_SIDE_COST * abs(towards_hinge(door, xy) - side)
             scored.append((cost, BasePose(float(xy[0]), float(xy[1]), pose.yaw + turned)))
-        return [candidate for _, candidate in sorted(scored, key=lambda item: item[0]) if session.stands_free(candidate)]
+        ranked = [candidate for _, candidate in sorted(scored, key=lambda item: item[0])]
+        return FreePoses(ranked, session.stands_free) if checked else ranked
 
     def candidates(
         self,
         point: np.ndarray,
         arc: list[np.ndarray],
         pull: list[BasePose] | None = None,
-        anchored: list[BasePose] | None = None,
-        side_on: list[BasePose] | None = None,
-    ) -> list[BasePose]:
+        anchored: FreePoses | list[BasePose] | None = None,
+        side_on: FreePoses | list[BasePose] | None = None,
+    ) -> Iterator[BasePose]:
         """Base poses near the current one from which ``point`` lies in a comfortable reach, nearest first.
 
         The differential TIAGo drives along its heading, turns on the spot, and steps
@@ -242,6 +302,9 @@ class BasePlacement:
         ``pull`` and ``anchored`` are handle-anchored poses for a room door (:meth:`pull_candidates`;
         :meth:`push_candidates` or :meth:`latch_side_candidates`), interleaved first (``pull`` before ``anchored``);
         ``side_on`` (:meth:`side_on_candidates`) is interleaved right after ``anchored``.
+        The rankings are made now (from where the base stands now); the poses come one at a
+        time, so that the free-standing checks of ``anchored`` and ``side_on`` are made only for
+        the poses the caller reaches.
         """
         session = self.session
         pose = session.base()
@@ -279,7 +342,6 @@ class BasePlacement:
         by_point = [c for *_, c in sorted(scored, key=lambda item: item[0])]
         by_arc = [c for *_, c in sorted(scored, key=lambda item: item[1])]
         by_hinge = [c for *_, s, c in sorted(scored, key=lambda item: item[2]) if s < math.inf]
-        chosen: list[BasePose] = []
         # a pulled hinged part's hinge-side poses first: from the pose navigation delivers, the
         # reach-based rankings' best poses fail the same way the start pose did (a pushed room
         # door has no hinge ranking: its base has to follow it through the doorway instead)
@@ -289,13 +351,29 @@ class BasePlacement:
         # push, after ``pull`` for a pull: where a pose in the leaf's sweep works it costs about
         # 40 ticks fewer than one beyond the latch (median 144 against 183 over the unseen homes'
         # pulled doors in the door benchmark, the same 18 of 21 opened)
-        anchored = (anchored or [])[:AROUND_HANDLE_CANDIDATES]
-        side_on = (side_on or [])[:AROUND_HANDLE_CANDIDATES]
-        rankings = (pull, anchored, side_on, by_point, by_arc) if pull else (anchored, side_on, by_hinge, by_point, by_arc)
+        return self._interleaved(pull, anchored or [], side_on or [], by_hinge, by_point, by_arc)
+
+    @staticmethod
+    def _interleaved(
+        pull: list[BasePose] | None,
+        anchored: FreePoses | list[BasePose],
+        side_on: FreePoses | list[BasePose],
+        by_hinge: list[BasePose],
+        by_point: list[BasePose],
+        by_arc: list[BasePose],
+    ) -> Iterator[BasePose]:
+        """The rankings taken in turn, each pose once, at most ``REPOSITION_CANDIDATES`` plus the handle-anchored ones."""
+        firsts = [itertools.islice(iter(ranking), AROUND_HANDLE_CANDIDATES) for ranking in (anchored, side_on)]
+        rankings = (pull, *firsts, by_point, by_arc) if pull else (*firsts, by_hinge, by_point, by_arc)
+        chosen: list[BasePose] = []
+        limit = None  # known once it matters: how many of the handle-anchored poses stand free (a full check of both)
         for ranks in itertools.zip_longest(*rankings):
             for candidate in ranks:
-                if candidate is None:
+                if candidate is None or candidate in chosen:
                     continue
-                if candidate not in chosen and len(chosen) < REPOSITION_CANDIDATES + len(anchored) + len(side_on):
-                    chosen.append(candidate)
-        return chosen
+                if len(chosen) >= REPOSITION_CANDIDATES and limit is None:
+                    limit = REPOSITION_CANDIDATES + min(len(anchored), AROUND_HANDLE_CANDIDATES) + min(len(side_on), AROUND_HANDLE_CANDIDATES)
+                if limit is not None and len(chosen) >= limit:
+                    continue
+                chosen.append(candidate)
+                yield candidate

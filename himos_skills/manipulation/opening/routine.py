@@ -19,6 +19,7 @@ other face, from inside the room (``push=True``, the poses of ``BasePlacement.aj
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Generator
 
@@ -130,7 +131,7 @@ class PhysicalOpening:
                 side_on = self.placement.side_on_candidates(pre, normal)
         try:
             preferred = tuple(pose for pose in preferred if _apart(pose, start))
-            poses = [start, *preferred, *self.placement.candidates(pre, arc, pull, anchored, side_on)]
+            poses = itertools.chain((start, *preferred), self.placement.candidates(pre, arc, pull, anchored, side_on))
             for i, pose in enumerate(poses):
                 if budget[0] <= 0 or (short and i > short_at[0] + SHORT_EXTRA_POSES):
                     break
