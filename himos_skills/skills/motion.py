@@ -230,6 +230,17 @@ def tuck_before_moving(ctx: SkillContext) -> StepGenerator:
     return Execution.success()
 
 
+def goal_was_blocked(ctx: SkillContext, outcome: Execution) -> bool:
+    """Whether a teleported :func:`go_to` of the running call got all the way but could not stand at its goal.
+
+    The plan keeps the base's width clear, not a long base's front and back, so the cell
+    it ends on can be free where the robot at none of its headings is (TIAGo Pro's 0.77 m
+    base between a bed and the door it came to open, unseen_07). The robot stands at the
+    last waypoint it fitted at, near the goal.
+    """
+    return outcome.status != Status.SUCCESS and bool(ctx.noted("goal_blocked"))
+
+
 def could_not_get_there(ctx: SkillContext, outcome: Execution) -> bool:
     """Whether a :func:`go_to` the running call made failed because the base could not get there:
     its drive stuck (it backed off, replanned and stuck again) or timed out (back where it began).
@@ -288,6 +299,8 @@ def _teleport_along(ctx: SkillContext, points: np.ndarray, max_steps: int, look_
         pose = BasePose(float(x), float(y), yaw)
         if not ctx.teleport(pose, waypoint=i) and not _teleport_sideways(ctx, pose, previous.yaw, look_at, i):
             blocker = _blocker(ctx, pose)
+            if i == len(points) - 1:
+                ctx.note(goal_blocked=True)  # the way was free, the goal itself is not (see goal_was_blocked)
             ctx.wait()  # the attempt took its step; the robot stays at the last feasible waypoint
             yield
             return Execution.failure(FailureReason.EXECUTION, f"waypoint {i + 1} of {len(points)} is blocked by {blocker}; stayed at the last feasible one")

@@ -20,7 +20,7 @@ from himos_skills.skills import conditions as C
 from himos_skills.skills.builtin.navigate_to_instance import SLOT
 from himos_skills.skills.context import SkillContext
 from himos_skills.skills.contract import Contract
-from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, could_not_get_there, go_to, instance_goal, planned_route, play_motion
+from himos_skills.skills.motion import GOAL_TOLERANCE, Goal, NavigationMode, could_not_get_there, go_to, goal_was_blocked, instance_goal, planned_route, play_motion
 from himos_skills.skills.outcome import FailureReason, RewardComponent, Status
 from himos_skills.skills.skill import Execution, Skill, SkillConfig, StepGenerator
 from himos_skills.skills.traversability import clear_position
@@ -221,6 +221,11 @@ class OpenInstance(Skill):
         assert body is not None
         ctx.note(opening=self.config.opening, stage="approach", object=ctx.world.body_name(body.body))
         approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
+        if self.config.opening == "magic" and goal_was_blocked(ctx, approach):
+            # the way there was free, the approach pose is not: stand elsewhere around the object
+            # (as a robot cornered by the swing does) instead of failing the same way at every try
+            ctx.note(stand_elsewhere=True)
+            approach = yield from _stand_elsewhere(ctx, body, self.config.navigation, self.config.max_navigation_steps)
         if approach.status != Status.SUCCESS:
             ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
             if could_not_get_there(ctx, approach):
