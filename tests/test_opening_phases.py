@@ -10,6 +10,7 @@ on from its other face.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -85,6 +86,36 @@ def test_free_poses_are_checked_only_when_reached_and_come_in_the_ranking_order(
     assert len(poses) == 7 and checked == [float(x) for x in range(10)]  # each pose checked once
     assert poses == [pose for pose in ranked if pose.x % 3 != 1]
     assert not FreePoses(ranked, lambda pose: False) and FreePoses((), free) == []
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_interleaved_rankings_are_those_of_checking_every_pose_first(seed: int) -> None:
+    """The lazy interleave gives the poses (each once, at most REPOSITION_CANDIDATES plus the
+    free handle-anchored ones) that the eager one it replaced gave, checking only what it reads."""
+    from himos_skills.manipulation.opening.placement import AROUND_HANDLE_CANDIDATES
+
+    rng = np.random.default_rng(seed)
+    grid = [BasePose(float(x), float(y), 0.0) for x in range(12) for y in range(12)]
+
+    def ranking(n: int) -> list[BasePose]:
+        return [grid[i] for i in rng.choice(len(grid), size=n, replace=False)]
+
+    blocked = set(rng.choice(len(grid), size=40, replace=False).tolist())
+    free = lambda pose: grid.index(pose) not in blocked  # noqa: E731
+    anchored, side_on = ranking(int(rng.integers(0, 60))), ranking(int(rng.integers(0, 40)))
+    pull = ranking(int(rng.integers(0, 30))) if seed % 2 else None
+    by_hinge, by_point, by_arc = ranking(int(rng.integers(0, 50))), ranking(int(rng.integers(20, 80))), ranking(int(rng.integers(20, 80)))
+    # the eager algorithm: every anchored and side-on pose checked first
+    free_anchored = [p for p in anchored if free(p)][:AROUND_HANDLE_CANDIDATES]
+    free_side_on = [p for p in side_on if free(p)][:AROUND_HANDLE_CANDIDATES]
+    rankings = (pull, free_anchored, free_side_on, by_point, by_arc) if pull else (free_anchored, free_side_on, by_hinge, by_point, by_arc)
+    eager: list[BasePose] = []
+    for ranks in itertools.zip_longest(*rankings):
+        for candidate in ranks:
+            if candidate is not None and candidate not in eager and len(eager) < REPOSITION_CANDIDATES + len(free_anchored) + len(free_side_on):
+                eager.append(candidate)
+    lazy = BasePlacement._interleaved(pull, FreePoses(anchored, free), FreePoses(side_on, free), by_hinge, by_point, by_arc)
+    assert list(lazy) == eager
 
 
 def test_a_door_pushed_from_a_narrow_corridor_is_offered_free_poses_around_its_handle_from_which_the_arm_reaches_it() -> None:
