@@ -160,26 +160,31 @@ def test_a_driven_approach_that_keeps_timing_out_gives_its_object_up(two_rooms_w
     assert door.given_up and ctx.registry.body_of(door).joint_position == 0.0  # it never got there
 
 
-def test_an_approach_pose_the_long_base_cannot_stand_at_is_not_a_failed_opening() -> None:
+@pytest.mark.parametrize("headings", [1, 16], ids=["no heading fits at the goal", "a heading along the wall fits"])
+def test_a_door_the_long_base_finds_no_room_at_is_not_a_failed_opening(monkeypatch, headings: int) -> None:
     """unseen_07, TIAGo Pro in the bedroom facing the bedroom door (k = 4, seed 0): its swing-side
     approach point lies in the bed, and the cell it snaps to keeps the base's width clear but
-    not its 0.77 m length at any heading. Every teleport there was refused at the last waypoint,
-    and three such EXECUTION failures gave the door up for good; the vase behind it was never
-    found, with magic opening only. Now the robot looks for another pose around the door, and
-    where none leaves the leaf room (the bed and a chair crowd it) the door is out of reach
-    from here (PLANNING, not a failed try): from the corridor it swings away and opens."""
+    not its 0.77 m length. Teleported there, it was refused at the last waypoint at every
+    heading it tried, and three such EXECUTION failures gave the door up for good: the vase
+    behind it was never found with magic opening. Now the omnidirectional base tries headings
+    round the circle (one along the wall fits), and where none fits it looks for another pose
+    around the door (``goal_blocked``); either way no pose leaves the leaf room to swing (the
+    bed and a chair crowd it), and the door is out of reach from here (PLANNING, which Greedy
+    retries once a door opens, not EXECUTION): from the corridor it swings away and opens."""
     import math
 
     from himos_skills.sim.apartment import apartment_path, load_apartment
     from himos_skills.sim.episode import EpisodeLayout
     from himos_skills.sim.world import World
+    from himos_skills.skills import motion
     from himos_skills.skills.context import SkillContext
 
+    monkeypatch.setattr(motion, "SIDEWAYS_HEADINGS", headings)
     with World(load_apartment(apartment_path("unseen_07")), robot="tiago_pro") as world:
         layout = EpisodeLayout("unseen_07", 0, [], [TargetPlacement("vase", 2.3, 1.05)], (1.16, 3.86, -1.33), shortest_path=math.inf)
         ctx = SkillContext.start(world, layout, mode="eval", seed=0)
         door = next(m for m in ctx.registry.mapped(SemanticClass.DOOR) if world.body_name(ctx.registry.body_of(m).body) == "door door_bedroom_corridor")
         outcome = OpenInstance(failure_probability=0.0).run(ctx, slot=door.slot)
         assert outcome.status == Status.FAILURE and outcome.reason == FailureReason.PLANNING, outcome.message
-        assert outcome.details["goal_blocked"] and outcome.details["stand_elsewhere"]
-        assert door.failed_openings == 0 and not door.given_up
+        assert bool(outcome.details.get("goal_blocked")) == (headings == 1)  # arrived with the ring of headings
+        assert door.failed_openings == 1 and not door.given_up  # a failed try (give_up_after counts them), not the end of the door

@@ -40,6 +40,9 @@ T = TypeVar("T")
 
 NavigationMode = Literal["teleport", "drive"]
 WAYPOINT_SPACING = 0.5  # m, paper Sec. IV-B
+FACE_SHIFTS = (0.1, 0.2, 0.3)  # m a teleported robot that cannot turn to face its goal may step to where it can
+FACE_DIRECTIONS = 8  # directions tried at each of them
+SIDEWAYS_HEADINGS = 16  # headings round the circle an omnidirectional base tries at a waypoint it does not fit at facing along the path
 WAYPOINT_PENALTY = -0.05  # per waypoint, paper Sec. IV-C
 GOAL_TOLERANCE = 0.2  # m: at a door's or container's approach point
 # How far from a doorway the robot stands (on the swing side, clear of the leaf's sweep, and
@@ -171,16 +174,37 @@ def _reachable_at_the_door(ctx: SkillContext, goal: Goal, front: np.ndarray) -> 
     return bool(np.all(segments_distance(np.array([float(x), float(y)]), np.asarray(front, dtype=float), starts, ends) > 0.0))
 
 
-def _face(ctx: SkillContext, look_at: tuple[float, float] | None) -> StepGenerator:
-    """Turn towards what the robot came for (one step), so the camera sees it."""
+def _face(ctx: SkillContext, look_at: tuple[float, float] | None, mode: NavigationMode = "drive") -> StepGenerator:
+    """Turn towards what the robot came for (one step), so the camera sees it.
+
+    Teleported (``mode``), a robot that cannot turn where it stands steps up to
+    ``FACE_SHIFTS`` away to where it can, nearest first, in the same step: TIAGo Pro's 0.77 m
+    base beside a kitchen cabinet, its back against a target on the floor, opened the
+    cabinet facing the wall, its camera never saw the book inside, and the cabinet counted as
+    searched (unseen_01, k = 6). A turn it cannot make is noted (``not_facing``).
+    """
     if look_at is None:
         return Execution.success()
     pose = ctx.pose
     yaw = math.atan2(look_at[1] - pose.y, look_at[0] - pose.x)
     if abs(math.remainder(yaw - pose.yaw, 2 * math.pi)) > 0.05 and ctx.steps_left > 0:
-        ctx.teleport(BasePose(pose.x, pose.y, yaw)) or ctx.wait()
+        if not ctx.teleport(BasePose(pose.x, pose.y, yaw)) and not (mode == "teleport" and _face_from_nearby(ctx, look_at)):
+            ctx.note(not_facing=True)
+            ctx.wait()
         yield
     return Execution.success()
+
+
+def _face_from_nearby(ctx: SkillContext, look_at: tuple[float, float]) -> bool:
+    """Teleport to the nearest pose within ``FACE_SHIFTS`` that faces ``look_at`` collision-free (False if none does)."""
+    pose = ctx.pose
+    for shift in FACE_SHIFTS:
+        for k in range(FACE_DIRECTIONS):
+            angle = pose.yaw + k * math.tau / FACE_DIRECTIONS
+            x, y = pose.x + shift * math.cos(angle), pose.y + shift * math.sin(angle)
+            if ctx.teleport(BasePose(x, y, math.atan2(look_at[1] - y, look_at[0] - x))):
+                return True
+    return False
 
 
 def play_motion(
@@ -260,7 +284,7 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
     assert ctx.traversability is not None
     start = (ctx.pose.x, ctx.pose.y)
     if math.dist(start, goal.point) <= goal.tolerance:
-        yield from _face(ctx, goal.look_at)
+        yield from _face(ctx, goal.look_at, mode)
         return Execution.success("already there")
     plan = ctx.traversability.cost_field(start, stop_at=goal.point).path_to(goal.point, goal.tolerance, goal.snap_radius)
     if not plan.reached_goal:
@@ -274,7 +298,7 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
     if len(points) == 0:
         if end_error <= goal.tolerance + goal.snap_radius:  # already as close as the robot can stand
             ctx.navigation_goal = (goal.point, end_error + 1e-3)
-            yield from _face(ctx, goal.look_at)
+            yield from _face(ctx, goal.look_at, mode)
             return Execution.success("as close as it gets")
         return Execution.failure(FailureReason.PLANNING, f"cannot get closer than {end_error:.2f} m to ({goal.point[0]:.2f}, {goal.point[1]:.2f})")
     # a goal inside an obstacle was snapped to the nearest reachable cell: that is the goal now
@@ -285,7 +309,7 @@ def go_to(ctx: SkillContext, goal: Goal, mode: NavigationMode, max_steps: int) -
         result = yield from _drive_along(ctx, plan.points, points, max_steps, _replanner(ctx, goal))
     if result.status.value != "success":
         return result
-    yield from _face(ctx, goal.look_at)
+    yield from _face(ctx, goal.look_at, mode)
     return Execution.success()
 
 
@@ -324,7 +348,12 @@ def _teleport_sideways(ctx: SkillContext, pose: BasePose, previous_yaw: float, l
     headings = [previous_yaw, pose.yaw + math.pi / 2, pose.yaw - math.pi / 2]
     if look_at is not None:
         headings.insert(1, math.atan2(look_at[1] - pose.y, look_at[0] - pose.x))
-    return any(ctx.teleport(BasePose(pose.x, pose.y, yaw), waypoint=waypoint) for yaw in headings)
+    # then any heading, nearest the path's first: at a bend of a corridor or beside a doorway
+    # the plan's 0.3 m from a wall fits the 0.55 m width, and only a heading along the wall
+    # keeps the front and back off it (Pro's teleported moves were refused "blocked by a wall"
+    # at 2-4 waypoints an episode; each failed frontier move took the frontier's room with it)
+    ring = sorted((pose.yaw + k * math.tau / SIDEWAYS_HEADINGS for k in range(1, SIDEWAYS_HEADINGS)), key=lambda yaw: abs(math.remainder(yaw - pose.yaw, math.tau)))
+    return any(ctx.teleport(BasePose(pose.x, pose.y, yaw), waypoint=waypoint) for yaw in (*headings, *ring))
 
 
 def _blocker(ctx: SkillContext, pose: BasePose) -> str:
