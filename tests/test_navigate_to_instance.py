@@ -172,3 +172,38 @@ def test_a_target_goal_whose_nearest_reachable_cell_is_out_of_reach_is_a_plannin
     assert ctx.pose.x == 1.0 and ctx.pose.y == 1.0  # it did not move
     arrived = run(Goal(table, 0.0, table, snap_radius=1.0))  # without a reach: as close as it gets
     assert arrived.status == Status.SUCCESS and math.dist((ctx.pose.x, ctx.pose.y), table) > 0.5
+
+
+@pytest.mark.parametrize("mode", ["teleport", "drive"])
+def test_a_teleported_robot_that_cannot_turn_to_face_its_goal_steps_to_where_it_can(mode: str) -> None:
+    """unseen_01 (k = 6, seed 0): TIAGo Pro beside the kitchen cabinet, facing along the room,
+    its 0.77 m base's back corner against the teddy on the floor whenever it turned towards the
+    cabinet. It opened the cabinet facing away, the book inside was never seen, and the cabinet
+    counted as searched. Teleported, it now steps up to 0.3 m to where it can face the cabinet;
+    driven, it turns in place or not at all (noted)."""
+    from himos_skills.skills.motion import Goal, go_to
+
+    with World(load_apartment(apartment_path("unseen_01")), robot="tiago_pro") as world:
+        start = (1.38, 4.66, math.pi / 2)
+        cabinet = ContainerPlacement("cabinet", 2.54, 4.444, math.pi)
+        layout = EpisodeLayout("unseen_01", 0, [cabinet], [TargetPlacement("teddy", 0.95, 4.9)], start, shortest_path=math.inf)
+        ctx = SkillContext.start(world, layout, mode="eval", seed=0)
+        facing = math.atan2(cabinet.y - start[1], cabinet.x - start[0])
+        world.robot.set_pose(BasePose(start[0], start[1], facing))
+        assert world.robot_in_collision()  # the turn in place is refused
+        world.robot.set_pose(BasePose(*start))
+        outcome = None
+        steps = go_to(ctx, Goal((start[0], start[1]), 0.2, (cabinet.x, cabinet.y)), mode, 10)
+        try:
+            while True:
+                next(steps)
+        except StopIteration as stop:
+            outcome = stop.value
+        assert outcome is not None and outcome.status == Status.SUCCESS  # already there
+        pose = ctx.pose
+        if mode == "teleport":
+            assert 0.0 < math.dist((pose.x, pose.y), start[:2]) <= 0.3 + 1e-9
+            assert abs(math.remainder(pose.yaw - math.atan2(cabinet.y - pose.y, cabinet.x - pose.x), math.tau)) < 1e-6
+            assert not world.robot_in_collision()
+        else:
+            assert (pose.x, pose.y, pose.yaw) == pytest.approx(start)
