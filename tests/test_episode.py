@@ -277,3 +277,31 @@ def test_no_episode_starts_in_a_room_whose_door_cannot_be_opened_from_inside(tmp
 
     assert starts_in_wc("left") == 0
     assert starts_in_wc("right") > 0
+
+
+def test_a_long_base_drawn_wedged_across_a_corridor_starts_turned_to_where_it_can_drive() -> None:
+    """unseen_07, k = 6, seed 0: TIAGo Pro drawn across the 1 m corridor, its front 4 cm off the
+    wall. It could neither drive nor turn far enough to, its local exploration drove into the
+    wall for 998 steps and every tree lost the episode. It now starts at the nearest heading
+    from which it can drive; a start it can move from keeps its drawn heading."""
+    import math
+
+    from himos_skills.evaluation.episode import episode_layout
+    from himos_skills.sim.apartment import apartment_path, load_apartment
+    from himos_skills.sim.robot import BasePose
+    from himos_skills.sim.world import START_AHEAD, World
+
+    apartment = load_apartment(apartment_path("unseen_07"))
+    with World(apartment, robot="tiago_pro") as world:
+        wedged = episode_layout(apartment, world.catalog, world.robot.spec.base_radius, 6, 0, 0)
+        world.apply_layout(wedged)
+        pose = world.robot.pose
+        assert (pose.x, pose.y) == pytest.approx(wedged.start[:2]) and abs(math.remainder(pose.yaw - wedged.start[2], math.tau)) > 0.2
+        world.robot.set_pose(BasePose(pose.x + START_AHEAD * math.cos(pose.yaw), pose.y + START_AHEAD * math.sin(pose.yaw), pose.yaw))
+        assert not world.robot_in_collision()  # it can drive ahead
+        world.robot.set_pose(BasePose(*wedged.start))
+        world.robot.set_pose(BasePose(wedged.start[0] + START_AHEAD * math.cos(wedged.start[2]), wedged.start[1] + START_AHEAD * math.sin(wedged.start[2]), wedged.start[2]))
+        assert world.robot_in_collision()  # as drawn it could not
+        free = episode_layout(apartment, world.catalog, world.robot.spec.base_radius, 5, 0, 0)
+        world.apply_layout(free)
+        assert world.robot.pose.yaw == pytest.approx(free.start[2])

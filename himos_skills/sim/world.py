@@ -49,6 +49,7 @@ SETTLED_VELOCITY = 1e-3  # rad/s or m/s: slower joints count as still
 COLLISION_MARGIN = 0.005
 MAX_COMPOUND_SHAPES = 16
 START_HEADINGS = 24  # headings (15 degrees apart) tried for a start pose that touches something
+START_AHEAD = 0.1  # m a start must let the base drive ahead, from its heading or one it turns to on the spot (see World._turn_to_move_at_start)
 # the third-person picture: a camera behind and above the robot, looking past it
 THIRD_PERSON_SIZE = 192
 THIRD_PERSON_BACK = 1.6  # m behind the base
@@ -219,6 +220,8 @@ class World:
         self.robot.set_pose(BasePose(*layout.start))
         if self.robot_in_collision():
             self._turn_clear_at_start()
+        if self._wedged():
+            self._turn_to_move_at_start()
         self._index_instances()
 
     def _turn_clear_at_start(self) -> None:
@@ -236,6 +239,56 @@ class World:
                 yaw = math.remainder(pose.yaw + sign * k * 2 * math.pi / START_HEADINGS, 2 * math.pi)
                 self.robot.set_pose(BasePose(pose.x, pose.y, yaw))
                 if not self.robot_in_collision():
+                    return
+        self.robot.set_pose(pose)
+
+    def _free_at(self, pose: BasePose) -> bool:
+        self.robot.set_pose(pose)
+        return not self.robot_in_collision()
+
+    def _free_ahead(self, pose: BasePose) -> bool:
+        return self._free_at(BasePose(pose.x + START_AHEAD * math.cos(pose.yaw), pose.y + START_AHEAD * math.sin(pose.yaw), pose.yaw))
+
+    def _can_move_from(self, pose: BasePose) -> bool:
+        """Whether the base at ``pose`` can drive ``START_AHEAD`` ahead, there or at a heading it turns to on the spot (every 5 degrees, either way, until a heading touches something); the base is put back."""
+
+        def ahead_free(yaw: float) -> bool:
+            return self._free_ahead(BasePose(pose.x, pose.y, yaw))
+
+        movable = ahead_free(pose.yaw)
+        for sign in (1.0, -1.0):
+            for k in range(1, 37):
+                if movable:
+                    break
+                yaw = pose.yaw + sign * math.radians(5 * k)
+                if not self._free_at(BasePose(pose.x, pose.y, yaw)):
+                    break
+                movable = ahead_free(yaw)
+        self.robot.set_pose(pose)
+        return movable
+
+    def _wedged(self) -> bool:
+        """Whether the robot stands where it cannot drive ahead at any heading it can turn to (see :meth:`_turn_to_move_at_start`)."""
+        return not self.robot_in_collision() and not self._can_move_from(self.robot.pose)
+
+    def _turn_to_move_at_start(self) -> None:
+        """Turn a robot that starts wedged to the nearest heading (of ``START_HEADINGS``) at which it stands free and can drive ``START_AHEAD`` ahead.
+
+        TIAGo Pro's 0.77 m base drawn across a 1 m corridor, facing the wall 4 cm off its front
+        (unseen_07, k = 6, seed 0): it could not turn, its local exploration drove into the wall
+        for 998 steps (599 collisions, 0 m) and its map never grew past the wall; the episode
+        was lost by every tree. 3 of the 126 TIAGo Pro starts of the unseen protocol's seeds
+        0-2 are wedged so (none of TIAGo's: its base turns wherever it fits). A heading along
+        the corridor is one a robot is left in; headings are tried nearest first, as for a
+        start that touches something.
+        """
+        pose = self.robot.pose
+        for k in range(1, START_HEADINGS // 2 + 1):
+            for sign in (1.0, -1.0):
+                yaw = math.remainder(pose.yaw + sign * k * 2 * math.pi / START_HEADINGS, 2 * math.pi)
+                candidate = BasePose(pose.x, pose.y, yaw)
+                if self._free_at(candidate) and self._free_ahead(candidate):
+                    self.robot.set_pose(candidate)
                     return
         self.robot.set_pose(pose)
 
