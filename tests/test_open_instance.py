@@ -175,6 +175,7 @@ def test_a_door_the_long_base_finds_no_room_at_is_not_a_failed_opening(monkeypat
 
     from himos_skills.sim.apartment import apartment_path, load_apartment
     from himos_skills.sim.episode import EpisodeLayout
+    from himos_skills.sim.robot import BasePose
     from himos_skills.sim.world import World
     from himos_skills.skills import motion
     from himos_skills.skills.context import SkillContext
@@ -182,7 +183,9 @@ def test_a_door_the_long_base_finds_no_room_at_is_not_a_failed_opening(monkeypat
     monkeypatch.setattr(motion, "SIDEWAYS_HEADINGS", headings)
     with World(load_apartment(apartment_path("unseen_07")), robot="tiago_pro") as world:
         layout = EpisodeLayout("unseen_07", 0, [], [TargetPlacement("vase", 2.3, 1.05)], (1.16, 3.86, -1.33), shortest_path=math.inf)
-        ctx = SkillContext.start(world, layout, mode="eval", seed=0)
+        ctx = SkillContext.start(world, layout, mode="eval", seed=0)  # started turned along the room: wedged facing the door (docs/world.md)
+        world.robot.set_pose(BasePose(*layout.start))  # where the episode's robot stood (it had been drawn so), facing the door
+        ctx.wait()  # a frame from there maps it
         door = next(m for m in ctx.registry.mapped(SemanticClass.DOOR) if world.body_name(ctx.registry.body_of(m).body) == "door door_bedroom_corridor")
         outcome = OpenInstance(failure_probability=0.0).run(ctx, slot=door.slot)
         assert outcome.status == Status.FAILURE and outcome.reason == FailureReason.PLANNING, outcome.message
