@@ -10,7 +10,7 @@ loaded and placed or parked per episode, which keeps a reset well under 0.5 s.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -233,14 +233,7 @@ class World:
         of the episode would count a collision. Headings are tried nearest first; a robot that
         fits the disk at every heading (TIAGo) never gets here, so its starts stay as drawn.
         """
-        pose = self.robot.pose
-        for k in range(1, START_HEADINGS // 2 + 1):
-            for sign in (1.0, -1.0):
-                yaw = math.remainder(pose.yaw + sign * k * 2 * math.pi / START_HEADINGS, 2 * math.pi)
-                self.robot.set_pose(BasePose(pose.x, pose.y, yaw))
-                if not self.robot_in_collision():
-                    return
-        self.robot.set_pose(pose)
+        self._turn_to_nearest_heading(self._free_at)
 
     def _free_at(self, pose: BasePose) -> bool:
         self.robot.set_pose(pose)
@@ -251,21 +244,19 @@ class World:
 
     def _can_move_from(self, pose: BasePose) -> bool:
         """Whether the base at ``pose`` can drive ``START_AHEAD`` ahead, there or at a heading it turns to on the spot (every 5 degrees, either way, until a heading touches something); the base is put back."""
-
-        def ahead_free(yaw: float) -> bool:
-            return self._free_ahead(BasePose(pose.x, pose.y, yaw))
-
-        movable = ahead_free(pose.yaw)
-        for sign in (1.0, -1.0):
-            for k in range(1, 37):
-                if movable:
-                    break
-                yaw = pose.yaw + sign * math.radians(5 * k)
-                if not self._free_at(BasePose(pose.x, pose.y, yaw)):
-                    break
-                movable = ahead_free(yaw)
-        self.robot.set_pose(pose)
-        return movable
+        try:
+            if self._free_ahead(pose):
+                return True
+            for sign in (1.0, -1.0):
+                for k in range(1, 37):
+                    turned = BasePose(pose.x, pose.y, pose.yaw + sign * math.radians(5 * k))
+                    if not self._free_at(turned):
+                        break
+                    if self._free_ahead(turned):
+                        return True
+            return False
+        finally:
+            self.robot.set_pose(pose)
 
     def _wedged(self) -> bool:
         """Whether the robot stands where it cannot drive ahead at any heading it can turn to (see :meth:`_turn_to_move_at_start`)."""
@@ -277,17 +268,20 @@ class World:
         TIAGo Pro's 0.77 m base drawn across a 1 m corridor, facing the wall 4 cm off its front
         (unseen_07, k = 6, seed 0): it could not turn, its local exploration drove into the wall
         for 998 steps (599 collisions, 0 m) and its map never grew past the wall; the episode
-        was lost by every tree. 3 of the 126 TIAGo Pro starts of the unseen protocol's seeds
+        was lost by every tree. 9 of the 126 TIAGo Pro starts of the unseen protocol's seeds
         0-2 are wedged so (none of TIAGo's: its base turns wherever it fits). A heading along
         the corridor is one a robot is left in; headings are tried nearest first, as for a
         start that touches something.
         """
+        self._turn_to_nearest_heading(lambda pose: self._free_at(pose) and self._free_ahead(pose))
+
+    def _turn_to_nearest_heading(self, accept: Callable[[BasePose], bool]) -> None:
+        """Turn the robot to the nearest of ``START_HEADINGS`` headings that ``accept`` takes; left as it was if none."""
         pose = self.robot.pose
         for k in range(1, START_HEADINGS // 2 + 1):
             for sign in (1.0, -1.0):
-                yaw = math.remainder(pose.yaw + sign * k * 2 * math.pi / START_HEADINGS, 2 * math.pi)
-                candidate = BasePose(pose.x, pose.y, yaw)
-                if self._free_at(candidate) and self._free_ahead(candidate):
+                candidate = BasePose(pose.x, pose.y, math.remainder(pose.yaw + sign * k * 2 * math.pi / START_HEADINGS, 2 * math.pi))
+                if accept(candidate):
                     self.robot.set_pose(candidate)
                     return
         self.robot.set_pose(pose)

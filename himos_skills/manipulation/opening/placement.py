@@ -203,7 +203,7 @@ class BasePlacement:
 
     def push_candidates(self, point: np.ndarray, normal: np.ndarray) -> FreePoses:
         """Base poses around the handle from which a room door that swings away can be pushed, best first (see :meth:`around_handle`)."""
-        return self.around_handle(point, normal, PUSH_HINGE_SIDE)
+        return FreePoses(self.around_handle(point, normal, PUSH_HINGE_SIDE), self.session.stands_free)
 
     def side_on_candidates(self, point: np.ndarray, normal: np.ndarray) -> FreePoses:
         """Base poses side-on to a room door, its handle on the arm's side, for an omnidirectional base's push; none for a differential one (or without ``OpeningConfig.corridor_moves``).
@@ -217,11 +217,11 @@ class BasePlacement:
         arm_side = -1.0 if shoulder[1] > 0 else 1.0  # turning counter-clockwise puts the leaf on the robot's right
         turns = tuple(arm_side * turn for turn in SIDE_ON_TURNS)
         bearings = tuple(arm_side * bearing for bearing in SIDE_ON_BEARINGS)
-        return self.around_handle(point, normal, PUSH_HINGE_SIDE, turns, bearings, (arm_side * SIDE_ON_TURN, arm_side * SIDE_ON_BEARING))
+        return FreePoses(self.around_handle(point, normal, PUSH_HINGE_SIDE, turns, bearings, (arm_side * SIDE_ON_TURN, arm_side * SIDE_ON_BEARING)), self.session.stands_free)
 
     def latch_side_candidates(self, point: np.ndarray, normal: np.ndarray) -> FreePoses:
         """Base poses around the handle, beyond the latch-side jamb, from which a closed room door that swings towards the robot can be pulled."""
-        return self.around_handle(point, normal, PULL_LATCH_SIDE)
+        return FreePoses(self.around_handle(point, normal, PULL_LATCH_SIDE), self.session.stands_free)
 
     def ajar_candidates(self, point: np.ndarray) -> FreePoses:
         """Base poses from which a room door's leaf, pulled ajar, is pushed on from inside the room it swings into.
@@ -235,7 +235,7 @@ class BasePlacement:
         towards_latch = np.asarray(door.latch, dtype=float) - np.asarray(door.hinge, dtype=float)
         towards_latch /= float(np.linalg.norm(towards_latch))
         side = door.swing_side(session.base().xy)
-        ranked = self.around_handle(point, np.array([towards_latch[0], towards_latch[1], 0.0]), 0.0, AJAR_TURNS, checked=False)
+        ranked = self.around_handle(point, np.array([towards_latch[0], towards_latch[1], 0.0]), 0.0, AJAR_TURNS)
         return FreePoses((c for c in ranked if door.swing_side(c.xy) * side > 0.0), session.stands_free)
 
     def around_handle(
@@ -246,8 +246,7 @@ class BasePlacement:
         turns: tuple[float, ...] = PUSH_TURNS,
         bearings: tuple[float, ...] = PUSH_BEARINGS,
         centre: tuple[float, float] = (0.0, 0.0),
-        checked: bool = True,
-    ) -> FreePoses | list[BasePose]:
+    ) -> list[BasePose]:
         """Base poses laid out around a room door's handle, best first.
 
         The pre-grasp ``point`` lies at one of ``PUSH_REACHES`` from the shoulder and one of
@@ -256,11 +255,11 @@ class BasePlacement:
         (``SWEET_REACH``), the bearing, the turn, the move from where the robot stands and,
         for a closed door, how far the base stands from the line ``side`` metres from the
         doorway's centre towards the hinge (``PUSH_HINGE_SIDE`` for a push, ``PULL_LATCH_SIDE``
-        for a pull: where the openings of a grid of poses around three doors worked). Only poses where the robot stands collision-free are returned: in a corridor most are
-        not, and the caller tries a limited number. ``turns`` and ``bearings`` replace the
+        for a pull: where the openings of a grid of poses around three doors worked). ``turns`` and ``bearings`` replace the
         ``PUSH_*`` ones, their costs counted from ``centre`` (turn, bearing) instead of zero
-        (:meth:`side_on_candidates`). Each pose is checked when it is first read (:class:`FreePoses`);
-        unless ``checked``, none is and the whole ranking is returned.
+        (:meth:`side_on_candidates`). The callers wrap the ranking in :class:`FreePoses`, which
+        leaves out the poses where the robot stands in collision (in a corridor most), checking
+        each when it is first read; the opening tries a limited number.
         """
         session = self.session
         pose = session.base()
@@ -276,8 +275,7 @@ class BasePlacement:
             if door is not None:
                 cost += DOORWAY_SIDE_COST * abs(towards_hinge(door, xy) - side)
             scored.append((cost, BasePose(float(xy[0]), float(xy[1]), pose.yaw + turned)))
-        ranked = [candidate for _, candidate in sorted(scored, key=lambda item: item[0])]
-        return FreePoses(ranked, session.stands_free) if checked else ranked
+        return [candidate for _, candidate in sorted(scored, key=lambda item: item[0])]
 
     def candidates(
         self,

@@ -221,7 +221,8 @@ class OpenInstance(Skill):
         assert body is not None
         ctx.note(opening=self.config.opening, stage="approach", object=ctx.world.body_name(body.body))
         approach = yield from go_to(ctx, instance_goal(ctx, mapped), self.config.navigation, self.config.max_navigation_steps)
-        if self.config.opening == "magic" and goal_was_blocked(ctx, approach):
+        stood_elsewhere = self.config.opening == "magic" and goal_was_blocked(ctx, approach)
+        if stood_elsewhere:
             # the way there was free, the approach pose is not: stand elsewhere around the object
             # (as a robot cornered by the swing does) instead of failing the same way at every try;
             # where none leaves room it is a failed try, as when the swing corners it on arrival
@@ -229,7 +230,7 @@ class OpenInstance(Skill):
             approach = yield from _stand_elsewhere(ctx, body, self.config.navigation, self.config.max_navigation_steps)
         if approach.status != Status.SUCCESS:
             ctx.note(kind=opening_kind(body, ctx.pose), opened=False)
-            if could_not_get_there(ctx, approach) or ctx.noted("stand_elsewhere"):
+            if could_not_get_there(ctx, approach) or stood_elsewhere:
                 # a failed try like an opening that failed, so the object is given up after a few. Else
                 # a selector can choose it again and again: the shipped HIMOS selector drove at
                 # one cabinet 457 times in unseen_07 (k = 6, seed 1) until the episode stalled,
