@@ -116,3 +116,43 @@ def test_two_boxes_of_the_robot_that_interpenetrate_collide(two_rooms) -> None:
             raise AssertionError("no state with the hand's box 5 mm into the torso column")
         named = " ".join(checker.collisions(q, first_only=False))
         assert f"links {hand} and {column}" in named or f"links {column} and {hand}" in named
+
+
+def test_a_start_that_touches_the_robot_itself_is_left_first_touching_nothing_new(two_rooms) -> None:
+    """TIAGo Pro's arm, out after a push, had its elbow against its other arm (unseen_05): OMPL
+    refuses such a start, and the arm stayed out for the rest of the episode. The plan first
+    moves out of the touch (touching nothing the start did not), then on to the goal."""
+    import numpy as np
+
+    from himos_skills.manipulation.arm_planner import CHECK_RESOLUTION, CollisionChecker, plan_arm_motion
+    from himos_skills.manipulation.kinematics import ArmKinematics
+    from himos_skills.sim.robot import BasePose
+    from himos_skills.sim.world import World
+
+    with World(two_rooms) as world:
+        world.robot.set_pose(BasePose(2.0, 2.0, 0.0))  # in the open: only the robot itself to touch
+        kinematics = ArmKinematics(world.robot)
+        checker = CollisionChecker(world, kinematics)
+        rng = np.random.default_rng(1)
+        for _ in range(2000):  # a way out of the tuck that ends in the robot itself
+            far = kinematics.rest + 0.3 * (kinematics.lower + (kinematics.upper - kinematics.lower) * rng.random(len(kinematics.rest)) - kinematics.rest)
+            if checker.collisions(far) and all("the robot itself" in name for name in checker.collisions(far, first_only=False)):
+                break
+        else:
+            raise AssertionError("no configuration near the tuck where the arm touches the robot itself")
+        free, inside = 0.0, 1.0  # where along it the touch begins; the start lies just past it, as an arm pressed into it
+        for _ in range(20):
+            middle = (free + inside) / 2
+            free, inside = (free, middle) if checker.collisions(kinematics.rest + (far - kinematics.rest) * middle) else (middle, inside)
+        start = kinematics.rest + (far - kinematics.rest) * min(1.0, inside + 0.01)
+        touched = checker.collisions(start, first_only=False)
+        assert touched
+        plan = plan_arm_motion(checker, start, kinematics.rest)
+        assert plan.found, plan.status
+        assert np.array_equal(plan.path[0], start) and np.allclose(plan.path[-1], kinematics.rest)
+        assert "the start touched the robot itself" in plan.status
+        fine = CHECK_RESOLUTION * float(np.sqrt(np.sum((kinematics.upper - kinematics.lower) ** 2)))
+        for a, b in zip(plan.path[:-1], plan.path[1:]):  # nothing new touched on the way, and the plan ends free
+            n = int(np.ceil(np.linalg.norm(b - a) / fine))
+            for k in range(1, n + 1):
+                assert set(checker.collisions(a + (b - a) * k / n, first_only=False)) <= set(touched)

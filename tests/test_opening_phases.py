@@ -364,3 +364,36 @@ def test_the_wrist_is_kept_where_it_grasped_only_when_turning_it_with_the_part_f
     tried.clear()
     monkeypatch.setattr(rehearsal, "rehearse", lambda *a: tried.append(1) or (OpeningFailure.COLLISION, f"failure {len(tried)}"))
     assert rehearsal.rehearse_modes(np.zeros(1), np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0])) == (OpeningFailure.COLLISION, "failure 1")  # the usual mode's reason
+
+
+def test_where_the_tuck_itself_touches_something_the_base_goes_where_it_stands_free_and_tucks_there(world) -> None:
+    """TIAGo Pro followed a cabinet open to where its torso, lowered into the tuck, met a counter
+    top (unseen_06): no plan reaches a goal that touches something, and the arm stayed out
+    for the rest of the episode. Here a box stands where the tucked gripper rests."""
+    import pybullet as p
+
+    from himos_skills.manipulation.opening import release
+    from himos_skills.manipulation.tuck import arm_is_tucked
+
+    drawer = _with(world, DRAWER)
+    opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))
+    s = opening.session
+    ahead = world.robot.pose.xy + 0.55 * np.array([math.cos(world.robot.pose.yaw), math.sin(world.robot.pose.yaw)])
+    out = s.kinematics.solve_with_restarts(s.kinematics.rest, np.array([*ahead, 0.9]), None, world.robot.pose, np.random.default_rng(0), 32, accept=s.checker.valid)
+    assert out.success
+    s.kinematics.write_pybullet(s.kinematics.rest)
+    lo, hi = (np.array(v) for v in world.client.getAABB(world.robot.body, max(s.checker.gripper)))  # a finger of the tucked hand
+    box = world.client.createMultiBody(0, world.client.createCollisionShape(p.GEOM_BOX, halfExtents=[0.02] * 3), basePosition=((lo + hi) / 2).tolist())
+    world.furniture.append(box)
+    s.execute(out.q)
+    assert s.checker.collisions(s.kinematics.rest) and not s.checker.collisions(out.q, check_base=True)
+    s.restore()
+    before = world.robot.pose
+    steps = opening.release.plan_home(release.RETRACT_TRIES, escape=True)
+    try:
+        while True:
+            next(steps)
+    except StopIteration as stop:
+        assert stop.value is None, stop.value
+    assert arm_is_tucked(world.robot) and not world.robot_in_collision()
+    assert 0 < float(np.linalg.norm(world.robot.pose.xy - before.xy)) <= max(release.TUCK_FREE_DISTANCES) + 1e-6

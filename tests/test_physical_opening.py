@@ -149,6 +149,23 @@ def _arm_out(world, point: np.ndarray, collision_free: bool) -> np.ndarray:
     return solution.q
 
 
+def _block_the_tuck(world) -> None:
+    """A small box where a finger of the tucked hand rests: no arm path reaches the tuck."""
+    import pybullet as p
+
+    from himos_skills.manipulation.arm_planner import CollisionChecker
+    from himos_skills.manipulation.kinematics import ArmKinematics
+
+    kinematics = ArmKinematics(world.robot)
+    checker = CollisionChecker(world, kinematics)
+    saved = kinematics.read_pybullet()
+    kinematics.write_pybullet(kinematics.rest)
+    lo, hi = (np.array(v) for v in world.client.getAABB(world.robot.body, max(checker.gripper)))
+    kinematics.write_pybullet(saved)
+    box = world.client.createMultiBody(0, world.client.createCollisionShape(p.GEOM_BOX, halfExtents=[0.02] * 3), basePosition=((lo + hi) / 2).tolist())
+    world.furniture.append(box)
+
+
 def _run_watching_the_arm(ctx, steps):
     """Run a skill's step generator; returns its outcome and whether the base ever moved while the arm was out."""
     from himos_skills.manipulation.tuck import arm_is_tucked
@@ -185,22 +202,37 @@ def test_navigation_tucks_the_arm_before_the_base_moves(world) -> None:
     assert np.linalg.norm(ctx.pose.xy - np.array([1.0, 1.5])) < 0.35  # and then it drove there
 
 
-def test_navigation_refuses_to_drive_with_the_arm_out_and_no_way_back(world) -> None:
-    """With the hand in the table (no collision-free path to the tuck) the base stays where it is."""
+def test_navigation_takes_a_hand_pressed_into_the_table_out_of_it_before_the_base_moves(world) -> None:
+    """A start in contact is left first (``arm_planner.leave_contact``), never deeper into what it
+    touches: TIAGo Pro's arm, left out against its other arm or the cabinet it opened, had stalled
+    two episodes (unseen_05, unseen_06, seed 1)."""
     from himos_skills.manipulation.tuck import arm_is_tucked
     from himos_skills.skills.motion import Goal
 
     ctx = make_context(world, start=(2.0, 1.95, math.pi / 2))  # facing the table (y 2.6-3.4, 0.75 m high)
-    q = _arm_out(world, np.array([2.0, 2.75, 0.7]), collision_free=False)
+    _arm_out(world, np.array([2.0, 2.75, 0.7]), collision_free=False)
+    outcome, moved_with_arm_out = _drive(ctx, Goal((1.0, 1.5), 0.2))
+    assert outcome.status == Status.SUCCESS, outcome.message
+    assert not moved_with_arm_out and arm_is_tucked(world.robot)
+    assert not world.robot_in_collision()
+
+
+def test_navigation_refuses_to_drive_with_the_arm_out_and_no_way_back(world) -> None:
+    """With the tuck itself blocked (a box where the tucked hand rests) the base stays where it is."""
+    from himos_skills.manipulation.kinematics import ArmKinematics
+    from himos_skills.manipulation.tuck import arm_is_tucked
+    from himos_skills.skills.motion import Goal
+
+    ctx = make_context(world, start=(1.5, 2.0, 0.0))
+    _block_the_tuck(world)
+    q = _arm_out(world, np.array([2.1, 2.0, 0.9]), collision_free=True)
     start = ctx.pose
     outcome, moved_with_arm_out = _drive(ctx, Goal((1.0, 1.5), 0.2))
     assert outcome.status == Status.FAILURE and outcome.reason == FailureReason.EXECUTION
     assert "no collision-free arm path to the tuck" in outcome.message
     assert not moved_with_arm_out and ctx.pose == start
     assert not arm_is_tucked(world.robot)
-    from himos_skills.manipulation.kinematics import ArmKinematics
-
-    assert np.allclose(ArmKinematics(world.robot).read_pybullet(), q, atol=1e-6)  # the arm was not dragged through the table either
+    assert np.allclose(ArmKinematics(world.robot).read_pybullet(), q, atol=1e-6)  # the arm stayed where it was
 
 
 def test_the_base_travel_of_an_arm_motion_counts_in_the_path_length(world) -> None:
@@ -244,9 +276,10 @@ def test_local_exploration_tucks_the_arm_before_the_base_moves(world) -> None:
 
 
 def test_local_exploration_does_not_drive_with_the_arm_out_and_no_way_back(world) -> None:
-    """With the hand in the table the local explorer fails with a typed reason and the base stays put."""
-    ctx = make_context(world, start=(2.0, 1.95, math.pi / 2))
-    _arm_out(world, np.array([2.0, 2.75, 0.7]), collision_free=False)
+    """With the tuck blocked the local explorer fails with a typed reason and the base stays put."""
+    ctx = make_context(world, start=(1.5, 2.0, 0.0))
+    _block_the_tuck(world)
+    _arm_out(world, np.array([2.1, 2.0, 0.9]), collision_free=True)
     start = ctx.pose
     outcome, moved_with_arm_out = _explore_locally(ctx)
     assert outcome.status == Status.FAILURE and outcome.reason == FailureReason.EXECUTION

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import time
+import zlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -64,6 +65,14 @@ PADDING_MARKER = "safety"  # robot links with this in their name are padding vol
 # wall body's box spans the whole room and overlaps every link
 PER_LINK_QUERIES = 6
 EXECUTION_STEP = 0.12  # rad (or m) at most per joint per low-level step of execution (~1.2 rad/s at 10 Hz)
+# A start that already touches something (an arm left out after an opening: its elbow against
+# the other arm, its fingers against the cabinet it opened) is first moved out of the touch
+# (leave_contact): steps to random configurations within these joint radii (rad, or m for the
+# torso), nearest radius first, each touching less deep, none touching anything new or deeper
+LEAVE_CONTACT_RADII = (0.05, 0.1, 0.2)
+LEAVE_CONTACT_SAMPLES = 16  # per radius and step
+LEAVE_CONTACT_STEPS = 12
+LEAVE_CONTACT_DEPTH = 0.001  # m a touch may deepen on the way out (the engines' noise), no more
 
 try:  # OMPL's console logging drowns test output; warnings and errors still show
     from ompl import util as _ompl_util
@@ -218,6 +227,17 @@ class CollisionChecker:
         Bounding boxes prune first (vectorised), exact distances run only on overlapping pairs:
         link by link, or for an obstacle near many links in one query (``PER_LINK_QUERIES``).
         """
+        return [name for name, _ in self._touches(q, check_base, first_only)]
+
+    def contacts(self, q: np.ndarray | None = None, check_base: bool = False) -> dict[str, float]:
+        """Everything the robot touches at ``q``, by name, with the signed distance of its deepest point (m; negative inside)."""
+        deepest: dict[str, float] = {}
+        for name, distance in self._touches(q, check_base, first_only=False):
+            deepest[name] = min(distance, deepest.get(name, distance))
+        return deepest
+
+    def _touches(self, q: np.ndarray | None, check_base: bool, first_only: bool) -> list[tuple[str, float]]:
+        """What :meth:`collisions` finds, each with its signed distance (m)."""
         self.checks += 1
         if q is not None:
             self.kinematics.write_pybullet(q)
@@ -229,21 +249,28 @@ class CollisionChecker:
         links = self._links_array[rows]
         lo, hi = boxes[rows, :3].min(axis=0) - WORLD_MARGIN, boxes[rows, 3:].max(axis=0) + WORLD_MARGIN
         obstacles = self.obstacles()
-        found: list[str] = []
+        found: list[tuple[str, float]] = []
         for other, other_link in p.getOverlappingObjects(lo.tolist(), hi.tolist(), physicsClientId=cid) or []:
             if other not in obstacles:
                 continue
             olo, ohi = (np.array(v) for v in p.getAABB(other, other_link, physicsClientId=cid))
             near = links[np.all(boxes[rows, :3] - WORLD_MARGIN <= ohi, axis=1) & np.all(boxes[rows, 3:] + WORLD_MARGIN >= olo, axis=1)]
             near = [int(link) for link in near if (int(link), other) not in self.ignored and not (link in self.gripper and (-1, other) in self.ignored)]
+            touching: dict[int, float] = {}
             if len(near) <= PER_LINK_QUERIES:
-                touching = [link for link in near if p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexA=link, linkIndexB=other_link, physicsClientId=cid)]
+                for link in near:
+                    points = p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexA=link, linkIndexB=other_link, physicsClientId=cid)
+                    if points:
+                        touching[link] = min(point[8] for point in points)
+                        if first_only:
+                            break
             else:  # one query against every robot link, pruned in C++, the contacts of the near links kept
                 candidates = set(near)
-                points = p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexB=other_link, physicsClientId=cid)
-                touching = sorted({point[3] for point in points if point[3] in candidates})
-            for link in touching:
-                found.append(f"{self.world.body_name(other)} (robot link {link})")
+                for point in p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexB=other_link, physicsClientId=cid):
+                    if point[3] in candidates:
+                        touching[point[3]] = min(point[8], touching.get(point[3], point[8]))
+            for link in sorted(touching):
+                found.append((f"{self.world.body_name(other)} (robot link {link})", touching[link]))
                 if first_only:
                     return found
         a, b = boxes[self._pair_rows[:, 0]], boxes[self._pair_rows[:, 1]]
@@ -253,8 +280,9 @@ class CollisionChecker:
         for i in np.flatnonzero(overlap):
             la, lb = self.self_pairs[i]
             points = p.getClosestPoints(body, body, SELF_QUERY_DISTANCE, linkIndexA=la, linkIndexB=lb, physicsClientId=cid)
-            if any(point[8] < SELF_MARGIN for point in points):
-                found.append(f"the robot itself (links {la} and {lb})")
+            depth = min((point[8] for point in points), default=SELF_QUERY_DISTANCE)
+            if depth < SELF_MARGIN:
+                found.append((f"the robot itself (links {la} and {lb})", depth))
                 if first_only:
                     return found
         return found
@@ -310,9 +338,18 @@ def plan_arm_motion(
     began, checks_before = time.perf_counter(), checker.checks
     path, status = None, "not run"
     blocked = checker.collisions(start)
-    if blocked:  # OMPL would only log "invalid start state"
+    if blocked:  # OMPL would only log "invalid start state": move out of the touch first
+        way_out = leave_contact(checker, start)
+        if way_out is None:
+            kinematics.write_pybullet(start)
+            return ArmPlan(
+                path=None, status=f"the start configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=checker.checks - checks_before
+            )
+        rest = plan_arm_motion(checker, way_out[-1], goal, time_limit, max_checks)
         kinematics.write_pybullet(start)
-        return ArmPlan(path=None, status=f"the start configuration touches {blocked[0]}", seconds=time.perf_counter() - began, checks=1)
+        path = None if rest.path is None else np.vstack([np.asarray(start, dtype=float)[None], *way_out[:-1], rest.path])
+        status = f"{rest.status} (after {len(way_out)} steps out of touch: the start touched {blocked[0]})"
+        return ArmPlan(path, status, time.perf_counter() - began, checker.checks - checks_before, rest.mirrored_checks)
     blocked = checker.collisions(goal)
     if blocked:  # OMPL would search until its budget ran out (minutes beside a training job) and say "Invalid goal"
         kinematics.write_pybullet(start)
@@ -361,6 +398,58 @@ def plan_arm_motion(
                 break
         path, status = None, "the coarse path clipped an obstacle at the fine resolution"
     return done(path, status)
+
+
+def leave_contact(checker: CollisionChecker, start: np.ndarray) -> list[np.ndarray] | None:
+    """A way out of a touch: configurations after ``start`` (which touches something), the last
+    one free; None if none is found.
+
+    A local search, as MoveIt's FixStartStateCollision jiggles a start but in steps: from where
+    it is, random configurations within ``LEAVE_CONTACT_RADII`` (nearest radius first); one that
+    is free and reached straight is the end, else the one that touches least deep becomes the
+    next step. No step touches anything the one before did not, or anything deeper: a hand
+    pressed into a table comes out of it, not through it. Seeded from nothing but the start, so
+    a replayed episode leaves the same way.
+    """
+    kinematics = checker.kinematics
+    q = np.asarray(start, dtype=float)
+    touched = checker.contacts(q)
+    rng = np.random.default_rng(zlib.crc32(q.round(6).tobytes()))  # not hash(): bytes hash differently per process
+    fine = CHECK_RESOLUTION * float(np.sqrt(np.sum((kinematics.upper - kinematics.lower) ** 2)))
+
+    def depth(contacts: dict[str, float]) -> float:  # how deep, summed over what it touches (a free state: 0)
+        return sum(WORLD_MARGIN - distance for distance in contacts.values())
+
+    def no_deeper(contacts: dict[str, float], than: dict[str, float]) -> bool:
+        return all(name in than and distance >= than[name] - LEAVE_CONTACT_DEPTH for name, distance in contacts.items())
+
+    def reached(a: np.ndarray, b: np.ndarray, than: dict[str, float]) -> bool:
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / fine)))
+        return all(no_deeper(checker.contacts(a + (b - a) * k / n), than) for k in range(1, n))
+
+    way: list[np.ndarray] = []
+    try:
+        for _ in range(LEAVE_CONTACT_STEPS):
+            best, best_contacts = None, touched
+            for radius in LEAVE_CONTACT_RADII:
+                for _ in range(LEAVE_CONTACT_SAMPLES):
+                    candidate = np.clip(q + rng.uniform(-radius, radius, len(q)), kinematics.lower, kinematics.upper)
+                    contacts = checker.contacts(candidate)
+                    if not no_deeper(contacts, touched):
+                        continue
+                    if not contacts and reached(q, candidate, touched):
+                        return [*way, candidate]
+                    if depth(contacts) < depth(best_contacts) - LEAVE_CONTACT_DEPTH:
+                        best, best_contacts = candidate, contacts
+                if best is not None:
+                    break
+            if best is None or not reached(q, best, touched):
+                return None
+            way.append(best)
+            q, touched = best, best_contacts
+        return None
+    finally:
+        kinematics.write_pybullet(np.asarray(start, dtype=float))
 
 
 def _repair_clipped(

@@ -3,9 +3,11 @@
 The robot must never drive off with its arm out: after every opening, successful or not, the
 gripper backs off straight along its approach axis, OMPL plans the arm back to its rest
 configuration (from inside a doorway or beside an open cabinet door the way back is narrow:
-the base steps away between tries; where none is found, the arm retraces the way it came, and
+the base steps away between tries, and where the tuck itself touches something it drives to
+the nearest pose where it does not; where none is found, the arm retraces the way it came, and
 plans again from where that is blocked), and the base drives, arm tucked, back to where navigation
-left it.
+left it. A start that already touches something is left first by the planner
+(``arm_planner.leave_contact``).
 """
 
 from __future__ import annotations
@@ -24,6 +26,12 @@ from himos_skills.sim.robot import BasePose
 RETRACT_TRIES = 6  # plans back to the tuck (from the second on a double check budget), the base stepping away between them
 RETRACE_PLANS = 2  # plans back to the tuck from where a retrace stopped (see Release.retract)
 ESCAPE_TURN = 0.15  # rad the base turns between retract plans where it cannot back off (see Release.escape_moves)
+# where the tuck itself touches something at the base's pose (TIAGo Pro's torso, lowered into
+# its tuck, met a counter top at 0.75 m beside the cabinet it had followed open: unseen_06), the
+# base goes to the nearest pose around it where the tucked robot stands free: these distances
+# (m) in 8 directions, at these turns (rad)
+TUCK_FREE_DISTANCES = (0.05, 0.1, 0.2, 0.3)
+TUCK_FREE_TURNS = (0.0, ESCAPE_TURN, -ESCAPE_TURN, 2 * ESCAPE_TURN, -2 * ESCAPE_TURN)
 
 
 class Release:
@@ -105,10 +113,36 @@ class Release:
                     yield from s.tick()
                 return None
             status = plan.status
-            before = s.base()  # step away from the object and try again (the tuck may touch an open door)
-            if escape and any(s.try_base(pose) for pose in self.escape_moves()):
+            if not escape:
+                continue
+            before = s.base()
+            if status.startswith("the goal configuration touches"):  # no plan reaches the tuck from here: go where it is free
+                for pose in self.poses_with_a_free_tuck():
+                    if s.can_drive_via(pose, ()):
+                        yield from s.drive_base(pose)
+                        break
+            elif any(s.try_base(pose) for pose in self.escape_moves()):  # step away from the object and try again (the tuck may touch an open door)
                 yield from s.tick(float(np.linalg.norm(s.base().xy - before.xy)))
         return status
+
+    def poses_with_a_free_tuck(self) -> list[BasePose]:
+        """Base poses around the robot, nearest first, at which the tucked robot touches nothing (the base is put back)."""
+        s = self.session
+        pose = s.base()
+        free = []
+        try:
+            for distance in TUCK_FREE_DISTANCES:
+                for direction in range(8):
+                    bearing = pose.yaw + direction * math.pi / 4
+                    for turn in TUCK_FREE_TURNS:
+                        there = BasePose(pose.x + distance * math.cos(bearing), pose.y + distance * math.sin(bearing), pose.yaw + turn)
+                        s.world.robot.set_pose(there)
+                        if not s.checker.collisions(s.kinematics.rest, check_base=True):
+                            free.append(there)
+        finally:
+            s.world.robot.set_pose(pose)
+            s.restore()
+        return free
 
     def retrace(self) -> Generator[float, None, bool]:
         """Go back the way the arm came: every configuration since the tuck, last first, each at
