@@ -269,10 +269,11 @@ class CollisionChecker:
                 for point in p.getClosestPoints(body, other, WORLD_MARGIN, linkIndexB=other_link, physicsClientId=cid):
                     if point[3] in candidates:
                         touching[point[3]] = min(point[8], touching.get(point[3], point[8]))
-            for link in sorted(touching):
-                found.append((f"{self.world.body_name(other)} (robot link {link})", touching[link]))
-                if first_only:
-                    return found
+            if touching:
+                for link in sorted(touching):
+                    found.append((f"{self.world.body_name(other)} (robot link {link})", touching[link]))
+                    if first_only:
+                        return found
         a, b = boxes[self._pair_rows[:, 0]], boxes[self._pair_rows[:, 1]]
         overlap = np.all(a[:, :3] <= b[:, 3:], axis=1) & np.all(b[:, :3] <= a[:, 3:], axis=1)
         if self.ignore_padding:
@@ -280,8 +281,7 @@ class CollisionChecker:
         for i in np.flatnonzero(overlap):
             la, lb = self.self_pairs[i]
             points = p.getClosestPoints(body, body, SELF_QUERY_DISTANCE, linkIndexA=la, linkIndexB=lb, physicsClientId=cid)
-            depth = min((point[8] for point in points), default=SELF_QUERY_DISTANCE)
-            if depth < SELF_MARGIN:
+            if points and (depth := min(point[8] for point in points)) < SELF_MARGIN:
                 found.append((f"the robot itself (links {la} and {lb})", depth))
                 if first_only:
                     return found
