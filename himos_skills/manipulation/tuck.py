@@ -64,7 +64,11 @@ def tuck_arm(
     Returns None once the arm is tucked, else why it could not be (it then stays where it
     was). Up to ``TUCK_TRIES`` plans, the check budget growing with each: the way back from
     beside an open door is narrow. TIAGo's padding box around the hand is left out of the
-    checks if the arm cannot even start with it (the real hand links stay in).
+    checks if the arm cannot even start with it (the real hand links stay in); a start that
+    still touches something is moved out of the touch by the planner first
+    (``arm_planner.leave_contact``). A tuck that itself touches something here cannot be
+    reached from this base pose: the opening's retract moves the base for that
+    (``Release.poses_with_a_free_tuck``); navigation does not move a base with the arm out.
     """
     kinematics = checker.kinematics if checker is not None else ArmKinematics(world.robot)
     checker = checker if checker is not None else CollisionChecker(world, kinematics)
