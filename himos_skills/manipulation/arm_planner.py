@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import time
 import zlib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -221,13 +221,18 @@ class CollisionChecker:
         body, cid = self.world.robot.body, self.world.client._client
         return np.array([p.getAABB(body, link, physicsClientId=cid) for link in self.all_links]).reshape(-1, 6)
 
-    def collisions(self, q: np.ndarray | None = None, check_base: bool = False, first_only: bool = True) -> list[str]:
+    def collisions(
+        self, q: np.ndarray | None = None, check_base: bool = False, first_only: bool = True, only: Collection[int] | None = None
+    ) -> list[str]:
         """What the robot touches at arm configuration ``q`` (set in PyBullet): readable names.
 
         Bounding boxes prune first (vectorised), exact distances run only on overlapping pairs:
         link by link, or for an obstacle near many links in one query (``PER_LINK_QUERIES``).
+        ``only``: check these bodies alone, and not the arm against itself (a configuration the
+        arm was already executed at, retraced, meets nothing new but what has moved since: see
+        ``Release.retrace``).
         """
-        return [name for name, _ in self._touches(q, check_base, first_only)]
+        return [name for name, _ in self._touches(q, check_base, first_only, only)]
 
     def contacts(self, q: np.ndarray | None = None, check_base: bool = False) -> dict[str, float]:
         """Everything the robot touches at ``q``, by name, with the signed distance of its deepest point (m; negative inside)."""
@@ -236,7 +241,7 @@ class CollisionChecker:
             deepest[name] = min(distance, deepest.get(name, distance))
         return deepest
 
-    def _touches(self, q: np.ndarray | None, check_base: bool, first_only: bool) -> list[tuple[str, float]]:
+    def _touches(self, q: np.ndarray | None, check_base: bool, first_only: bool, only: Collection[int] | None = None) -> list[tuple[str, float]]:
         """What :meth:`collisions` finds, each with its signed distance (m)."""
         self.checks += 1
         if q is not None:
@@ -248,7 +253,7 @@ class CollisionChecker:
             rows = rows[~self._padding_rows[rows]]
         links = self._links_array[rows]
         lo, hi = boxes[rows, :3].min(axis=0) - WORLD_MARGIN, boxes[rows, 3:].max(axis=0) + WORLD_MARGIN
-        obstacles = self.obstacles()
+        obstacles = self.obstacles() if only is None else set(only)
         found: list[tuple[str, float]] = []
         for other, other_link in p.getOverlappingObjects(lo.tolist(), hi.tolist(), physicsClientId=cid) or []:
             if other not in obstacles:
@@ -274,6 +279,8 @@ class CollisionChecker:
                     found.append((f"{self.world.body_name(other)} (robot link {link})", touching[link]))
                     if first_only:
                         return found
+        if only is not None:
+            return found
         a, b = boxes[self._pair_rows[:, 0]], boxes[self._pair_rows[:, 1]]
         overlap = np.all(a[:, :3] <= b[:, 3:], axis=1) & np.all(b[:, :3] <= a[:, 3:], axis=1)
         if self.ignore_padding:

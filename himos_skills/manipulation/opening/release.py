@@ -153,7 +153,12 @@ class Release:
         the arm came is known to be free of everything but the object it moved, which the
         gripper may touch (contacts with it are off). A pulled door now stands where the base
         was while it backed away, so a retrace stops at the first configuration that collides
-        and the arm stays out as before.
+        and the arm stays out as before. Only the object is checked: everything else (walls,
+        furniture, the robot itself) is where it was when the arm went that way, and an executed
+        configuration between two planned ones can touch by PyBullet's checks what the
+        planner's coal mirror found free (in 2 of 42 seeded replays of TIAGo Pro's two-room door
+        the retrace stopped at such a configuration, its wrist against its other arm, or a
+        fingertip within the 5 mm margin of the wall, 11 and 32 configurations short of the tuck).
         """
         s = self.session
         trail = list(s.trail)
@@ -166,7 +171,7 @@ class Release:
             for pose, q in [*reversed(trail[:-1]), (trail[0][0], s.kinematics.rest)]:
                 before = s.base()
                 s.world.robot.set_pose(pose)
-                if s.checker.collisions(q, check_base=True):
+                if s.checker.collisions(q, check_base=True, only=[s.body.body]):
                     s.world.robot.set_pose(before)
                     s.restore()
                     return False
