@@ -242,10 +242,17 @@ class Rehearsal:
                 if solution is None:
                     # the execution stops there too and counts an open object as opened
                     return None if position >= s.accept_position() else failure
+                s.body.set_joint_position(position + delta)
+                hit = s.checker.collisions(solution.q, check_base=True)
+                if hit:  # the part, moved on, would meet the robot (the hand holding it aside): it stops before.
+                    # The base was checked before the part moved only: a leaf pushed on from ajar swung
+                    # into TIAGo Pro's base and shoulder at its last step, and the arm, its start in the
+                    # leaf, found no way home (unseen_03 k = 4, seed 2: both trees stalled)
+                    s.body.set_joint_position(position)
+                    return None if position >= s.accept_position() else (OpeningFailure.COLLISION, f"the part moved on would hit {hit[0]}")
                 s.q_exec = solution.q
                 position += delta
                 self.increments.append((s.base(), solution.q.copy(), position))
-                s.body.set_joint_position(position)
             return None
         finally:
             s.body.set_joint_position(saved_joint)
