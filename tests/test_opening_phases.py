@@ -397,4 +397,3 @@ def test_where_the_tuck_itself_touches_something_the_base_goes_where_it_stands_f
         assert stop.value is None, stop.value
     assert arm_is_tucked(world.robot) and not world.robot_in_collision()
     assert 0 < float(np.linalg.norm(world.robot.pose.xy - before.xy)) <= max(release.TUCK_FREE_DISTANCES) + 1e-6
-
