@@ -95,3 +95,21 @@ def one_mapped_door(world):
     mask = np.zeros(NUM_ACTIONS, dtype=bool)
     mask[[LOCAL_EXPLORATION, FRONTIER_EXPLORATION, action]] = True
     return ctx, door, action, mask
+
+
+def block_the_tuck(world) -> None:
+    """A small box where a finger of the tucked hand rests: no arm path reaches the tuck (the arm is put back as it was)."""
+    import numpy as np
+    import pybullet as p
+
+    from himos_skills.manipulation.arm_planner import CollisionChecker
+    from himos_skills.manipulation.kinematics import ArmKinematics
+
+    kinematics = ArmKinematics(world.robot)
+    checker = CollisionChecker(world, kinematics)
+    saved = kinematics.read_pybullet()
+    kinematics.write_pybullet(kinematics.rest)
+    lo, hi = (np.array(v) for v in world.client.getAABB(world.robot.body, max(checker.gripper)))
+    kinematics.write_pybullet(saved)
+    box = world.client.createMultiBody(0, world.client.createCollisionShape(p.GEOM_BOX, halfExtents=[0.02] * 3), basePosition=((lo + hi) / 2).tolist())
+    world.furniture.append(box)

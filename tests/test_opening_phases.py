@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import make_context
+from conftest import block_the_tuck, make_context
 
 from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, PhysicalOpening, grasp_geometry, push_on_pose, run_opening, step_world
 from himos_skills.manipulation.opening.geometry import handle_frame, opening_tangent
@@ -370,8 +370,6 @@ def test_where_the_tuck_itself_touches_something_the_base_goes_where_it_stands_f
     """TIAGo Pro followed a cabinet open to where its torso, lowered into the tuck, met a counter
     top (unseen_06): no plan reaches a goal that touches something, and the arm stayed out
     for the rest of the episode. Here a box stands where the tucked gripper rests."""
-    import pybullet as p
-
     from himos_skills.manipulation.opening import release
     from himos_skills.manipulation.tuck import arm_is_tucked
 
@@ -381,10 +379,7 @@ def test_where_the_tuck_itself_touches_something_the_base_goes_where_it_stands_f
     ahead = world.robot.pose.xy + 0.55 * np.array([math.cos(world.robot.pose.yaw), math.sin(world.robot.pose.yaw)])
     out = s.kinematics.solve_with_restarts(s.kinematics.rest, np.array([*ahead, 0.9]), None, world.robot.pose, np.random.default_rng(0), 32, accept=s.checker.valid)
     assert out.success
-    s.kinematics.write_pybullet(s.kinematics.rest)
-    lo, hi = (np.array(v) for v in world.client.getAABB(world.robot.body, max(s.checker.gripper)))  # a finger of the tucked hand
-    box = world.client.createMultiBody(0, world.client.createCollisionShape(p.GEOM_BOX, halfExtents=[0.02] * 3), basePosition=((lo + hi) / 2).tolist())
-    world.furniture.append(box)
+    block_the_tuck(world)
     s.execute(out.q)
     assert s.checker.collisions(s.kinematics.rest) and not s.checker.collisions(out.q, check_base=True)
     s.restore()

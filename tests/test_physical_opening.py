@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pybullet
 import pytest
-from conftest import make_context
+from conftest import block_the_tuck, make_context
 
 from himos_skills.manipulation.opening import OpeningFailure, open_physically, run_opening, step_world
 from himos_skills.sim.episode import ContainerPlacement
@@ -149,23 +149,6 @@ def _arm_out(world, point: np.ndarray, collision_free: bool) -> np.ndarray:
     return solution.q
 
 
-def _block_the_tuck(world) -> None:
-    """A small box where a finger of the tucked hand rests: no arm path reaches the tuck."""
-    import pybullet as p
-
-    from himos_skills.manipulation.arm_planner import CollisionChecker
-    from himos_skills.manipulation.kinematics import ArmKinematics
-
-    kinematics = ArmKinematics(world.robot)
-    checker = CollisionChecker(world, kinematics)
-    saved = kinematics.read_pybullet()
-    kinematics.write_pybullet(kinematics.rest)
-    lo, hi = (np.array(v) for v in world.client.getAABB(world.robot.body, max(checker.gripper)))
-    kinematics.write_pybullet(saved)
-    box = world.client.createMultiBody(0, world.client.createCollisionShape(p.GEOM_BOX, halfExtents=[0.02] * 3), basePosition=((lo + hi) / 2).tolist())
-    world.furniture.append(box)
-
-
 def _run_watching_the_arm(ctx, steps):
     """Run a skill's step generator; returns its outcome and whether the base ever moved while the arm was out."""
     from himos_skills.manipulation.tuck import arm_is_tucked
@@ -224,7 +207,7 @@ def test_navigation_refuses_to_drive_with_the_arm_out_and_no_way_back(world) -> 
     from himos_skills.skills.motion import Goal
 
     ctx = make_context(world, start=(1.5, 2.0, 0.0))
-    _block_the_tuck(world)
+    block_the_tuck(world)
     q = _arm_out(world, np.array([2.1, 2.0, 0.9]), collision_free=True)
     start = ctx.pose
     outcome, moved_with_arm_out = _drive(ctx, Goal((1.0, 1.5), 0.2))
@@ -278,7 +261,7 @@ def test_local_exploration_tucks_the_arm_before_the_base_moves(world) -> None:
 def test_local_exploration_does_not_drive_with_the_arm_out_and_no_way_back(world) -> None:
     """With the tuck blocked the local explorer fails with a typed reason and the base stays put."""
     ctx = make_context(world, start=(1.5, 2.0, 0.0))
-    _block_the_tuck(world)
+    block_the_tuck(world)
     _arm_out(world, np.array([2.1, 2.0, 0.9]), collision_free=True)
     start = ctx.pose
     outcome, moved_with_arm_out = _explore_locally(ctx)

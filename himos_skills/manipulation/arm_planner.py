@@ -228,9 +228,9 @@ class CollisionChecker:
 
         Bounding boxes prune first (vectorised), exact distances run only on overlapping pairs:
         link by link, or for an obstacle near many links in one query (``PER_LINK_QUERIES``).
-        ``only``: check these bodies alone, and not the arm against itself (a configuration the
-        arm was already executed at, retraced, meets nothing new but what has moved since: see
-        ``Release.retrace``).
+        ``only``: check these bodies alone, and not the arm against itself: for a configuration
+        checked in full before, against what has moved since (the part a rehearsal moves on, the
+        object a retrace meets again: see ``Rehearsal.rehearse`` and ``Release.retrace``).
         """
         return [name for name, _ in self._touches(q, check_base, first_only, only)]
 

@@ -243,7 +243,9 @@ class Rehearsal:
                     # the execution stops there too and counts an open object as opened
                     return None if position >= s.accept_position() else failure
                 s.body.set_joint_position(position + delta)
-                hit = s.checker.collisions(solution.q, check_base=True)
+                # the arm at solution.q and the base were checked against the rest already (follow):
+                # only the part has moved since
+                hit = s.checker.collisions(solution.q, check_base=True, only=[s.body.body])
                 if hit:  # the part, moved on, would meet the robot (the hand holding it aside): it stops before.
                     # The base was checked before the part moved only: a leaf pushed on from ajar swung
                     # into TIAGo Pro's base and shoulder at its last step, and the arm, its start in the
