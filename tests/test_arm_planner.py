@@ -45,7 +45,7 @@ def test_seeding_after_the_first_plan_is_refused(two_rooms) -> None:
     """OMPL fixes its seed at its first random number: a later seed cannot take effect, and says so."""
     from himos_skills.manipulation import arm_planner
 
-    arm_planner._mark_planner_started()  # as any plan in this test process does
+    arm_planner.mark_planner_started()  # as any plan in this test process does
     assert arm_planner.seed_planner(12345) is False
 
 

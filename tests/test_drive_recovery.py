@@ -157,8 +157,11 @@ def test_tiago_pro_wedged_diagonally_in_a_small_bathroom_slides_to_where_it_can_
         assert outcome.status == Status.SUCCESS, outcome.message
 
 
-@pytest.mark.parametrize("turns", [0, motion.DRIVE_TURNS])
-def test_the_wedged_drive_out_of_the_small_bathroom_sticks_without_a_turn_where_there_is_room(turns: int, monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize(("turns", "escapes"), [(0, 0), (motion.DRIVE_TURNS, 0), (0, motion.DRIVE_ESCAPES)])
+def test_the_wedged_drive_out_of_the_small_bathroom_sticks_without_a_turn_where_there_is_room_or_an_escape(
+    turns: int, escapes: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Either recovery alone gets it out: the turn at a spot with room, or the SE(2) escape."""
     import math
 
     from himos_skills.sim.apartment import apartment_path, load_apartment
@@ -166,9 +169,55 @@ def test_the_wedged_drive_out_of_the_small_bathroom_sticks_without_a_turn_where_
     from himos_skills.skills.context import SkillContext
 
     monkeypatch.setattr(motion, "DRIVE_TURNS", turns)
+    monkeypatch.setattr(motion, "DRIVE_ESCAPES", escapes)
     with World(load_apartment(apartment_path("unseen_04")), robot="tiago_pro") as world:
         ctx = SkillContext.start(world, EpisodeLayout("unseen_04", 0, [], [], (1.29, 3.32, -0.85), shortest_path=math.inf), mode="eval", seed=0)
         world.set_open(next(d for d in world.doors if d.spec.name == "door_living_room_bathroom_2"), 1.35)
         ctx.traversability.invalidate()
         outcome = _run(motion.go_to(ctx, motion.Goal((2.9, 3.4), 0.15), "drive", 200))
-        assert (outcome.status == Status.SUCCESS) == (turns > 0), outcome.message
+        assert (outcome.status == Status.SUCCESS) == (turns + escapes > 0), outcome.message
+
+
+def _wedged_beside_the_bathroom_door(world: World):
+    """unseen_02, seed 2, k = 3: TIAGo Pro stood at (2.52, 3.94) facing 0.785 rad beside the first
+    bathroom's open leaf (1.44 rad), free to move 5 cm in 2 of 16 directions, and six frontier
+    explorations in a row from there stuck "after 0 of N waypoints" (turns and replans tried)."""
+    import math
+
+    from himos_skills.sim.episode import EpisodeLayout
+    from himos_skills.skills.context import SkillContext
+
+    ctx = SkillContext.start(world, EpisodeLayout("unseen_02", 0, [], [], (2.52, 3.94, math.pi / 4), shortest_path=math.inf), mode="eval", seed=0)
+    world.set_open(next(d for d in world.doors if d.spec.name == "door_bathroom_1_corridor"), 1.44)
+    world.robot.set_pose(motion.BasePose(2.52, 3.94, math.pi / 4))  # the layout's start was moved off the closed leaf
+    ctx.traversability.invalidate()
+    return ctx
+
+
+def _free_directions(world: World) -> int:
+    import math
+
+    pose = world.robot.pose
+    return sum(not world.base_collides_at(motion.BasePose(pose.x + 0.05 * math.cos(a * math.tau / 16), pose.y + 0.05 * math.sin(a * math.tau / 16), pose.yaw)) for a in range(16))
+
+
+@pytest.mark.parametrize("escapes", [0, motion.DRIVE_ESCAPES])
+def test_tiago_pro_wedged_beside_an_open_leaf_drives_out_along_an_se2_path(escapes: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where turning, turning at a spot with room and replanning all leave it stuck, the base
+    plans its way out in SE(2) (turning and translating together) to the path ahead and drives
+    on: without the escape the same drive is stuck."""
+    from himos_skills.manipulation.arm_planner import seed_planner
+    from himos_skills.planning.base_escape import plan_escape
+    from himos_skills.sim.apartment import apartment_path, load_apartment
+
+    seed_planner(0)
+    monkeypatch.setattr(motion, "DRIVE_ESCAPES", escapes)
+    planned = []
+    monkeypatch.setattr(motion, "plan_escape", lambda *args: planned.append(escape := plan_escape(*args)) or escape)
+    with World(load_apartment(apartment_path("unseen_02")), robot="tiago_pro") as world:
+        ctx = _wedged_beside_the_bathroom_door(world)
+        assert not world.robot_in_collision() and _free_directions(world) <= 3  # the wedge is real
+        outcome = _run(motion.go_to(ctx, motion.Goal((3.0, 4.6), 0.2), "drive", 200))
+        assert (outcome.status == Status.SUCCESS) == (escapes > 0), outcome.message
+        assert not world.robot_in_collision()
+        assert len(planned) == escapes and all(path is not None for path in planned)

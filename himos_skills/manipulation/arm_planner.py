@@ -103,8 +103,8 @@ def seed_planner(seed: int) -> bool:
     return True
 
 
-def _mark_planner_started() -> None:
-    """The first plan of a process starts OMPL's stream: an unseeded one gets a time-based seed."""
+def mark_planner_started() -> None:
+    """The first plan of a process starts OMPL's stream: an unseeded one gets a time-based seed (the arm's plans and the base's escapes, ``planning.base_escape``, share it)."""
     global _planner_seed
     if _planner_seed is None:
         _planner_seed = -1
@@ -493,7 +493,7 @@ def _rrt_connect(
     from ompl import base as ob
     from ompl import geometric as og
 
-    _mark_planner_started()
+    mark_planner_started()
     kinematics = checker.kinematics
     dof = len(start)
     space = ob.RealVectorStateSpace(dof)

@@ -24,6 +24,7 @@ import numpy as np
 
 from himos_skills.manipulation.tuck import arm_is_tucked, arm_offset, tuck_arm
 from himos_skills.mapping.instances import MappedInstance
+from himos_skills.planning.base_escape import plan_escape
 from himos_skills.planning.grid_planner import plan_path, waypoints
 from himos_skills.planning.path_follower import PathFollower
 from himos_skills.planning.turning_spots import TURN_SPOT_STEP, TurningSpots
@@ -69,6 +70,10 @@ TOUCH_MARGIN = 0.05  # m beyond the planner's inflation that a touched point kee
 BACK_OFF_TICKS = 2  # ticks the base backs away from what it touched before the replan
 BACK_OFF_SPEED = 0.5  # of the base's top speed
 DRIVE_TURNS = 2  # turns on a spot with room per driven navigation (omnidirectional base, before a replan)
+# an omnidirectional base's escapes per driven navigation, once turns and replans left it stuck:
+# an SE(2) path out of the wedge (planning.base_escape) to the path ESCAPE_AHEAD metres on
+DRIVE_ESCAPES = 1
+ESCAPE_AHEAD = (0.5, 1.0)  # m along the rest of the path where an escape may end
 TURN_MIN = 0.1  # rad off the path's heading below which a stuck base is not turned
 # a physical opening's way round to a base pose it cannot drive to straight (planned_route):
 ROUTE_SPACING = 0.25  # m between its poses (each leg is driven straight, collision-checked)
@@ -420,13 +425,16 @@ def _drive_along(
     ``DRIVE_REPLANS`` times per call, drives a new path that keeps clear of them (``replan``):
     pure pursuit cuts inside a bend by up to 10 cm, and the differential base's corners sweep
     0.33 m turning in place, so a path hugging the inflated band (0.34 m) meets furniture it
-    cannot see on the grid. Only when that fails too is the drive stuck.
+    cannot see on the grid. An omnidirectional base that is still stuck then plans an SE(2)
+    way out to the path ahead (:func:`_escape`, up to ``DRIVE_ESCAPES`` times): wedged
+    diagonally by a wall or an open leaf, it needs to turn and translate together. Only when
+    that fails too is the drive stuck.
     """
     follower = PathFollower.for_robot(ctx.world.robot.spec)
     budget = _drive_budget(path, max_steps)
     next_waypoint, last_reached = 0, ctx.pose.xy.copy()
     counted = 0  # waypoints reached over every path of the call
-    stuck = replans = ticks = turns = 0
+    stuck = replans = ticks = turns = escapes = 0
     touched = np.zeros((0, 2))
     while not follower.done(ctx.pose, path):
         if ticks >= budget:
@@ -467,6 +475,16 @@ def _drive_along(
                 budget = ticks + _drive_budget(path, max_steps)
                 continue
             replan = None  # nothing clear of what it touched: stuck, as before
+        if stuck >= DRIVE_STUCK_COLLISIONS and escapes < DRIVE_ESCAPES and ctx.world.robot.spec.drive == "omnidirectional":
+            escapes += 1
+            escaped, taken = yield from _escape(ctx, path)
+            ticks += taken
+            if escaped:
+                ctx.note(drive_escapes=escapes)
+                stuck = 0
+                follower.reset()
+                budget = max(budget, ticks + _drive_budget(path, max_steps))
+                continue
         if stuck >= DRIVE_STUCK_COLLISIONS:
             ctx.note(drive_stuck=True)  # stuck calls per 100 (benchmarks/openings_in_episodes.py)
             yield from _return_to(ctx, last_reached)
@@ -541,6 +559,42 @@ def turn_where_there_is_room(ctx: SkillContext, follower: PathFollower, path: np
         return ticks
     _, turning = yield from _step_to(ctx, BasePose(ctx.pose.x, ctx.pose.y, turned.yaw))  # and turn on the spot
     return ticks + turning
+
+
+def _escape(ctx: SkillContext, path: np.ndarray) -> Generator[None, None, tuple[bool, int]]:
+    """Drive the omnidirectional base out of a wedge along an SE(2) path to the way ahead (planning.base_escape); (escaped, ticks).
+
+    The goals lie ``ESCAPE_AHEAD`` metres along ``path`` from its point nearest the robot,
+    facing along it, across it either way or back: the omnidirectional base drives on from any
+    heading. Every step is the world's checked move; the escape ends at the first refused one.
+    """
+    world = ctx.world
+    goals = [BasePose(float(x), float(y), yaw + turn) for (x, y), yaw in _points_ahead(path, ctx.pose.xy, ESCAPE_AHEAD) for turn in (0.0, math.pi / 2, -math.pi / 2, math.pi)]
+    poses = plan_escape(lambda pose: not world.base_collides_at(pose), ctx.pose, goals)
+    if poses is None:
+        return False, 0
+    ticks = 0
+    for pose in poses:
+        arrived, taken = yield from _step_to(ctx, pose)
+        ticks += taken
+        if not arrived:
+            return False, ticks
+    return True, ticks
+
+
+def _points_ahead(path: np.ndarray, xy: np.ndarray, distances: tuple[float, ...]) -> list[tuple[np.ndarray, float]]:
+    """The points ``distances`` metres along ``path`` from its vertex nearest ``xy``, each with the path's heading there (the path's end if it is shorter)."""
+    start = int(np.argmin(np.linalg.norm(path - xy, axis=1)))
+    rest = path[start:]
+    if len(rest) < 2:
+        return []
+    lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(rest, axis=0), axis=1))])
+    found = []
+    for distance in distances:
+        i = min(int(np.searchsorted(lengths, distance)), len(rest) - 1)
+        a, b = rest[max(i - 1, 0)], rest[max(i, 1)]
+        found.append((rest[i], math.atan2(float(b[1] - a[1]), float(b[0] - a[0]))))
+    return found
 
 
 def _step_to(ctx: SkillContext, target: BasePose) -> Generator[None, None, tuple[bool, int]]:
