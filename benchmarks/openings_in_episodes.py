@@ -5,7 +5,7 @@ Reads the ``interactions`` of the episode records of one or more ``himos eval`` 
 the opening's control ticks and wall time, and why it failed) and prints a Markdown table per
 kind: door pushed, door pulled, cabinet, drawer, locked door. A call whose approach failed
 is counted under its kind as "approach failed", not as an opening. Also: driven navigation
-calls that got stuck, per 100 calls of the navigating skills.
+calls that got stuck, per 100 calls of the navigating skills, and those that escaped a wedge.
 
     python benchmarks/openings_in_episodes.py out/physical/greedy_physical [more folders]
 """
@@ -53,14 +53,15 @@ def _failure(call: dict) -> str:
     return f"{call.get('failure') or call.get('reason')}: {gist[:60]}"
 
 
-def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int]:
-    """Per-kind stats, stuck driven calls, and calls of the navigating skills."""
+def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int, int]:
+    """Per-kind stats, stuck driven calls, calls of the navigating skills, and calls that escaped a wedge (skills.motion._escape)."""
     kinds: dict[str, KindStats] = {kind: KindStats() for kind in KINDS}
-    stuck = navigating = 0
+    stuck = navigating = escaped = 0
     for record in records:
         navigating += sum(record["skills"].get(name, {}).get("calls", 0) for name in NAVIGATING_SKILLS)
         for call in record.get("interactions") or []:
             stuck += bool(call.get("drive_stuck"))
+            escaped += bool(call.get("drive_escapes"))
             if call.get("skill") != "open_instance" or "kind" not in call:
                 continue
             stats = kinds.setdefault(call["kind"], KindStats())
@@ -78,11 +79,11 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int]:
                 stats.cut_short += 1
             else:
                 stats.failures[_failure(call)] += 1
-    return kinds, stuck, navigating
+    return kinds, stuck, navigating, escaped
 
 
 def table(records: list[dict]) -> str:
-    kinds, stuck, navigating = gather(records)
+    kinds, stuck, navigating, escaped = gather(records)
     lines = [
         "| kind | attempts | opened | opened % | cut short | approach failed | median ticks | median wall s | wall s per try (median, sum) | held fast | main failures |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
@@ -96,7 +97,10 @@ def table(records: list[dict]) -> str:
         lines.append(f"| {kind} | {s.attempts} | {s.opened} | {rate} | {s.cut_short} | {s.approach_failed} | {ticks} | {wall} | {tries} | {s.held_fast} | {failures} |")
     per_100 = 100 * stuck / navigating if navigating else 0.0
     lines.append("")
-    lines.append(f"Driven navigation stuck in {stuck} of {navigating} calls of the navigating skills ({per_100:.1f} per 100). Episodes: {len(records)}.")
+    lines.append(
+        f"Driven navigation stuck in {stuck} of {navigating} calls of the navigating skills ({per_100:.1f} per 100); "
+        f"{escaped} calls planned their way out of a wedge. Episodes: {len(records)}."
+    )
     return "\n".join(lines)
 
 
