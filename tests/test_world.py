@@ -48,6 +48,26 @@ def test_driving_into_a_wall_is_a_collision_and_the_move_is_not_taken(world) -> 
     assert world.robot.pose.x > wall_face + 0.2  # the base never entered the wall
 
 
+def test_a_base_pressed_into_a_wall_backs_out_but_never_goes_deeper(world) -> None:
+    """A robot that came to touch something without moving (a door leaf swung against it) may
+    take moves that touch less deep and nothing new: before, every move was refused, and TIAGo
+    stood against a door for 20 driven calls in a row."""
+    world.apply_layout(layout([], [], start=(0.6, 2.0, np.pi)))  # facing the wall at x = 0
+    while not world.move_base(np.array([1.0, 0.0])).collided:
+        pass
+    stopped = world.robot.pose
+    while not world.base_collides_at(stopped):  # millimetre by millimetre to the wall
+        stopped = BasePose(stopped.x - 0.001, stopped.y, stopped.yaw)
+    world.robot.set_pose(BasePose(stopped.x - 0.02, stopped.y, stopped.yaw))  # 2 cm into the wall
+    assert world.robot_in_collision()
+    deeper = world.move_base(np.array([1.0, 0.0]))
+    assert deeper.collided and deeper.moved == 0.0 and world.robot.pose.x == pytest.approx(stopped.x - 0.02)
+    backing = [world.move_base(np.array([-0.1, 0.0])) for _ in range(4)]  # 1 cm a step
+    assert backing[0].moved > 0 and backing[0].collided  # out of the wall, still touching it
+    assert not world.robot_in_collision() and not backing[-1].collided
+    assert world.robot.pose.x > stopped.x
+
+
 def test_free_driving_moves_the_base_by_velocity_times_dt(world) -> None:
     world.apply_layout(layout([], [], start=(2.0, 1.5, 0.0)))
     result = world.move_base(np.array([1.0, 0.0]))

@@ -112,4 +112,5 @@ def densify(corners: Sequence[BasePose]) -> list[BasePose]:
 def _set(state: object, pose: BasePose) -> None:
     state.setX(float(pose.x))  # type: ignore[attr-defined]
     state.setY(float(pose.y))  # type: ignore[attr-defined]
-    state.setYaw(math.remainder(float(pose.yaw), math.tau))  # type: ignore[attr-defined] # SE(2)'s bounds: [-pi, pi]
+    yaw = math.remainder(float(pose.yaw), math.tau)
+    state.setYaw(-math.pi if yaw >= math.pi else yaw)  # type: ignore[attr-defined] # SE(2)'s bounds: [-pi, pi), pi itself refused

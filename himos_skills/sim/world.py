@@ -47,6 +47,7 @@ WALL_RGBA = [0.93, 0.93, 0.95, 1.0]
 FURNITURE_RGBA = [0.45, 0.5, 0.58, 1.0]
 SETTLED_VELOCITY = 1e-3  # rad/s or m/s: slower joints count as still
 COLLISION_MARGIN = 0.005
+LEAVE_CONTACT_GAIN = 0.001  # m a move out of a touch must gain, summed over what it touches (World._move_out_of_contact)
 MAX_COMPOUND_SHAPES = 16
 START_HEADINGS = 24  # headings (15 degrees apart) tried for a start pose that touches something
 START_AHEAD = 0.1  # m a start must let the base drive ahead, from its heading or one it turns to on the spot (see World._turn_to_move_at_start)
@@ -353,7 +354,39 @@ class World:
             if not self.robot_in_collision():
                 return BaseStep(moved=math.hypot(after.x - before.x, after.y - before.y), collided=False, command=candidate)
             self.robot.set_pose(before)
+        return self._move_out_of_contact(before, (command, *fallbacks))
+
+    def _move_out_of_contact(self, before: BasePose, candidates: Sequence[np.ndarray]) -> BaseStep:
+        """Where the robot already touches something, the first move that touches nothing new and nothing deeper, and less in all.
+
+        Every move that ends touching is refused, so a robot that came to touch something
+        without moving (a door leaf swung against its base, the arm tucked against a leaf)
+        could never move again, even straight away from it: TIAGo stood against unseen_07's
+        bathroom door 2.4 cm deep, free 0.2 m behind it, and 20 driven calls in a row stuck
+        "after 0 of N waypoints" (SGoLAM+, k = 1, seed 2). Such a move counts as a collision
+        (it still touches); the base stays where it was if every candidate touches anew or deeper.
+        """
+        touching = self.contact_depths()
+        if touching:
+            for candidate in candidates:
+                after = self.robot.integrate(candidate, self.config.control_dt)
+                self.robot.set_pose(after)
+                now = self.contact_depths()
+                self.robot.set_pose(before)
+                gained = sum(now.get(body, COLLISION_MARGIN) - depth for body, depth in touching.items())
+                if now.keys() <= touching.keys() and all(now[body] >= touching[body] for body in now) and gained > LEAVE_CONTACT_GAIN:
+                    self.robot.set_pose(after)
+                    return BaseStep(moved=math.hypot(after.x - before.x, after.y - before.y), collided=True, command=candidate)
         return BaseStep(moved=0.0, collided=True)
+
+    def contact_depths(self) -> dict[int, float]:
+        """The obstacle bodies the robot touches now, each with the signed distance of its deepest point (m; negative inside, up to ``COLLISION_MARGIN``)."""
+        depths: dict[int, float] = {}
+        for body in self.colliding_bodies():
+            points = self.client.getClosestPoints(self.robot.body, body, COLLISION_MARGIN)
+            if points:
+                depths[body] = min(point[8] for point in points)
+        return depths
 
     def base_move_collides(self, command: np.ndarray) -> bool:
         """Whether one control step of ``command`` would be refused by :meth:`move_base` (nothing moves)."""
