@@ -12,6 +12,7 @@ import pytest
 from conftest import block_the_tuck, make_context
 
 from himos_skills.manipulation.opening import OpeningFailure, open_physically, run_opening, step_world
+from himos_skills.manipulation.tuck import arm_is_tucked
 from himos_skills.sim.episode import ContainerPlacement
 from himos_skills.sim.robot import BasePose
 from himos_skills.sim.semantics import SemanticClass
@@ -334,11 +335,13 @@ def test_an_opening_ended_mid_pull_lets_go_and_the_next_episode_starts_untethere
     assert world.client.getNumConstraints() == 0
 
 
-def test_a_door_that_no_pose_pulls_open_is_pulled_ajar_and_pushed_open_from_inside_the_room() -> None:
+@pytest.mark.parametrize("other_arms", [False, True], ids=["right arm only", "either arm"])
+def test_a_door_the_right_arm_cannot_pull_open_is_pulled_by_the_left_or_ajar_and_pushed_from_inside(other_arms: bool) -> None:
     """unseen_02's first bathroom: its door swings into the bathroom beside the bathtub, and TIAGo
-    Pro's 0.77 m base cannot back away round the hinge (no pose of a 99-pose grid pulls it open;
-    every pull of it in the protocol runs failed). From where those episodes began the skill
-    pulls the leaf ajar, lets go, and pushes it open from its other face without leaving the room."""
+    Pro's 0.77 m base cannot back away round the hinge (no pose of a 99-pose grid pulls it open
+    with the right arm; every pull of it in the protocol runs failed). From where those episodes
+    began the skill pulls the leaf ajar, lets go, and pushes it open from its other face without
+    leaving the room; allowed its other arm, the robot pulls the door open with its left."""
     from himos_skills.evaluation.episode import EpisodeSpec, start_episode
     from himos_skills.sim.world_cache import WorldCache
 
@@ -354,12 +357,17 @@ def test_a_door_that_no_pose_pulls_open_is_pulled_ajar_and_pushed_open_from_insi
         counts = np.zeros(256, dtype=np.int64)
         counts[label] = 100
         ctx.registry.update(ctx.semantic_map, ctx.steps, counts)  # the door as if seen
-        outcome = OpenInstance(opening="physical", navigation="drive").run(ctx, slot=ctx.registry.by_label[label].slot)
+        outcome = OpenInstance(opening="physical", navigation="drive", other_arms=other_arms).run(ctx, slot=ctx.registry.by_label[label].slot)
         assert outcome.status == Status.SUCCESS, outcome.message
-        assert "pulled ajar" in outcome.message and outcome.details["kind"] == "door pulled" and outcome.details["push_on"] == "pushed"
+        assert outcome.details["kind"] == "door pulled"
+        if other_arms:  # the left arm's pull: the door open in one go, no push-on
+            assert outcome.details["arm"] == "arm_left_tool_link" and "pulled ajar" not in outcome.message and "push_on" not in outcome.details
+        else:
+            assert "pulled ajar" in outcome.message and outcome.details["push_on"] == "pushed" and "arm" not in outcome.details
         assert door.joint_position > door.open_threshold and keeps_connections(ctx.traversability, door)
         centre, normal = np.asarray(door.spec.center), np.asarray(door.spec.normal)
-        assert float((ctx.pose.xy - centre) @ normal) > 0  # still in the bathroom: pushed from inside
+        assert float((ctx.pose.xy - centre) @ normal) > 0  # still in the bathroom: pulled, or pushed from inside
+        assert arm_is_tucked(world.robot)  # both arms back in their tuck
         assert not world.robot_in_collision()
     finally:
         worlds.close()

@@ -164,7 +164,7 @@ class CollisionChecker:
         arm = {link for link in with_shape if self._below(link, first_arm, parents)}
         self.all_links = with_shape
         self.padding = {link for link in with_shape if link >= 0 and PADDING_MARKER in client.getJointInfo(body, link)[12].decode()}
-        self.gripper = set(self.kinematics.descendant_links(self.kinematics.spec.end_effector_link))
+        self.gripper = set(self.kinematics.descendant_links(self.kinematics.end_effector_link))
         # self-collision pairs: an arm link and any robot link not near it in the tree and
         # not already touching in the rest configuration (the tuck rests on the body)
         saved = self.kinematics.read_pybullet()

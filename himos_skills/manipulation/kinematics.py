@@ -23,7 +23,7 @@ import pybullet as p
 from scipy.linalg import lapack
 
 from himos_skills.sim.robot import BasePose, Robot
-from himos_skills.sim.robots import RobotSpec, resolved_urdf
+from himos_skills.sim.robots import Arm, RobotSpec, resolved_urdf
 
 IK_MAX_ITERATIONS = 80
 RESTART_ITERATIONS = 200  # from a far seed the solver needs more iterations than warm-started
@@ -77,12 +77,14 @@ class ArmKinematics:
     order of the OMPL state and of ``pybullet_joints``.
     """
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, arm: Arm | None = None) -> None:
         spec = robot.spec
         self.spec = spec
         self.robot = robot
+        self.arm = arm if arm is not None else spec.arms[0]  # the robot's first arm unless told
+        self.end_effector_link = self.arm.end_effector_link
         full = _full_model(spec)
-        self.joint_names: list[str] = [spec.torso_joint, *spec.arm_joints]
+        self.joint_names: list[str] = [spec.torso_joint, *self.arm.arm_joints]
         reference = pin.neutral(full)
         for name, value in spec.rest_positions.items():
             if full.existJointName(name):
@@ -100,7 +102,7 @@ class ArmKinematics:
         self.lower = self.model.lowerPositionLimit[self._q_index].copy()
         self.upper = self.model.upperPositionLimit[self._q_index].copy()
         self._middle, self._half_range = (self.lower + self.upper) / 2, np.maximum((self.upper - self.lower) / 2, 1e-3)
-        self.frame = self.model.getFrameId(spec.end_effector_link)
+        self.frame = self.model.getFrameId(self.end_effector_link)
         self.pybullet_joints: list[int] = [robot.joints[n] for n in self.joint_names]
         self.rest = np.array([spec.rest_positions.get(n, 0.0) for n in self.joint_names])
         self.approach_axis, self.grasp_offset = self._gripper_geometry()
@@ -123,7 +125,7 @@ class ArmKinematics:
         client, body = self.robot.client, self.robot.body
         saved = self.read_pybullet()
         self.write_pybullet(self.rest)
-        ee_link = self.robot.links[self.spec.end_effector_link]
+        ee_link = self.robot.links[self.end_effector_link]
         state = client.getLinkState(body, ee_link, computeForwardKinematics=True)
         origin, rotation = np.array(state[4]), np.array(client.getMatrixFromQuaternion(state[5])).reshape(3, 3)
         world_axis = rotation @ axis

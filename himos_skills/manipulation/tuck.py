@@ -18,6 +18,7 @@ import pybullet as p
 from himos_skills.manipulation.arm_planner import PLAN_CHECK_BUDGET, PLAN_TIME_LIMIT, CollisionChecker, interpolate, plan_arm_motion
 from himos_skills.manipulation.kinematics import ArmKinematics
 from himos_skills.sim.robot import ARM_HOLD_FORCE, Robot
+from himos_skills.sim.robots import Arm
 from himos_skills.sim.world import World
 
 # rad (m for the torso) any planned joint may lie off its rest position in the tuck: the
@@ -26,21 +27,25 @@ TUCK_TOLERANCE = 0.05
 TUCK_TRIES = 3  # plans from where the arm is to the tuck, the check budget growing with each
 
 
-def planned_joints(robot: Robot) -> list[str]:
-    """The joints the arm planner moves (torso lift, then the manipulating arm), in its order."""
-    return [robot.spec.torso_joint, *robot.spec.arm_joints]
+def planned_joints(robot: Robot, arm: Arm | None = None) -> list[str]:
+    """The joints the arm planner moves for ``arm`` (default: the first): the torso lift, then the arm's joints, in its order."""
+    arm = arm if arm is not None else robot.spec.arms[0]
+    return [robot.spec.torso_joint, *arm.arm_joints]
 
 
-def arm_offset(robot: Robot) -> float:
-    """How far the torso and arm are from their rest positions: the largest joint's offset (rad or m)."""
-    names = planned_joints(robot)
+def _offset(robot: Robot, names: list[str]) -> float:
     now = np.array([robot.client.getJointState(robot.body, robot.joints[n])[0] for n in names])
     rest = np.array([robot.spec.rest_positions.get(n, 0.0) for n in names])
     return float(np.abs(now - rest).max())
 
 
+def arm_offset(robot: Robot) -> float:
+    """How far the torso and every arm are from their rest positions: the largest joint's offset (rad or m)."""
+    return max(_offset(robot, planned_joints(robot, arm)) for arm in robot.spec.arms)
+
+
 def arm_is_tucked(robot: Robot) -> bool:
-    """Whether the torso and arm are in the rest configuration (within ``TUCK_TOLERANCE``)."""
+    """Whether the torso and every arm are in the rest configuration (within ``TUCK_TOLERANCE``)."""
     return arm_offset(robot) <= TUCK_TOLERANCE
 
 
@@ -70,8 +75,15 @@ def tuck_arm(
     reached from this base pose: the opening's retract moves the base for that
     (``Release.poses_with_a_free_tuck``); navigation does not move a base with the arm out.
     """
-    kinematics = checker.kinematics if checker is not None else ArmKinematics(world.robot)
-    checker = checker if checker is not None else CollisionChecker(world, kinematics)
+    if checker is None:  # the arm that is out (a robot with two may have opened with either), else the first
+        robot = world.robot
+        out = [arm for arm in robot.spec.arms if _offset(robot, arm.arm_joints) > TUCK_TOLERANCE]
+        kinematics = ArmKinematics(robot, out[0] if out else None)
+        why = yield from tuck_arm(world, CollisionChecker(world, kinematics), time_limit, max_checks)
+        if why is None and len(out) > 1:  # both out: the other after the first
+            why = yield from tuck_arm(world, None, time_limit, max_checks)
+        return why
+    kinematics = checker.kinematics
     start = kinematics.read_pybullet()
     if checker.collisions(start) and not checker.ignore_padding:
         checker.ignore_padding = True

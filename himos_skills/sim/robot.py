@@ -61,8 +61,9 @@ class Robot:
             info = client.getJointInfo(self.body, j)
             self.joints[info[1].decode()] = j
             self.links[info[12].decode()] = j
-        missing = [n for n in [spec.torso_joint, *spec.arm_joints, *spec.rest_positions] if n not in self.joints]
-        missing += [n for n in [spec.camera_link, spec.end_effector_link] if n not in self.links]
+        arm_joints = [name for arm in spec.arms for name in arm.arm_joints]
+        missing = [n for n in [spec.torso_joint, *arm_joints, *spec.rest_positions] if n not in self.joints]
+        missing += [n for n in [spec.camera_link, *(arm.end_effector_link for arm in spec.arms)] if n not in self.links]
         if missing:
             raise ValueError(f"robot '{spec.name}': its URDF has no joint or link named {', '.join(missing)}")
         self._visual_colors = {

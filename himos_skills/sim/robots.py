@@ -63,6 +63,16 @@ class RobotApproach(BaseModel):
     containers: dict[ContainerKind, Approach] = Field(description="per container kind, from its front face (sim/objects/objects.yaml)")
 
 
+class Arm(BaseModel):
+    """One arm the opening may use: its joints (after the torso) and the link it grasps with."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    end_effector_link: str
+    arm_joints: list[str] = Field(min_length=6)
+    gripper_joints: list[str] = Field(default_factory=list)
+
+
 class RobotSpec(BaseModel):
     """One robot file in ``sim/robots/``."""
 
@@ -84,6 +94,15 @@ class RobotSpec(BaseModel):
     arm_joints: list[str] = Field(min_length=6)
     gripper_joints: list[str] = Field(default_factory=list)
     rest_positions: dict[str, float] = Field(default_factory=dict)
+    other_arms: list[Arm] = Field(
+        default_factory=list,
+        description="arms besides the first (end_effector_link, arm_joints) that an opening turns to where the first cannot open the object",
+    )
+
+    @property
+    def arms(self) -> list[Arm]:
+        """Every arm, the first (the one the top-level keys name) first."""
+        return [Arm(end_effector_link=self.end_effector_link, arm_joints=self.arm_joints, gripper_joints=self.gripper_joints), *self.other_arms]
 
     @property
     def action_dim(self) -> int:

@@ -1,8 +1,9 @@
 # TIAGo Pro (PAL Robotics), from the example-robot-data package: omnidirectional base,
-# torso lift, two 7-DoF arms (the right one manipulates). The second robot, with other
-# kinematics, that the paper's transfer claim needs (design.md section 2).
+# torso lift, two 7-DoF arms (the right one manipulates; the left where the right cannot, see
+# other_arms). The second robot, with other kinematics, that the paper's transfer claim needs
+# (design.md section 2).
 name: tiago_pro
-description: "TIAGo Pro: omnidirectional base, torso lift, two 7-DoF arms, right arm used (example-robot-data)"
+description: "TIAGo Pro: omnidirectional base, torso lift, two 7-DoF arms, the right used first (example-robot-data)"
 urdf: tiago_pro_description/robots/tiago_pro.urdf
 drive: omnidirectional
 # The base is not square: 0.55 m wide and 0.77 m long (0.37 m ahead of its centre, 0.41 m
@@ -37,6 +38,14 @@ end_effector_link: arm_right_tool_link
 torso_joint: torso_lift_joint
 arm_joints: [arm_right_1_joint, arm_right_2_joint, arm_right_3_joint, arm_right_4_joint, arm_right_5_joint, arm_right_6_joint, arm_right_7_joint]
 gripper_joints: [gripper_right_finger_joint]
+# The left arm opens where no pose lets the right one (the opening's phase 1 is searched
+# again with it): a door pulled towards the robot whose handle sweeps across the chest takes
+# the right forearm into the folded left arm (unseen_03's bedroom door: 13 of 35 rehearsals
+# stopped there; with the left arm it opens, docs/manipulation.md "Either arm").
+other_arms:
+  - end_effector_link: arm_left_tool_link
+    arm_joints: [arm_left_1_joint, arm_left_2_joint, arm_left_3_joint, arm_left_4_joint, arm_left_5_joint, arm_left_6_joint, arm_left_7_joint]
+    gripper_joints: [gripper_left_finger_joint]
 # Compact folds found by a seeded search over joint limits (smallest footprint, no
 # arm-body contact); they keep both arms within 0.31 m of the base centre.
 rest_positions:

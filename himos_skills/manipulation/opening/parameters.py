@@ -62,6 +62,11 @@ class OpeningConfig:
     # (OpenInstance's push-on): Pro's 0.77 m base cannot back away round the hinge of
     # unseen_02's first bathroom door, which no pose of a 99-pose grid pulls open
     pull_ajar: bool = True
+    # a robot with more than one arm (RobotSpec.other_arms) searches phase 1 again with each
+    # other arm where the first finds no pose, before a door is pulled only ajar: TIAGo Pro's
+    # left arm pulls open the doors whose handle sweeps across its chest (docs/manipulation.md,
+    # "Either arm"); off, the first arm only, as before
+    other_arms: bool = True
     # the arm planner's searches check states on a coal mirror of the PyBullet checker
     # (manipulation/coal_checker.py), their paths re-checked on PyBullet's; off, every check is
     # PyBullet's, as before (docs/manipulation.md, "The arm planner")
@@ -83,6 +88,7 @@ class OpeningResult:
     # the grasped object did not move under the push or pull (a locked door, or one held by
     # something): what the robot felt, so no other try from anywhere moves it
     held_fast: bool = False
+    arm: str = ""  # the end-effector link of the arm the opening last used (a robot's other arm where its first could not)
 
 
 OpeningSteps = Generator[float, None, OpeningResult]

@@ -211,6 +211,8 @@ class PhysicalOpening:
             grasp, normal = grasp_geometry(s.world, s.body, s.joint, push=s.push)
             pre = grasp + normal * s.config.pregrasp_distance
             chosen = self.choose(pre, grasp, normal, preferred, tuple(tried))
+            if isinstance(chosen[0], OpeningFailure) and s.config.other_arms:
+                chosen = self._with_another_arm(chosen, pre, grasp, normal, preferred, tuple(tried))
             if isinstance(chosen[0], OpeningFailure) and failed is None and self._may_pull_ajar(grasp):
                 if s.body.joint_position >= PULL_AJAR - s.config.door_increment:  # ajar already (an earlier call's push-on failed)
                     return s.result(None, f"ajar at {s.body.joint_position:.2f}: no pose pulls it open, its other face is pushed next", ajar=True)
@@ -246,6 +248,26 @@ class PhysicalOpening:
         if not s.body.is_open:
             return s.result(OpeningFailure.JOINT_LIMIT, f"the object stopped at {s.body.joint_position:.2f}, short of {s.body.open_threshold:.2f}")
         return s.result(None, f"opened to {s.body.joint_position:.2f}")
+
+    def _with_another_arm(
+        self, chosen: Reason, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray, preferred: tuple[BasePose, ...], exclude: tuple[BasePose, ...]
+    ) -> Choice | Reason:
+        """Phase 1 again with each of the robot's other arms, where the arm in use found no pose: the first choice any finds, else ``chosen`` (the arm in use kept).
+
+        The arm is chosen before the push is rehearsed, so a robot with one arm opens as
+        before. Each arm's search starts with the arm in its tuck, as the first did.
+        """
+        s = self.session
+        first = s.kinematics.arm
+        for arm in s.world.robot.spec.arms:
+            if arm == first:
+                continue
+            s.use_arm(arm)
+            other = self.choose(pre, grasp, normal, preferred, exclude)
+            if not isinstance(other[0], OpeningFailure):
+                return other
+        s.use_arm(first)
+        return chosen
 
     def _may_pull_ajar(self, grasp: np.ndarray) -> bool:
         """Whether a failed choice is tried again as a pull to ``PULL_AJAR`` (or, ajar already, left to the push-on): a room door whose handle comes towards the robot."""

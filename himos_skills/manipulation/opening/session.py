@@ -22,6 +22,7 @@ from himos_skills.planning.turning_spots import TurningSpots
 from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
 from himos_skills.sim.objects import Articulated, DoorBody
 from himos_skills.sim.robot import BasePose
+from himos_skills.sim.robots import Arm
 from himos_skills.sim.world import World
 
 JOINT_LIMIT_MARGIN = 0.02  # rad or m below the object's upper joint limit where the push stops
@@ -56,7 +57,8 @@ class OpeningSession:
         self.aim = aim  # where the caller wants the joint at least, if the arm gets it there (see goal_and_increment)
         self.push = push  # grasp a hinged part on the face its handle moves away from (geometry.grasp_geometry)
         self.ajar: float | None = None  # where a pull stops that only sets a room door ajar (routine.PULL_AJAR), once no pose pulls it open
-        self.kinematics = ArmKinematics(world.robot)
+        self.kinematics = ArmKinematics(world.robot)  # the first arm; use_arm turns to another
+        self._arms: dict[str, ArmKinematics] = {self.kinematics.end_effector_link: self.kinematics}  # by end-effector link
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
         self.checker = CollisionChecker(world, self.kinematics, mirrored=config.mirrored_search)
         self.joint = ObjectJoint(world, body)
@@ -88,6 +90,7 @@ class OpeningSession:
             base_travel=self.base_travel,
             arm_tucked=arm_is_tucked(self.world.robot),
             ajar=ajar,
+            arm=self.kinematics.end_effector_link,
         )
 
     def tick(self, moved: float = 0.0) -> Generator[float, None, None]:
@@ -119,6 +122,23 @@ class OpeningSession:
 
     def restore(self) -> None:
         self.kinematics.write_pybullet(self.q_exec)
+
+    def use_arm(self, arm: Arm) -> None:
+        """Open with ``arm`` from here on, every other arm held in its tuck (the arms are swapped only while tucked).
+
+        A robot with two arms (TIAGo Pro) opens with the first; where no pose lets it, the
+        handle's arc may suit the other: a pulled door whose handle sweeps across the chest
+        takes the right forearm into the folded left arm (docs/manipulation.md, "Either arm").
+        """
+        if arm == self.kinematics.arm:
+            return
+        if arm.end_effector_link not in self._arms:
+            self._arms[arm.end_effector_link] = ArmKinematics(self.world.robot, arm)
+        self.kinematics = self._arms[arm.end_effector_link]
+        self.hold_posture()
+        self.checker = CollisionChecker(self.world, self.kinematics, mirrored=self.config.mirrored_search)
+        self.q_exec = self.kinematics.read_pybullet()
+        self.execute(self.q_exec)
 
     def hold_posture(self) -> None:
         """Put every other robot joint (head, fingers, TIAGo Pro's second arm) where the arm model locks it, and hold it there.

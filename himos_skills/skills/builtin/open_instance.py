@@ -198,6 +198,10 @@ class OpenInstance(Skill):
             True,
             description="physical: a room door that swings towards the robot and that no pose pulls open is pulled ajar, let go and pushed open from its other face, from inside the room (docs/manipulation.md)",
         )
+        other_arms: bool = Field(
+            True,
+            description="physical, a robot with more than one arm (its file's other_arms): where no pose lets the first arm open the object, the others are tried before a door is pulled only ajar (docs/manipulation.md, 'Either arm'); false: the first arm only",
+        )
         mirrored_search: bool = Field(
             True,
             description="physical: the arm planner searches on a coal mirror of the PyBullet collision checks (several times cheaper a check) and re-checks its paths on PyBullet's; false: every check on PyBullet (docs/manipulation.md)",
@@ -212,7 +216,9 @@ class OpenInstance(Skill):
 
     def _opening_config(self) -> OpeningConfig:
         """The physical opening's parameters this skill's configuration sets (the rest as ``OpeningConfig`` has them)."""
-        return OpeningConfig(corridor_moves=self.config.corridor_moves, pull_ajar=self.config.pull_ajar, mirrored_search=self.config.mirrored_search)
+        return OpeningConfig(
+            corridor_moves=self.config.corridor_moves, pull_ajar=self.config.pull_ajar, other_arms=self.config.other_arms, mirrored_search=self.config.mirrored_search
+        )
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
         mapped = ctx.instance(args["slot"])
@@ -299,6 +305,8 @@ class OpenInstance(Skill):
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
+        if outcome.arm and outcome.arm != ctx.world.robot.spec.end_effector_link:
+            ctx.note(arm=outcome.arm)  # the robot's other arm opened it (or tried last): the records say which
         # the opening tucks the arm before it returns; where it found no way back, the next
         # navigation tucks it before the base moves, or refuses to move (skills.motion.go_to)
         out = "" if outcome.arm_tucked else "; the arm is still out: navigation tucks it before the base moves, or refuses to move"
@@ -354,6 +362,8 @@ class OpenInstance(Skill):
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
+        if outcome.arm and outcome.arm != ctx.world.robot.spec.end_effector_link:
+            ctx.note(push_on_arm=outcome.arm)
         ctx.note(push_on="pushed" if body.joint_position > before + PUSH_ON_SHORTFALL else (outcome.failure.value if outcome.failure else "no further"))
         return None
 
