@@ -88,7 +88,7 @@ class OpeningResult:
     # the grasped object did not move under the push or pull (a locked door, or one held by
     # something): what the robot felt, so no other try from anywhere moves it
     held_fast: bool = False
-    arm: str = ""  # the end-effector link of the arm the opening last used (a robot's other arm where its first could not)
+    arm: str = ""  # where the opening last used one of the robot's other arms (its first found no pose): that arm's end-effector link; "" for the first arm
 
 
 OpeningSteps = Generator[float, None, OpeningResult]

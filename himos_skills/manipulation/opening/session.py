@@ -90,7 +90,7 @@ class OpeningSession:
             base_travel=self.base_travel,
             arm_tucked=arm_is_tucked(self.world.robot),
             ajar=ajar,
-            arm=self.kinematics.end_effector_link,
+            arm="" if self.kinematics.arm == self.world.robot.spec.arms[0] else self.kinematics.end_effector_link,
         )
 
     def tick(self, moved: float = 0.0) -> Generator[float, None, None]:

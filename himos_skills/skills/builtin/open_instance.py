@@ -305,7 +305,7 @@ class OpenInstance(Skill):
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
-        if outcome.arm and outcome.arm != ctx.world.robot.spec.end_effector_link:
+        if outcome.arm:
             ctx.note(arm=outcome.arm)  # the robot's other arm opened it (or tried last): the records say which
         # the opening tucks the arm before it returns; where it found no way back, the next
         # navigation tucks it before the base moves, or refuses to move (skills.motion.go_to)
@@ -362,7 +362,7 @@ class OpenInstance(Skill):
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
-        if outcome.arm and outcome.arm != ctx.world.robot.spec.end_effector_link:
+        if outcome.arm:
             ctx.note(push_on_arm=outcome.arm)
         ctx.note(push_on="pushed" if body.joint_position > before + PUSH_ON_SHORTFALL else (outcome.failure.value if outcome.failure else "no further"))
         return None
