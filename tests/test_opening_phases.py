@@ -222,6 +222,36 @@ def test_a_pose_behind_furniture_is_driven_to_along_a_planned_route() -> None:
         assert all(routed.can_drive_via(goal, routed.legs_to(goal) or ()) for goal in reached)
 
 
+def test_tiago_pro_plans_its_way_past_a_drawer_it_opened_to_where_it_pulls_a_door_open() -> None:
+    """unseen_06 (HIMOS, k = 5, seed 1): the robot opened a drawer beside the bedroom's door to the
+    office and stopped 1.9 m from the door's handle, past the drawer. No straight, turned or
+    routed drive got the long base past the open drawer to any pose that pulls the door, and the
+    door was given up three times; along an SE(2)-planned path it pulls it open and comes back."""
+    with World(load_apartment(apartment_path("unseen_06")), robot="tiago_pro") as world:
+        layout = EpisodeLayout("unseen_06", 0, [ContainerPlacement("drawer", 0.31, 5.239, 0.0)], [], (0.726, 5.905, -1.623), shortest_path=math.inf)
+        ctx = SkillContext.start(world, layout, mode="eval", seed=0)
+        next(c for c in world.containers if c.placed).set_joint_position(0.164)  # as the robot had left it
+        assert world.teleport_base(BasePose(0.726, 5.905, -1.623))  # where that episode's opening began
+        ctx.traversability.invalidate()
+        door = next(d for d in world.doors if d.spec.name == "door_office_bedroom_1")
+        start = world.robot.pose
+
+        def opening_with(config: OpeningConfig) -> PhysicalOpening:
+            return PhysicalOpening(world, door, config, np.random.default_rng(0), route=planned_route(ctx))
+
+        without = opening_with(OpeningConfig(planned_approaches=False, other_arms=False))
+        grasp, normal = grasp_geometry(world, door, without.session.joint)
+        refused = without.choose(grasp + normal * OpeningConfig().pregrasp_distance, grasp, normal)
+        assert refused[0] == OpeningFailure.IK_FAILURE, refused  # no pose it drives to
+        assert world.robot.pose == start  # choosing moved nothing
+        opening = opening_with(OpeningConfig(other_arms=False))
+        result = run_opening(opening.run(), lambda: step_world(world))
+        assert result.opened, result.message
+        assert opening.planned  # from a pose reached along a planned path
+        assert np.linalg.norm(world.robot.pose.xy - start.xy) < 0.05  # back where it began, past the drawer again
+        assert not world.robot_in_collision()
+
+
 def test_a_rehearsal_leaves_the_world_as_it_was_and_ends_where_the_push_may_stop(world) -> None:
     drawer = _with(world, DRAWER)
     opening = PhysicalOpening(world, drawer, OpeningConfig(), np.random.default_rng(0))

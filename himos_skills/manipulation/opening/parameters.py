@@ -67,6 +67,11 @@ class OpeningConfig:
     # left arm pulls open the doors whose handle sweeps across its chest (docs/manipulation.md,
     # "Either arm"); off, the first arm only, as before
     other_arms: bool = True
+    # an omnidirectional base plans its way in SE(2) (planning.base_escape, OMPL RRTConnect) to the
+    # placement's poses that no straight, turned or routed drive reaches, once the poses it does
+    # reach have all failed (OpeningSession.planned_legs): TIAGo Pro got past a drawer it had opened
+    # beside a door to the poses that pull it open. A differential base ignores it
+    planned_approaches: bool = True
     # the arm planner's searches check states on a coal mirror of the PyBullet checker
     # (manipulation/coal_checker.py), their paths re-checked on PyBullet's; off, every check is
     # PyBullet's, as before (docs/manipulation.md, "The arm planner")

@@ -204,14 +204,20 @@ class Release:
 
         A push leaves the robot in the doorway beside the open leaf, turned towards the
         jamb; driving on from there, TIAGo's base met the jamb at every try and the episode
-        stalled (seen_01, seed 1). Navigation chose the pose it started from as free.
+        stalled (seen_01, seed 1). Navigation chose the pose it started from as free. Where
+        the way there was planned in SE(2) (``OpeningSession.planned_back``) and no drive gets
+        back, the way back is planned too.
         """
         s = self.session
         pose = s.base()
         turn = math.remainder(s.start.yaw - pose.yaw, math.tau)  # the short way round
         if float(np.linalg.norm(pose.xy - s.start.xy)) > 1e-3 or abs(turn) > 1e-3:
             goal = BasePose(s.start.x, s.start.y, pose.yaw + turn)
-            yield from s.drive_base(goal, s.legs_to(goal, may_turn=s.turns_back) or ())  # round again where the way there was planned or turned
+            legs = s.legs_to(goal, may_turn=s.turns_back)  # round again where the way there was routed or turned
+            if legs is None and s.planned_back:  # or planned in SE(2) (OpeningSession.planned_legs)
+                planned = s.planned_legs([goal])
+                legs = planned[1] if planned is not None else None
+            yield from s.drive_base(goal, legs or ())
 
     def fail_and_retract(self, failure: OpeningFailure, message: str) -> OpeningSteps:
         """Report a failure after bringing the arm back (a robot must not drive off with it out)."""

@@ -3,7 +3,8 @@
 1. Placement and reach (:mod:`.placement`, :mod:`.rehearsal`): a base pose and an arm
    configuration at the pre-grasp pose from which the whole opening works when rehearsed
    kinematically, and an OMPL RRTConnect arm path there from the tuck. Where navigation left
-   the robot is tried first, then the placement's candidates, best first.
+   the robot is tried first, then the placement's candidates, best first, those the base
+   drives to; last, an omnidirectional base's SE(2)-planned way to those it does not.
 2. The base moves there (collision-checked steps) and the arm follows its path.
 3. Grasp (:mod:`.grasp`): straight in to the handle, the handle attached to the gripper.
 4. Push or pull (:mod:`.push`): the push is rehearsed again from the grasp as it really is,
@@ -21,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Generator
+from collections.abc import Callable, Generator, Iterable, Iterator
 
 import numpy as np
 
@@ -66,6 +67,12 @@ SHORT_EXTRA_POSES = 4
 # poses pull it open, the arm losing the handle at 0.56-0.80 rad), and from inside the room
 # its leaf is pushed on from behind when ajar at 0.5 rad, not at 0.7 (docs/manipulation.md)
 PULL_AJAR = 0.5  # rad
+# the omnidirectional base's SE(2)-planned approaches (OpeningSession.planned_legs), once every
+# pose a straight, turned or routed drive reaches has failed: the free poses no drive reached go
+# to the planner this many at a time, in the placement's order (one search, any of them a goal;
+# unseen_06's door beside an opened drawer: about 2 700 checks to a path), in at most this many searches
+PLANNED_GOALS = 8
+PLANNED_APPROACHES = 2
 
 # a chosen base pose, the poses the drive there passes (none: straight there), the arm's path
 # to the pre-grasp pose from the tuck, and the rehearsed push
@@ -91,6 +98,7 @@ class PhysicalOpening:
         self.grasp = Grasp(session)
         self.push = PushPull(session)
         self.release = Release(session)
+        self.planned: list[BasePose] = []  # the poses reached only along an SE(2) path (see _reachable)
 
     def choose(
         self, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray, preferred: tuple[BasePose, ...] = (), exclude: tuple[BasePose, ...] = ()
@@ -131,19 +139,12 @@ class PhysicalOpening:
                 side_on = self.placement.side_on_candidates(pre, normal)
         try:
             preferred = tuple(pose for pose in preferred if _apart(pose, start))
-            poses = itertools.chain((start, *preferred), self.placement.candidates(pre, arc, pull, anchored, side_on))
-            for i, pose in enumerate(poses):
-                if budget[0] <= 0 or (short and i > short_at[0] + SHORT_EXTRA_POSES):
-                    break
-                if any(not _apart(pose, tried) for tried in exclude):
-                    continue
-                legs: tuple[BasePose, ...] | None = ()
-                if i > 0:  # only poses the base can drive to from where it stands (execute drives there)
-                    s.world.robot.set_pose(start)
-                    s.restore()
-                    legs = s.legs_to(pose, may_turn=room_door)
-                    if legs is None or not s.try_base(pose):
-                        continue
+            ranked = self.placement.candidates(pre, arc, pull, anchored, side_on)
+
+            def stop(i: int) -> bool:
+                return budget[0] <= 0 or bool(short and i > short_at[0] + SHORT_EXTRA_POSES)
+
+            for i, pose, legs in self._reachable(start, preferred, ranked, exclude, room_door, stop):
                 rehearsed: list[Reason] = []
                 plans: list[tuple[np.ndarray, list[Increment]]] = []
                 allowed = REHEARSALS_AT_START if i == 0 else REHEARSALS_AT_PREFERRED if i <= len(preferred) else REHEARSALS_PER_POSE
@@ -185,6 +186,59 @@ class PhysicalOpening:
         finally:
             s.world.robot.set_pose(start)
             s.restore()
+
+    def _reachable(
+        self,
+        start: BasePose,
+        preferred: tuple[BasePose, ...],
+        ranked: Iterable[BasePose],
+        exclude: tuple[BasePose, ...],
+        may_turn: bool,
+        stop: Callable[[int], bool],
+    ) -> Iterator[tuple[int, BasePose, tuple[BasePose, ...]]]:
+        """The poses :meth:`choose` tries, in order, each with its rank and the poses the drive there passes; ``stop(rank)`` ends them.
+
+        Where the robot stands first, then ``preferred`` and ``ranked``, those the base drives
+        to (:meth:`OpeningSession.legs_to`; ``execute`` drives there) and stands free at, those
+        in ``exclude`` (tried already) left out. Then, for an omnidirectional base, the free
+        poses no such drive reached, ``PLANNED_GOALS`` at a time in their order, each reached
+        along an SE(2) path (:meth:`OpeningSession.planned_legs`), at most
+        ``PLANNED_APPROACHES`` searches. The base is left at the pose yielded.
+        """
+        s = self.session
+        unreached: list[BasePose] = []
+        rank = 0
+        for rank, pose in enumerate(itertools.chain((start, *preferred), ranked)):
+            if stop(rank):
+                return
+            if any(not _apart(pose, tried) for tried in exclude):
+                continue
+            if rank == 0:
+                yield rank, pose, ()
+                continue
+            s.world.robot.set_pose(start)
+            s.restore()
+            legs = s.legs_to(pose, may_turn=may_turn)
+            if legs is None:
+                if s.planned_approaches and s.stands_free(pose):
+                    unreached.append(pose)
+                continue
+            if s.try_base(pose):
+                yield rank, pose, legs
+        for _ in range(PLANNED_APPROACHES):
+            rank += 1
+            if not unreached or stop(rank):
+                return
+            s.world.robot.set_pose(start)
+            s.restore()
+            planned = s.planned_legs(unreached[:PLANNED_GOALS])
+            if planned is None:
+                return  # a search that found no way to the best of them finds none to the rest either, as a rule; it cost its whole budget
+            pose, legs = planned
+            unreached.remove(pose)
+            if s.try_base(pose):
+                self.planned.append(pose)
+                yield rank, pose, legs
 
     def run(self, preferred: tuple[BasePose, ...] = ()) -> OpeningSteps:
         """All phases; a failed execution is retried once from the next pose (see ``EXECUTION_ATTEMPTS``).
@@ -283,6 +337,7 @@ class PhysicalOpening:
         goal, legs, path, s.motion = chosen
         s.trail = []  # the arm is tucked here: the way back starts now
         s.turns_back = bool(legs) and isinstance(s.body, DoorBody)
+        s.planned_back = goal in self.planned  # the way there was planned in SE(2): the way back may be too
         # 2. the base to the chosen pose, the arm along its path to the pre-grasp pose
         if goal != s.base():
             moved = yield from s.drive_base(goal, legs)

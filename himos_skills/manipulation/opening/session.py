@@ -10,7 +10,7 @@ one :meth:`OpeningSession.tick`, which yields to whoever drives the opening (the
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Generator
+from collections.abc import Callable, Generator, Sequence
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from himos_skills.manipulation.arm_planner import CollisionChecker
 from himos_skills.manipulation.kinematics import ArmKinematics, IKResult
 from himos_skills.manipulation.opening.geometry import ObjectJoint, part_frame
 from himos_skills.manipulation.opening.parameters import GOAL_TOLERANCE, OpeningConfig, OpeningFailure, OpeningResult
+from himos_skills.planning.base_escape import plan_escape
 from himos_skills.planning.turning_spots import TurningSpots
 from himos_skills.manipulation.tuck import arm_is_tucked, hold_arm
 from himos_skills.sim.objects import Articulated, DoorBody
@@ -65,6 +66,9 @@ class OpeningSession:
         # the omnidirectional base's side-on push poses and turning spots, where asked for (OpeningConfig.corridor_moves)
         self.corridor_moves = config.corridor_moves and world.robot.spec.drive != "differential"
         self.turning = TurningSpots(self.stands_free)  # where that base turns on its way (legs_to)
+        # the omnidirectional base's SE(2)-planned way to poses no straight, turned or routed drive reaches (OpeningConfig.planned_approaches)
+        self.planned_approaches = config.planned_approaches and world.robot.spec.drive != "differential"
+        self.planned_back = False  # the way to the chosen pose was planned so: the way back may be too (Release.return_to_start)
         self.turns_back = False  # the way to the chosen pose turned on a spot: the way back may too (Release.return_to_start)
         self.constraint: int | None = None  # the grasp (a point-to-point constraint), while held
         self.handle_point_local = np.zeros(3)  # the grasped point in the moving part's frame
@@ -230,6 +234,33 @@ class OpeningSession:
         if via is None or not self.can_drive_via(goal, tuple(via)):
             return None
         return tuple(via)
+
+    def planned_legs(self, goals: Sequence[BasePose]) -> tuple[BasePose, tuple[BasePose, ...]] | None:
+        """For an omnidirectional base (``planned_approaches``): an SE(2) path to one of ``goals``, the goal it reaches and the poses on the way; None where none is found.
+
+        :meth:`legs_to` drives straight, turns on a spot, or follows the traversability map's
+        route leg by leg, each leg facing the way it goes; none of those gets TIAGo Pro's long
+        base past a drawer it had opened beside a bedroom door (unseen_06: every one of the 57
+        poses from which the door could be pulled was out of reach, so the door was given up
+        three times and the episode lost), where a path that turns and translates together does.
+        :func:`~himos_skills.planning.base_escape.plan_escape` searches that with OMPL's
+        RRTConnect on this session's own check (the robot, arm as it is), budgeted in checks.
+        The path is checked again as :meth:`drive_base` would drive it; the base is put back.
+        """
+        if not self.planned_approaches or not goals:
+            return None
+        start = self.base()
+        path = plan_escape(self.stands_free, start, goals)
+        self.world.robot.set_pose(start)
+        self.restore()
+        if path is None:
+            return None
+        end = path[-1]
+        goal = min(goals, key=lambda g: float(np.linalg.norm(g.xy - end.xy)) + abs(math.remainder(g.yaw - end.yaw, math.tau)))
+        legs = tuple(path[:-1])
+        if not self.can_drive_via(goal, legs):
+            return None
+        return goal, legs
 
     def can_drive_to(self, goal: BasePose) -> bool:
         """Whether the base can drive from where it is to ``goal``, straight or along the route (see :meth:`legs_to`)."""
