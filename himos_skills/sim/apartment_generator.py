@@ -193,7 +193,24 @@ def box_distance(a: Rect, b: Rect) -> float:
     """Distance between two axis-aligned boxes (0 when they touch or overlap)."""
     dx = max(0.0, a.x0 - b.x1, b.x0 - a.x1)
     dy = max(0.0, a.y0 - b.y1, b.y0 - a.y1)
+    if dx == 0.0 or dy == 0.0:  # side by side (the common case): the same value hypot gives, without the call
+        return dx + dy
     return math.hypot(dx, dy)
+
+
+def boxes_apart(a: Rect, b: Rect, clearance: float) -> bool:
+    """Whether ``box_distance(a, b) >= clearance``, exactly; an axis that alone keeps them apart decides it without the rest.
+
+    The generators ask this millions of times per apartment (every container slot and furniture
+    draw against every obstacle); most pairs are far apart along one axis.
+    """
+    dx = max(0.0, a.x0 - b.x1, b.x0 - a.x1)
+    if dx >= clearance:
+        return True
+    dy = max(0.0, a.y0 - b.y1, b.y0 - a.y1)
+    if dy >= clearance:
+        return True
+    return box_distance(a, b) >= clearance
 
 
 def _bounding_rect(points: np.ndarray) -> Rect:
@@ -878,7 +895,7 @@ def _strips_on_edge(edge: _Edge, normal: tuple[float, float], obstacles: list[Re
     if along.size < 2:
         return []
     line = edge.const + offset * (normal[0] if edge.line == "v" else normal[1])
-    ok = np.array([_band_clear(edge.line, line, s, obstacles, clearance) for s in along])
+    ok = np.array([_band_clear(edge.line, line, s, obstacles, clearance) for s in along.tolist()])  # floats: numpy scalars made every comparison slow
     facing = round(math.atan2(normal[1], normal[0]), YAW_DECIMALS)
     strips = []
     for lo, hi in _runs(ok):
@@ -899,7 +916,7 @@ def _band_clear(line_kind: str, line: float, s: float, obstacles: list[Rect], cl
         band = Rect(s, line - half, s, line + half)
     else:
         band = Rect(line - half, s, line + half, s)
-    return all(box_distance(band, o) >= clearance for o in obstacles)
+    return all(boxes_apart(band, o, clearance) for o in obstacles)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

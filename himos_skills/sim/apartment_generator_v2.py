@@ -61,7 +61,6 @@ from himos_skills.sim.apartment_generator import (
     _shared_edge,
     _snap,
     _subtract,
-    box_distance,
     dump_apartment,
 )
 from himos_skills.sim.occupancy import Grid, clearance_map, mark_polygon, rasterize, rect_slices, traversable
@@ -559,9 +558,14 @@ def _free_set(inner: Rect, item: _Item, rng: np.random.Generator) -> list[tuple[
     return out
 
 
-def _clear_of_doorways(plan: _PlanV2, box: Rect) -> bool:
-    gaps = [v1._bounding_rect(np.array([d.hinge, d.latch])) for d in plan.doors] + [v1._bounding_rect(np.array([o.start, o.end])) for o in plan.openings]
-    if any(box_distance(box, g) < DOORWAY_CLEARANCE for g in gaps):
+def _doorway_gaps(plan: _PlanV2) -> list[Rect]:
+    """The bounding boxes of the plan's doorways and openings (what furniture keeps ``DOORWAY_CLEARANCE`` from)."""
+    return [v1._bounding_rect(np.array([d.hinge, d.latch])) for d in plan.doors] + [v1._bounding_rect(np.array([o.start, o.end])) for o in plan.openings]
+
+
+def _clear_of_doorways(plan: _PlanV2, box: Rect, gaps: list[Rect]) -> bool:
+    """Whether ``box`` keeps clear of the doorways (``gaps``: :func:`_doorway_gaps`, made once per room) and of every unlocked door's swing."""
+    if not all(v1.boxes_apart(box, g, DOORWAY_CLEARANCE) for g in gaps):
         return False
     return not any(v1._in_swing(box.corners(), d, SWING_CLEARANCE) for d in plan.doors if not d.locked)
 
@@ -591,6 +595,7 @@ def _furnish(plan: _PlanV2, group: int, base: Grid, rng: np.random.Generator) ->
     if kind == "living_room" and "kitchen" not in plan.kinds:
         items.insert(1, KITCHENETTE)
     rects = [plan.rects[i] for i in indices]
+    gaps = _doorway_gaps(plan)  # the doorways do not change while a room is furnished
     placed: list[tuple[str, Rect, float, float | None, bool]] = []
     for item in items:
         for _ in range(item.count):
@@ -604,7 +609,7 @@ def _furnish(plan: _PlanV2, group: int, base: Grid, rng: np.random.Generator) ->
                     parts = None if box is None else [(item.name, box, _draw(rng, item.height), item.clearance)]
                 else:
                     parts = _free_set(inner, item, rng)
-                if parts is None or not all(_clear_of_doorways(plan, b) for _, b, _, _ in parts):
+                if parts is None or not all(_clear_of_doorways(plan, b, gaps) for _, b, _, _ in parts):
                     continue
                 if not _spaced(parts, placed, item.against_wall):
                     continue
@@ -624,7 +629,7 @@ def _spaced(parts: list[tuple[str, Rect, float, float | None]], placed: list[tup
     for _, box, _, _ in parts:
         for _, other, _, _, other_wall in placed:
             needed = FURNITURE_GAP if against_wall and other_wall else FREE_STANDING_CLEARANCE
-            if box_distance(box, other) < needed:
+            if not v1.boxes_apart(box, other, needed):
                 return False
     return True
 
@@ -691,7 +696,7 @@ def _strip_fronts_ok(area: ContainerArea, fronts: _Fronts, furniture: list[Rect]
         point = a + (b - a) * (t / length)
         band_far = point + front * (v1.CONTAINER_DEPTH / 2 + FRONT_CLEARANCE)
         band = v1._bounding_rect(np.array([point + front * v1.CONTAINER_DEPTH / 2, band_far]))
-        clear = all(box_distance(band, f) >= 0.3 for f in furniture)
+        clear = all(v1.boxes_apart(band, f, 0.3) for f in furniture)
         ok.append(clear and fronts.reachable_at(float(point[0]), float(point[1]), area.facing))
     out = []
     for lo, hi in v1._runs(np.array(ok)):
