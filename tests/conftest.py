@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -10,7 +11,15 @@ from typing import Any
 
 import pytest
 
-from himos_skills.sim.apartment import Apartment, load_apartment
+# ``make test`` runs one test process per core (pytest-xdist's -n auto); torch's default of one
+# intra-op thread per core in each of them oversubscribes the cores, and the small networks of
+# the learning tests gain nothing from a second thread: the selector-imitation tests took 66 s
+# of CPU with it and 47 s without, on this 2-core machine. Set before torch is first imported
+# (here, ahead of every test module), and inherited by the processes tests spawn; a value the
+# caller set is kept
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from himos_skills.sim.apartment import Apartment, load_apartment  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 

@@ -278,9 +278,22 @@ def test_two_workers_give_the_same_lines_as_one(reference: Path, tmp_path: Path)
     assert comparable(lines(out)) == comparable(lines(reference))
 
 
+def _ray_without_tokens(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ray's token authentication off for this test, in this process and those it starts.
+
+    ray.init sets RAY_AUTH_MODE=token in the environment and leaves it there, and ``ray start``
+    turns tokens on where ~/.ray/auth_token exists: a head started after either refused a
+    client in the other mode, so the cluster test passed or failed with the order of the tests
+    and the contents of the user's home.
+    """
+    monkeypatch.setenv("RAY_AUTH_MODE", "disabled")
+
+
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is an optional dependency and is not installed (pip install ray==2.60.0)")
-def test_ray_backend_gives_the_same_lines(reference: Path, tmp_path: Path) -> None:
+def test_ray_backend_gives_the_same_lines(reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import ray
+
+    _ray_without_tokens(monkeypatch)
 
     out = tmp_path / "ray"
     try:
@@ -300,13 +313,16 @@ def test_ray_backend_runs_on_the_cluster_ray_address_names(reference: Path, tmp_
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
+    # the head and this client in the same authentication mode, whatever the user's ~/.ray holds
+    # and whatever an earlier ray.init left in the environment (see _ray_without_tokens)
+    _ray_without_tokens(monkeypatch)
     started = subprocess.run(
         [str(ray_bin), "start", "--head", f"--port={port}", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats"],
         capture_output=True, text=True, timeout=120,
     )
     assert started.returncode == 0, started.stderr[-2000:]
     monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{port}")
-    plan = tiny_plan()
+    plan = tiny_plan(ks=(1,))  # one episode: the two-worker run above shows that parallel episodes give the same lines
     plan = dataclasses.replace(plan, tree=os.path.relpath(plan.tree))  # a relative tree path: the workers must get it absolute
     try:
         evaluate(plan, tmp_path / "cluster", workers=1, backend="ray", progress=False)
@@ -314,7 +330,7 @@ def test_ray_backend_runs_on_the_cluster_ray_address_names(reference: Path, tmp_
     finally:
         ray.shutdown()
         subprocess.run([str(ray_bin), "stop", "--force"], capture_output=True, timeout=120)
-    assert comparable(lines(tmp_path / "cluster")) == comparable(lines(reference))
+    assert comparable(lines(tmp_path / "cluster")) == {k: v for k, v in comparable(lines(reference)).items() if "/k1/" in k}
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is not None, reason="ray is installed")

@@ -20,7 +20,7 @@ env:
   map_size: 64
 ppo:
   n_steps: 8
-  n_minibatches: 2
+  n_minibatches: 1
   n_epochs: 1
 policy:
   net_arch: [16]
