@@ -99,6 +99,7 @@ class PhysicalOpening:
         self.push = PushPull(session)
         self.release = Release(session)
         self.planned: list[BasePose] = []  # the poses reached only along an SE(2) path (see _reachable)
+        self.reached = self.unreached = 0  # in the last choice: poses besides the start the base got to, and free ones it did not
 
     def choose(
         self, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray, preferred: tuple[BasePose, ...] = (), exclude: tuple[BasePose, ...] = ()
@@ -116,6 +117,7 @@ class PhysicalOpening:
         why = "no collision-free arm configuration in front of the handle"
         failure = OpeningFailure.IK_FAILURE
         budget = [REHEARSALS]
+        any_rehearsed = False
         goal, increment = s.goal_and_increment()
         # a rehearsal that stops past the accept position but short of the aim is kept while
         # a few more poses are tried for one that gets there
@@ -177,11 +179,14 @@ class PhysicalOpening:
                 if solution.success and plans:
                     return pose, legs, plans[-1][0], plans[-1][1]
                 if rehearsed:
+                    any_rehearsed = True
                     failure, why = rehearsed[-1][0], rehearsed[-1][1]
                     if failure != OpeningFailure.NO_PLAN:
                         why = f"no rehearsal of the opening succeeded ({why})"
             if short:
                 return short[0]
+            if not any_rehearsed and self.unreached:  # say why so few poses were tried: the rest stood out of the base's reach
+                why = f"{why} from the {self.reached} poses the base drives to; {self.unreached} more stand free out of its reach"
             return failure, why
         finally:
             s.world.robot.set_pose(start)
@@ -207,6 +212,7 @@ class PhysicalOpening:
         """
         s = self.session
         unreached: list[BasePose] = []
+        self.reached = self.unreached = 0
         rank = 0
         for rank, pose in enumerate(itertools.chain((start, *preferred), ranked)):
             if stop(rank):
@@ -220,10 +226,13 @@ class PhysicalOpening:
             s.restore()
             legs = s.legs_to(pose, may_turn=may_turn)
             if legs is None:
-                if s.planned_approaches and s.stands_free(pose):
-                    unreached.append(pose)
+                if s.stands_free(pose):
+                    self.unreached += 1
+                    if s.planned_approaches:
+                        unreached.append(pose)
                 continue
             if s.try_base(pose):
+                self.reached += 1
                 yield rank, pose, legs
         for _ in range(PLANNED_APPROACHES):
             rank += 1
@@ -238,6 +247,8 @@ class PhysicalOpening:
             unreached.remove(pose)
             if s.try_base(pose):
                 self.planned.append(pose)
+                self.reached += 1
+                self.unreached -= 1
                 yield rank, pose, legs
 
     def run(self, preferred: tuple[BasePose, ...] = ()) -> OpeningSteps:
