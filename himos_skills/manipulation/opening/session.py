@@ -69,6 +69,7 @@ class OpeningSession:
         # the omnidirectional base's SE(2)-planned way to poses no straight, turned or routed drive reaches (OpeningConfig.planned_approaches)
         self.planned_approaches = config.planned_approaches and world.robot.spec.drive != "differential"
         self.planned_back = False  # the way to the chosen pose was planned so: the way back may be too (Release.return_to_start)
+        self._planned: dict[tuple[BasePose, tuple[BasePose, ...]], list[BasePose] | None] = {}  # planned_legs' searches, by start and goals (the arms are tucked in each)
         self.turns_back = False  # the way to the chosen pose turned on a spot: the way back may too (Release.return_to_start)
         self.constraint: int | None = None  # the grasp (a point-to-point constraint), while held
         self.handle_point_local = np.zeros(3)  # the grasped point in the moving part's frame
@@ -246,13 +247,18 @@ class OpeningSession:
         :func:`~himos_skills.planning.base_escape.plan_escape` searches that with OMPL's
         RRTConnect on this session's own check (the robot, arm as it is), budgeted in checks.
         The path is checked again as :meth:`drive_base` would drive it; the base is put back.
+        A search is made once per start and goals: the other arms' choices and the pull only
+        ajar ask the same again (a locked door's six searches cost 25-43 s of wall time).
         """
         if not self.planned_approaches or not goals:
             return None
         start = self.base()
-        path = plan_escape(self.stands_free, start, goals)
-        self.world.robot.set_pose(start)
-        self.restore()
+        key = (start, tuple(goals))
+        if key not in self._planned:  # the other arm's search, and the pull only ajar, ask again from the same pose
+            self._planned[key] = plan_escape(self.stands_free, start, goals)
+            self.world.robot.set_pose(start)
+            self.restore()
+        path = self._planned[key]
         if path is None:
             return None
         end = path[-1]
