@@ -19,6 +19,10 @@ from himos_skills.tree.loader import load_tree
 from himos_skills.tree.skill_tree import SkillTree
 from himos_skills.tree.statistics import Decision
 
+# the episode these tests run: Greedy finds its one target in 54 steps (seen_01's first episode
+# takes 404), so each check costs about a fifth of the time and checks the same
+SHORT_SCENE, SHORT_EPISODE = "seen_02", 1
+
 
 def assert_every_step_is_in_a_call(decisions: list[Decision], steps: int) -> None:
     """The calls tile the episode: each starts where the last ended, the last ends at its end."""
@@ -31,9 +35,9 @@ def assert_every_step_is_in_a_call(decisions: list[Decision], steps: int) -> Non
 
 
 def test_greedy_tree_runs_an_episode() -> None:
-    spec = EpisodeSpec(tree=str(TREES_DIR / "greedy.yaml"), split="seen", scene="seen_01", num_objects=1, episode=0)
+    spec = EpisodeSpec(tree=str(TREES_DIR / "greedy.yaml"), split="seen", scene=SHORT_SCENE, num_objects=1, episode=SHORT_EPISODE)
     result = run_episode(spec)
-    assert result.key == "seen/seen_01/k1/e0/s0" and result.num_objects == 1
+    assert result.key == f"seen/{SHORT_SCENE}/k1/e{SHORT_EPISODE}/s0" and result.num_objects == 1
     assert 0 < result.steps <= 1000 and 0.0 <= result.spl <= 1.0 and result.found <= 1
     assert result.success == (result.found == 1)
     assert result.skills, "per-skill statistics are empty"
@@ -45,7 +49,7 @@ def test_greedy_tree_runs_an_episode() -> None:
 def test_every_step_of_a_successful_episode_belongs_to_a_recorded_call() -> None:
     """The episode ends under a running skill (its step found the last target); that call counts too."""
     tree = load_tree(TREES_DIR / "greedy.yaml")
-    result = run_episode(EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0), tree=tree)
+    result = run_episode(EpisodeSpec(tree="greedy", split="seen", scene=SHORT_SCENE, num_objects=1, episode=SHORT_EPISODE), tree=tree)
     assert result.success
     assert sum(stats["steps"] for stats in result.skills.values()) == result.steps
     assert sum(stats["calls"] for stats in result.skills.values()) == len(tree.runtime.statistics.decisions)
@@ -71,7 +75,7 @@ def test_every_step_of_an_episode_out_of_steps_belongs_to_a_recorded_call() -> N
 def test_guarded_example_falls_back_after_its_step_budget() -> None:
     """A greedy budget of 5 steps times out, and the rest of the tree carries the episode on."""
     tree = load_tree(TREES_DIR / "examples" / "guarded.yaml", {"root.selector.children.0.timeout.steps": 5})
-    spec = EpisodeSpec(tree="guarded", split="seen", scene="seen_01", num_objects=1, episode=0)
+    spec = EpisodeSpec(tree="guarded", split="seen", scene=SHORT_SCENE, num_objects=1, episode=SHORT_EPISODE)
     worlds = WorldCache()
     try:
         result = run_episode(spec, tree=tree, worlds=worlds)
@@ -115,20 +119,20 @@ def test_an_invalid_choice_costs_one_idle_step_where_the_backend_may_make_one() 
     """The "without masking" ablation in a tree: as in training, an invalid choice runs nothing,
     costs one step and -2.5, and the selector decides again."""
     tree = _greedy_tree_with(_PicksAnInvalidActionFirst(invalid=2, allowed=True))
-    spec = EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0)
+    spec = EpisodeSpec(tree="greedy", split="seen", scene=SHORT_SCENE, num_objects=1, episode=SHORT_EPISODE)
     result = run_episode(spec, tree=tree)
     first = tree.runtime.statistics.decisions[:3]
     assert [d.outcome.skill for d in first[:2]] == [INVALID_CHOICE, INVALID_CHOICE] and first[2].outcome.skill != INVALID_CHOICE
     assert [d.step for d in first] == [0, 1, 2] and all(d.outcome.duration == 1 and d.outcome.reward == -2.5 for d in first[:2])
     assert result.skills[INVALID_CHOICE]["calls"] == 2 and result.skills[INVALID_CHOICE]["steps"] == 2
     assert_every_step_is_in_a_call(tree.runtime.statistics.decisions, result.steps)
-    baseline = run_episode(EpisodeSpec(tree=str(TREES_DIR / "greedy.yaml"), split="seen", scene="seen_01", num_objects=1, episode=0))
+    baseline = run_episode(EpisodeSpec(tree=str(TREES_DIR / "greedy.yaml"), split="seen", scene=SHORT_SCENE, num_objects=1, episode=SHORT_EPISODE))
     assert result.steps == baseline.steps + 2 and result.success == baseline.success  # the rest of the episode as without them
 
 
 def test_an_invalid_choice_is_a_bug_for_a_backend_that_may_not_make_one() -> None:
     tree = _greedy_tree_with(_PicksAnInvalidActionFirst(invalid=1, allowed=False))
-    spec = EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0)
+    spec = EpisodeSpec(tree="greedy", split="seen", scene=SHORT_SCENE, num_objects=1, episode=SHORT_EPISODE)
     with pytest.raises(HimosError, match="which is not valid now"):
         run_episode(spec, tree=tree)
 
@@ -147,7 +151,7 @@ def test_the_trees_map_settings_reach_its_episodes(tmp_path) -> None:
 
         return hook
 
-    spec = EpisodeSpec(tree="greedy", split="seen", scene="seen_01", num_objects=1, episode=0)
+    spec = EpisodeSpec(tree="greedy", split="seen", scene=SHORT_SCENE, num_objects=1, episode=SHORT_EPISODE)
     shipped, previous = [], []
     with pytest.raises(Started):
         run_episode(spec, tree=load_tree(TREES_DIR / "greedy.yaml"), on_context=capture(shipped))
