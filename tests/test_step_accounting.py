@@ -93,7 +93,7 @@ def test_a_physical_opening_under_paper_accounting_costs_no_steps(two_rooms_worl
 
 
 def test_an_episode_record_says_how_it_counted(tmp_path: Path) -> None:
-    spec = EpisodeSpec.of(str(GREEDY), resolve_scene("seen_01"), 1, 0, seed=0, accounting="paper")
+    spec = EpisodeSpec.of(str(GREEDY), resolve_scene("seen_02"), 1, 1, seed=0, accounting="paper")  # 54 steps (seen_01's first: 404)
     result = run_episode(spec, tree=load_tree(GREEDY))
     assert result.accounting == "paper"
     assert result.ticks is not None and result.ticks >= result.steps
