@@ -202,6 +202,10 @@ class OpenInstance(Skill):
             True,
             description="physical, a robot with more than one arm (its file's other_arms): where no pose lets the first arm open the object, the others are tried before a door is pulled only ajar (docs/manipulation.md, 'Either arm'); false: the first arm only",
         )
+        planned_approaches: bool = Field(
+            True,
+            description="physical, an omnidirectional base: once every pose the base drives to has failed, an SE(2) path (OMPL RRTConnect) is planned to the free poses no straight, turned or routed drive reached (docs/manipulation.md); false: only the poses those drives reach",
+        )
         mirrored_search: bool = Field(
             True,
             description="physical: the arm planner searches on a coal mirror of the PyBullet collision checks (several times cheaper a check) and re-checks its paths on PyBullet's; false: every check on PyBullet (docs/manipulation.md)",
@@ -217,7 +221,11 @@ class OpenInstance(Skill):
     def _opening_config(self) -> OpeningConfig:
         """The physical opening's parameters this skill's configuration sets (the rest as ``OpeningConfig`` has them)."""
         return OpeningConfig(
-            corridor_moves=self.config.corridor_moves, pull_ajar=self.config.pull_ajar, other_arms=self.config.other_arms, mirrored_search=self.config.mirrored_search
+            corridor_moves=self.config.corridor_moves,
+            pull_ajar=self.config.pull_ajar,
+            other_arms=self.config.other_arms,
+            planned_approaches=self.config.planned_approaches,
+            mirrored_search=self.config.mirrored_search,
         )
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
