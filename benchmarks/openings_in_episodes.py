@@ -4,7 +4,8 @@ Reads the ``interactions`` of the episode records of one or more ``himos eval`` 
 ``open_instance`` call notes its kind from where the robot stood, whether the object opened,
 the opening's control ticks and wall time, and why it failed) and prints a Markdown table per
 kind: door pushed, door pulled, cabinet, drawer, locked door; "other arm" counts the openings
-a robot's other arm made where its first found no pose (docs/manipulation.md, "Either arm").
+a robot's other arm made where its first found no pose (docs/manipulation.md, "Either arm");
+"planned approach" those made from a pose the base reached only along an SE(2)-planned path.
 A call whose approach failed is counted under its kind as "approach failed", not as an
 opening. Also: driven navigation
 calls that got stuck, per 100 calls of the navigating skills, and those that escaped a wedge.
@@ -41,6 +42,7 @@ class KindStats:
     tries_wall: list[float] = field(default_factory=list)  # s, of every attempt (a locked door's tries open nothing)
     held_fast: int = 0  # attempts that felt the grasped object held (a locked door: given up at once)
     other_arm: int = 0  # openings a robot's other arm did (or its push-on), where the first found no pose
+    planned: int = 0  # openings made from a pose the base reached along an SE(2)-planned path (or its push-on's)
     failures: Counter = field(default_factory=Counter)
 
     @property
@@ -77,6 +79,7 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int, int
             if call.get("opened"):
                 stats.opened += 1
                 stats.other_arm += bool(call.get("arm") or call.get("push_on_arm"))
+                stats.planned += bool(call.get("planned_approach") or call.get("push_on_planned_approach"))
                 stats.ticks.append(int(call.get("opening_ticks", 0)))
                 stats.wall.append(float(call.get("wall_time", call.get("opening_wall_time", 0.0))))  # the key's name before 2026-12-18 15:00
             elif str(call.get("message", "")).startswith(CUT_SHORT):
@@ -89,8 +92,8 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int, int
 def table(records: list[dict]) -> str:
     kinds, stuck, navigating, escaped = gather(records)
     lines = [
-        "| kind | attempts | opened | opened % | cut short | approach failed | median ticks | median wall s | wall s per try (median, sum) | held fast | other arm | main failures |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| kind | attempts | opened | opened % | cut short | approach failed | median ticks | median wall s | wall s per try (median, sum) | held fast | other arm | planned approach | main failures |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for kind, s in kinds.items():
         rate = "–" if s.rate is None else f"{100 * s.rate:.0f}"
@@ -98,7 +101,7 @@ def table(records: list[dict]) -> str:
         wall = f"{statistics.median(s.wall):.2f}" if s.wall else "–"
         failures = "; ".join(f"{name} ({n})" for name, n in s.failures.most_common(3)) or "–"
         tries = f"{statistics.median(s.tries_wall):.2f}, {sum(s.tries_wall):.0f}" if s.tries_wall else "–"
-        lines.append(f"| {kind} | {s.attempts} | {s.opened} | {rate} | {s.cut_short} | {s.approach_failed} | {ticks} | {wall} | {tries} | {s.held_fast} | {s.other_arm} | {failures} |")
+        lines.append(f"| {kind} | {s.attempts} | {s.opened} | {rate} | {s.cut_short} | {s.approach_failed} | {ticks} | {wall} | {tries} | {s.held_fast} | {s.other_arm} | {s.planned} | {failures} |")
     per_100 = 100 * stuck / navigating if navigating else 0.0
     lines.append("")
     lines.append(

@@ -247,7 +247,7 @@ def test_tiago_pro_plans_its_way_past_a_drawer_it_opened_to_where_it_pulls_a_doo
         opening = opening_with(OpeningConfig(other_arms=False))
         result = run_opening(opening.run(), lambda: step_world(world))
         assert result.opened, result.message
-        assert opening.planned  # from a pose reached along a planned path
+        assert opening.planned and result.planned_approach  # from a pose reached along a planned path, and the result says so
         assert np.linalg.norm(world.robot.pose.xy - start.xy) < 0.05  # back where it began, past the drawer again
         assert not world.robot_in_collision()
 

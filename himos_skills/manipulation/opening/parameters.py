@@ -93,6 +93,7 @@ class OpeningResult:
     # the grasped object did not move under the push or pull (a locked door, or one held by
     # something): what the robot felt, so no other try from anywhere moves it
     held_fast: bool = False
+    planned_approach: bool = False  # the base reached the pose of the last execution along an SE(2)-planned path (OpeningConfig.planned_approaches)
     arm: str = ""  # where the opening last used one of the robot's other arms (its first found no pose): that arm's end-effector link; "" for the first arm
 
 

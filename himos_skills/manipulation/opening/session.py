@@ -95,6 +95,7 @@ class OpeningSession:
             base_travel=self.base_travel,
             arm_tucked=arm_is_tucked(self.world.robot),
             ajar=ajar,
+            planned_approach=self.planned_back,
             arm="" if self.kinematics.arm == self.world.robot.spec.arms[0] else self.kinematics.end_effector_link,
         )
 

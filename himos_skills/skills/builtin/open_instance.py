@@ -315,6 +315,8 @@ class OpenInstance(Skill):
             return timeout
         if outcome.arm:
             ctx.note(arm=outcome.arm)  # the robot's other arm opened it (or tried last): the records say which
+        if outcome.planned_approach:
+            ctx.note(planned_approach=True)  # its base went along an SE(2)-planned path to where it opened from (or tried last)
         # the opening tucks the arm before it returns; where it found no way back, the next
         # navigation tucks it before the base moves, or refuses to move (skills.motion.go_to)
         out = "" if outcome.arm_tucked else "; the arm is still out: navigation tucks it before the base moves, or refuses to move"
@@ -372,6 +374,8 @@ class OpenInstance(Skill):
             return timeout
         if outcome.arm:
             ctx.note(push_on_arm=outcome.arm)
+        if outcome.planned_approach:
+            ctx.note(push_on_planned_approach=True)
         ctx.note(push_on="pushed" if body.joint_position > before + PUSH_ON_SHORTFALL else (outcome.failure.value if outcome.failure else "no further"))
         return None
 
