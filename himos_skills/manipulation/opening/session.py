@@ -256,9 +256,7 @@ class OpeningSession:
         start = self.base()
         key = (start, tuple(goals))
         if key not in self._planned:  # the other arm's search, and the pull only ajar, ask again from the same pose
-            self._planned[key] = plan_escape(self.stands_free, start, goals)
-            self.world.robot.set_pose(start)
-            self.restore()
+            self._planned[key] = plan_escape(self.stands_free, start, goals)  # stands_free puts the base back after each check
         path = self._planned[key]
         if path is None:
             return None

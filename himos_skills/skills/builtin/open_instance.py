@@ -10,7 +10,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field
 
-from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, open_physically, push_on_pose
+from himos_skills.manipulation.opening import ObjectJoint, OpeningConfig, OpeningFailure, OpeningResult, open_physically, push_on_pose
 from himos_skills.mapping.instances import MappedInstance
 from himos_skills.sim.objects import Articulated, ContainerBody, DoorBody
 from himos_skills.sim.robot import BasePose
@@ -313,10 +313,7 @@ class OpenInstance(Skill):
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
-        if outcome.arm:
-            ctx.note(arm=outcome.arm)  # the robot's other arm opened it (or tried last): the records say which
-        if outcome.planned_approach:
-            ctx.note(planned_approach=True)  # its base went along an SE(2)-planned path to where it opened from (or tried last)
+        _note_how(ctx, outcome)
         # the opening tucks the arm before it returns; where it found no way back, the next
         # navigation tucks it before the base moves, or refuses to move (skills.motion.go_to)
         out = "" if outcome.arm_tucked else "; the arm is still out: navigation tucks it before the base moves, or refuses to move"
@@ -372,10 +369,7 @@ class OpenInstance(Skill):
         outcome, timeout = yield from play_motion(ctx, steps, "opening", keep_physics=True)
         if timeout is not None:
             return timeout
-        if outcome.arm:
-            ctx.note(push_on_arm=outcome.arm)
-        if outcome.planned_approach:
-            ctx.note(push_on_planned_approach=True)
+        _note_how(ctx, outcome, "push_on_")
         ctx.note(push_on="pushed" if body.joint_position > before + PUSH_ON_SHORTFALL else (outcome.failure.value if outcome.failure else "no further"))
         return None
 
@@ -401,3 +395,11 @@ class OpenInstance(Skill):
         if failed or not body.is_open:
             return Execution.failure(FailureReason.EXECUTION, "the opening failed; the object did not move" if body.joint_position == start else "the robot blocked the opening")
         return Execution.success()
+
+
+def _note_how(ctx: SkillContext, outcome: OpeningResult, prefix: str = "") -> None:
+    """Note in the record what an opening (or its push-on, ``prefix`` "push_on_") did beyond the usual: the robot's other arm opened it (or tried last), its base went along an SE(2)-planned path to where it opened from."""
+    if outcome.arm:
+        ctx.note(**{f"{prefix}arm": outcome.arm})
+    if outcome.planned_approach:
+        ctx.note(**{f"{prefix}planned_approach": True})
