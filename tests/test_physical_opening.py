@@ -347,7 +347,9 @@ def test_a_door_the_right_arm_cannot_pull_open_is_pulled_by_the_left_or_ajar_and
 
     worlds = WorldCache()
     try:
-        ctx = start_episode(EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_02", 1, 0, 0, robot="tiago_pro"), worlds, mode="eval")
+        ctx = start_episode(
+            EpisodeSpec("trees/greedy.yaml", "unseen", "unseen_02", 1, 0, 0, robot="tiago_pro", accounting="paper"), worlds, mode="eval"
+        )  # the accounting of the physical protocol runs: no frame at each arm tick
         world = ctx.world
         index = next(i for i, d in enumerate(world.doors) if d.spec.name == "door_bathroom_1_corridor")
         door = world.doors[index]
