@@ -5,7 +5,9 @@ Reads the ``interactions`` of the episode records of one or more ``himos eval`` 
 the opening's control ticks and wall time, and why it failed) and prints a Markdown table per
 kind: door pushed, door pulled, cabinet, drawer, locked door; "other arm" counts the openings
 a robot's other arm made where its first found no pose (docs/manipulation.md, "Either arm");
-"planned approach" those made from a pose the base reached only along an SE(2)-planned path.
+"planned approach" those made from a pose the base reached only along an SE(2)-planned path;
+"lock probe" the attempts that moved a door no pose opened a little to feel its lock
+(``OpeningConfig.feel_lock``).
 A call whose approach failed is counted under its kind as "approach failed", not as an
 opening. Also: driven navigation
 calls that got stuck, per 100 calls of the navigating skills, and those that escaped a wedge.
@@ -43,6 +45,7 @@ class KindStats:
     held_fast: int = 0  # attempts that felt the grasped object held (a locked door: given up at once)
     other_arm: int = 0  # openings a robot's other arm did (or its push-on), where the first found no pose
     planned: int = 0  # openings made from a pose the base reached along an SE(2)-planned path (or its push-on's)
+    probed: int = 0  # attempts that moved a door no pose opened a little to feel its lock
     failures: Counter = field(default_factory=Counter)
 
     @property
@@ -76,6 +79,7 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int, int
             stats.attempts += 1
             stats.tries_wall.append(float(call.get("wall_time", call.get("opening_wall_time", 0.0))))
             stats.held_fast += bool(call.get("held_fast"))
+            stats.probed += bool(call.get("lock_probe"))
             if call.get("opened"):
                 stats.opened += 1
                 stats.other_arm += bool(call.get("arm") or call.get("push_on_arm"))
@@ -92,8 +96,8 @@ def gather(records: Iterable[dict]) -> tuple[dict[str, KindStats], int, int, int
 def table(records: list[dict]) -> str:
     kinds, stuck, navigating, escaped = gather(records)
     lines = [
-        "| kind | attempts | opened | opened % | cut short | approach failed | median ticks | median wall s | wall s per try (median, sum) | held fast | other arm | planned approach | main failures |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| kind | attempts | opened | opened % | cut short | approach failed | median ticks | median wall s | wall s per try (median, sum) | held fast | lock probe | other arm | planned approach | main failures |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for kind, s in kinds.items():
         rate = "–" if s.rate is None else f"{100 * s.rate:.0f}"
@@ -101,7 +105,7 @@ def table(records: list[dict]) -> str:
         wall = f"{statistics.median(s.wall):.2f}" if s.wall else "–"
         failures = "; ".join(f"{name} ({n})" for name, n in s.failures.most_common(3)) or "–"
         tries = f"{statistics.median(s.tries_wall):.2f}, {sum(s.tries_wall):.0f}" if s.tries_wall else "–"
-        lines.append(f"| {kind} | {s.attempts} | {s.opened} | {rate} | {s.cut_short} | {s.approach_failed} | {ticks} | {wall} | {tries} | {s.held_fast} | {s.other_arm} | {s.planned} | {failures} |")
+        lines.append(f"| {kind} | {s.attempts} | {s.opened} | {rate} | {s.cut_short} | {s.approach_failed} | {ticks} | {wall} | {tries} | {s.held_fast} | {s.probed} | {s.other_arm} | {s.planned} | {failures} |")
     per_100 = 100 * stuck / navigating if navigating else 0.0
     lines.append("")
     lines.append(

@@ -397,3 +397,44 @@ def test_a_locked_door_is_felt_held_fast_and_given_up_at_once(two_rooms, robot_n
         felt = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=slot)
         assert felt.details["held_fast"] and door.given_up and door.failed_openings == 2
         assert world.doors[0].joint_position == pytest.approx(0.0, abs=0.02) and world.robot_in_collision() is False
+
+
+@pytest.mark.parametrize("locked", [True, False], ids=["locked", "not locked"])
+def test_a_door_no_pose_opens_is_moved_a_little_to_feel_its_lock(two_rooms, locked: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A box in the leaf's swing beyond half a radian: no rehearsal of the whole push passes
+    from any pose tried (without the box the first one does), so without a probe a locked door
+    fails on its rehearsal try after try and is never felt (unseen_07's entrance, whose leaf
+    swings into TIAGo Pro's base). Moved ``LOCK_PROBE`` where the arm reaches the handle, a
+    locked door is felt held fast and given up at once; one that moves is not locked and fails
+    with the whole swing's reason."""
+    from himos_skills.manipulation.opening import routine
+    from himos_skills.manipulation.opening.routine import LOCK_PROBE
+    from himos_skills.sim.world import World
+
+    # a search that fails everywhere tries every pose: smaller budgets keep the test short
+    # (the shipped ones spent about 35 s here before the probe)
+    monkeypatch.setattr(routine, "REHEARSALS", 4)
+    monkeypatch.setattr(routine, "REPOSITION_RESTARTS", 4)
+
+    data = two_rooms.model_dump()
+    data["doors"][0]["locked"] = locked
+    with World(type(two_rooms).model_validate(data), robot="tiago") as world:
+        # the leaf (hinge at (4, 1.55), swinging into the right room) reaches x = 4.45 at
+        # y = 2.2 near 0.6 rad, and the probe's 0.15 rad keeps it under x = 4.11 there
+        box = world.client.createMultiBody(0, world.client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.05, 0.05, 0.5]), basePosition=[4.5, 2.2, 0.5])
+        world.furniture.append(box)
+        ctx = make_context(world, start=(2.6, 2.0, 0.0))
+        slot = next(m.slot for m in ctx.registry.mapped(SemanticClass.DOOR))
+        mapped = ctx.instance(slot)
+        door = world.doors[0]
+        outcome = OpenInstance(opening="physical", failure_probability=0.0).run(ctx, slot=slot)
+        assert outcome.status == Status.FAILURE and outcome.details.get("lock_probe"), outcome.message
+        if locked:
+            assert outcome.details["held_fast"] and mapped.given_up and door.joint_position == pytest.approx(0.0, abs=0.02)
+        else:
+            assert "not locked" in outcome.message and not mapped.given_up
+            assert door.joint_position == pytest.approx(LOCK_PROBE, abs=0.05)
+        assert arm_is_tucked(world.robot) and not world.robot_in_collision()
+        without = OpenInstance(opening="physical", failure_probability=0.0, feel_lock=False, give_up_after=0).run(ctx, slot=slot) if not locked else None
+        if without is not None:  # with the option off nothing moves it, and nothing is felt
+            assert "lock_probe" not in without.details and "not locked" not in without.message

@@ -76,6 +76,11 @@ class OpeningConfig:
     # (manipulation/coal_checker.py), their paths re-checked on PyBullet's; off, every check is
     # PyBullet's, as before (docs/manipulation.md, "The arm planner")
     mirrored_search: bool = True
+    # a door that no pose opens, not even ajar, is pulled or pushed a little (routine.LOCK_PROBE)
+    # where the base reaches the handle: a locked one is then felt held fast and given up, where
+    # before it failed on the rehearsal of the whole swing, try after try (TIAGo Pro's HIMOS
+    # episodes: 43 of 171 tries of locked doors, 22-35 s of wall time each; docs/manipulation.md)
+    feel_lock: bool = True
 
 
 @dataclass(frozen=True)
@@ -93,6 +98,7 @@ class OpeningResult:
     # the grasped object did not move under the push or pull (a locked door, or one held by
     # something): what the robot felt, so no other try from anywhere moves it
     held_fast: bool = False
+    lock_probe: bool = False  # no pose opened the door, not even ajar: it was moved a little to feel whether it is locked (OpeningConfig.feel_lock)
     planned_approach: bool = False  # the base reached the pose of the last execution along an SE(2)-planned path (OpeningConfig.planned_approaches)
     arm: str = ""  # where the opening last used one of the robot's other arms (its first found no pose): that arm's end-effector link; "" for the first arm
 

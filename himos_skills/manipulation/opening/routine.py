@@ -15,6 +15,8 @@
 A room door swinging towards the robot that no pose pulls open is pulled only ajar
 (``PULL_AJAR``); the result says so (``ajar``) and the skill pushes the leaf on from its
 other face, from inside the room (``push=True``, the poses of ``BasePlacement.ajar_candidates``).
+A door that no pose opens, not even ajar, is moved ``LOCK_PROBE`` to feel its lock: held
+fast, the result says so (``held_fast``) and the skill gives it up.
 """
 
 from __future__ import annotations
@@ -67,6 +69,10 @@ SHORT_EXTRA_POSES = 4
 # poses pull it open, the arm losing the handle at 0.56-0.80 rad), and from inside the room
 # its leaf is pushed on from behind when ajar at 0.5 rad, not at 0.7 (docs/manipulation.md)
 PULL_AJAR = 0.5  # rad
+# how far a door that no pose opens (not even ajar) is moved to feel whether it is locked
+# (OpeningConfig.feel_lock): a swing this short misses what the whole one hits (the base in the
+# arc of unseen_07's entrance), and a locked leaf stays under LOCKED_MOTION of it
+LOCK_PROBE = 0.15  # rad
 # the omnidirectional base's SE(2)-planned approaches (OpeningSession.planned_legs), once every
 # pose a straight, turned or routed drive reaches has failed: the free poses no drive reached go
 # to the planner this many at a time, in the placement's order (one search, any of them a goal;
@@ -100,6 +106,8 @@ class PhysicalOpening:
         self.release = Release(session)
         self.planned: list[BasePose] = []  # the poses reached only along an SE(2) path (see _reachable)
         self.reached = self.unreached = 0  # in the last choice: poses besides the start the base got to, and free ones it did not
+        self.rehearsed = False  # a choice of this opening found an arm configuration in front of the handle and rehearsed from it
+        self.probing: Reason | None = None  # the failure of the whole opening while the door is moved a little to feel its lock (LOCK_PROBE)
 
     def choose(
         self, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray, preferred: tuple[BasePose, ...] = (), exclude: tuple[BasePose, ...] = ()
@@ -183,6 +191,7 @@ class PhysicalOpening:
                     failure, why = rehearsed[-1][0], rehearsed[-1][1]
                     if failure != OpeningFailure.NO_PLAN:
                         why = f"no rehearsal of the opening succeeded ({why})"
+            self.rehearsed = self.rehearsed or any_rehearsed
             if short:
                 return short[0]
             if not any_rehearsed and self.unreached:  # say why so few poses were tried: the rest stood out of the base's reach
@@ -283,9 +292,14 @@ class PhysicalOpening:
                     return s.result(None, f"ajar at {s.body.joint_position:.2f}: no pose pulls it open, its other face is pushed next", ajar=True)
                 s.ajar, s.aim = PULL_AJAR, None  # the push-on from the other face takes it on to the caller's aim
                 ajar = self.choose(pre, grasp, normal, preferred, tuple(tried))
-                if isinstance(ajar[0], OpeningFailure):
-                    return s.result(chosen[0], f"{chosen[1]}; not even ajar ({ajar[1]})")  # type: ignore[arg-type]
-                chosen = ajar
+                chosen = (chosen[0], f"{chosen[1]}; not even ajar ({ajar[1]})") if isinstance(ajar[0], OpeningFailure) else ajar  # type: ignore[assignment]
+            if isinstance(chosen[0], OpeningFailure) and failed is None and self._may_feel_the_lock():
+                self.probing = chosen  # type: ignore[assignment]
+                s.ajar, s.aim = s.body.joint_position + LOCK_PROBE, None
+                probe = self.choose(pre, grasp, normal, preferred, tuple(tried))
+                if isinstance(probe[0], OpeningFailure):
+                    return s.result(chosen[0], f"{chosen[1]}; no pose moves it even {LOCK_PROBE:.2f} rad to feel whether it is locked")  # type: ignore[arg-type]
+                chosen, s.lock_probe = probe, True
             if isinstance(chosen[0], OpeningFailure):
                 if failed is not None:  # the first execution's failure says more than "nothing else worked"
                     return s.result(failed[0], f"{failed[1]}; from no other pose either ({chosen[1]})")
@@ -308,6 +322,8 @@ class PhysicalOpening:
         if retracted is not None:
             return s.result(*retracted)
         yield from self.release.return_to_start()
+        if self.probing is not None:  # it moved: not locked, and still no pose opens it
+            return s.result(self.probing[0], f"not locked (it moved to {s.body.joint_position:.2f}), but {self.probing[1]}")
         if s.ajar is not None and s.body.joint_position >= s.accept_position():
             return s.result(None, f"pulled ajar to {s.body.joint_position:.2f}: no pose pulls it open, its other face is pushed next", ajar=True)
         if not s.body.is_open:
@@ -341,6 +357,16 @@ class PhysicalOpening:
             return False
         towards = s.joint.move_point(grasp, s.config.door_increment)[:2] - grasp[:2]
         return float(towards @ (s.start.xy - grasp[:2])) > 0.0
+
+    def _may_feel_the_lock(self) -> bool:
+        """Whether a door that no pose opens is moved ``LOCK_PROBE`` to feel its lock (``OpeningConfig.feel_lock``).
+
+        Only a door never seen to move (an opened one is not locked), and only where some
+        choice found an arm configuration in front of the handle and its rehearsed swing
+        failed: where none stands in front of the handle at all, a shorter swing needs one too.
+        """
+        s = self.session
+        return s.config.feel_lock and isinstance(s.body, DoorBody) and not s.push and abs(s.body.joint_position) < LOCKED_MOTION and self.rehearsed
 
     def execute(self, chosen: Choice, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray) -> Generator[float, None, Reason | None]:
         """Phases 2-4 from a chosen pose: go there, reach, grasp, push or pull. None if the push ended with the object open."""

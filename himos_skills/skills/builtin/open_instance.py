@@ -210,6 +210,10 @@ class OpenInstance(Skill):
             True,
             description="physical: the arm planner searches on a coal mirror of the PyBullet collision checks (several times cheaper a check) and re-checks its paths on PyBullet's; false: every check on PyBullet (docs/manipulation.md)",
         )
+        feel_lock: bool = Field(
+            True,
+            description="physical: a door that no pose opens, not even ajar, is moved 0.15 rad where the arm reaches its handle, so that a locked one is felt held fast (and given up, give_up_held_fast) rather than failing on the rehearsal of its whole swing try after try (docs/manipulation.md); false: not moved",
+        )
         give_up_held_fast: bool = Field(
             True,
             description="physical: an object whose grasped handle did not move under the push or pull (a locked door) is given up at once, not after give_up_after tries: the robot felt it held (a magic opening cannot tell a locked door from an unlucky one)",
@@ -226,6 +230,7 @@ class OpenInstance(Skill):
             other_arms=self.config.other_arms,
             planned_approaches=self.config.planned_approaches,
             mirrored_search=self.config.mirrored_search,
+            feel_lock=self.config.feel_lock,
         )
 
     def execute(self, ctx: SkillContext, args: dict[str, Any]) -> StepGenerator:
@@ -398,8 +403,10 @@ class OpenInstance(Skill):
 
 
 def _note_how(ctx: SkillContext, outcome: OpeningResult, prefix: str = "") -> None:
-    """Note in the record what an opening (or its push-on, ``prefix`` "push_on_") did beyond the usual: the robot's other arm opened it (or tried last), its base went along an SE(2)-planned path to where it opened from."""
+    """Note in the record what an opening (or its push-on, ``prefix`` "push_on_") did beyond the usual: the robot's other arm opened it (or tried last), its base went along an SE(2)-planned path to where it opened from, a door that nothing opened was moved a little to feel its lock."""
     if outcome.arm:
         ctx.note(**{f"{prefix}arm": outcome.arm})
     if outcome.planned_approach:
         ctx.note(**{f"{prefix}planned_approach": True})
+    if outcome.lock_probe:
+        ctx.note(**{f"{prefix}lock_probe": True})
