@@ -79,7 +79,7 @@ class OpeningConfig:
     # a door that no pose opens, not even ajar, is pulled or pushed a little (routine.LOCK_PROBE)
     # where the base reaches the handle: a locked one is then felt held fast and given up, where
     # before it failed on the rehearsal of the whole swing, try after try (TIAGo Pro's HIMOS
-    # episodes: 43 of 171 tries of locked doors, 22-35 s of wall time each; docs/manipulation.md)
+    # episodes: 40 of 166 tries of locked doors failed so, 22-35 s of wall time each; docs/manipulation.md)
     feel_lock: bool = True
 
 
