@@ -15,6 +15,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -291,15 +292,22 @@ def _ray_without_tokens(monkeypatch: pytest.MonkeyPatch) -> None:
 
 @pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is an optional dependency and is not installed (pip install ray==2.60.0)")
 def test_ray_backend_gives_the_same_lines(reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A local Ray of --workers CPUs, also where the machine's last `ray start` left its address
+    behind (Ray's ray_current_cluster): without RAY_ADDRESS, ray.init joined that cluster, a
+    stopped one too, and refused num_cpus (a cluster sizes itself)."""
     import ray
 
     _ray_without_tokens(monkeypatch)
-
+    temp = Path(tempfile.mkdtemp(prefix="ray", dir="/tmp"))  # short: Ray's sockets live under it
+    (temp / "ray").mkdir()
+    (temp / "ray" / "ray_current_cluster").write_text("127.0.0.1:9\n")  # a cluster long gone
+    monkeypatch.setenv("RAY_TMPDIR", str(temp))
     out = tmp_path / "ray"
     try:
         evaluate(tiny_plan(), out, workers=2, backend="ray", progress=False)
     finally:
         ray.shutdown()
+        shutil.rmtree(temp, ignore_errors=True)
     assert comparable(lines(out)) == comparable(lines(reference))
 
 

@@ -377,8 +377,8 @@ def _run_ray(specs: Sequence[EpisodeSpec], workers: int, factory: TreeFactory | 
         address = os.environ.get("RAY_ADDRESS")
         if address:
             ray.init(address=address)  # a cluster sizes itself: num_cpus may not be given
-        else:
-            ray.init(num_cpus=workers, include_dashboard=False)
+        else:  # "local": a Ray of its own, not the cluster this machine last `ray start`ed (its address file outlives it)
+            ray.init(address="local", num_cpus=workers, include_dashboard=False)
     task = ray.remote(num_cpus=1)(_episode_task)
     pending = {task.remote(_with_absolute_paths(spec), factory): spec for spec in specs}
     try:
