@@ -31,7 +31,7 @@ from torch.nn import functional as F
 
 from himos_skills.envs.local_search import LocalSearchEnv
 from himos_skills.learning.config import LocalTrainConfig, load_config
-from himos_skills.learning.dagger import Labels, RoundTask, build_policy, collect_round, fit
+from himos_skills.learning.dagger import Labels, RoundTask, build_policy, collect_round, fit, input_tensors
 from himos_skills.learning.local_policy import actor_parameters
 from himos_skills.learning.train_local import policy_kwargs
 
@@ -51,9 +51,7 @@ def collect(seed: int, steps: int, out: Path) -> dict:
 
 
 def _inputs(labels: Labels, index: np.ndarray, pool: int) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-    fine = th.as_tensor(np.ascontiguousarray(labels.fine[index])).permute(0, 3, 1, 2).float() / 255.0
-    coarse = th.as_tensor(np.ascontiguousarray(labels.coarse[index]).astype(np.float32)).permute(0, 3, 1, 2) / (255.0 * pool * pool)
-    return fine, coarse, th.as_tensor(labels.vectors[index])
+    return input_tensors(labels.fine[index], labels.coarse[index], labels.vectors[index], pool)
 
 
 def _predict(predict, labels: Labels, pool: int) -> tuple[np.ndarray, float]:

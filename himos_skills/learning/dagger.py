@@ -207,6 +207,14 @@ def mirrored(fine: np.ndarray, coarse: np.ndarray, vectors: np.ndarray, directio
     return fine[:, :, ::-1], coarse[:, :, ::-1], vectors, (-directions) % DIRECTION_BINS, actions
 
 
+def input_tensors(fine: np.ndarray, coarse: np.ndarray, vectors: np.ndarray, pool: int) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    """Labelled states as :meth:`LocalExplorerExtractor.features` reads them: maps channel-first
+    in [0, 1] (the coarse one's sums over ``pool`` x ``pool`` pixels averaged), the vectors as they are."""
+    fine_t = th.as_tensor(np.ascontiguousarray(fine)).permute(0, 3, 1, 2).float() / 255.0
+    coarse_t = th.as_tensor(np.ascontiguousarray(coarse).astype(np.float32)).permute(0, 3, 1, 2) / (255.0 * pool * pool)
+    return fine_t, coarse_t, th.as_tensor(vectors)
+
+
 def fit(
     policy: DirectionAwarePolicy,
     optimiser: th.optim.Optimizer,
@@ -242,9 +250,7 @@ def fit(
                 half = len(index) // 2
                 flipped = mirrored(*(part[half:] for part in batch))
                 batch = [np.concatenate([part[:half], other]) for part, other in zip(batch, flipped)]
-            fine = th.as_tensor(np.ascontiguousarray(batch[0])).permute(0, 3, 1, 2).float() / 255.0
-            coarse = th.as_tensor(np.ascontiguousarray(batch[1]).astype(np.float32)).permute(0, 3, 1, 2) / (255.0 * pool * pool)
-            vectors = th.as_tensor(batch[2])
+            fine, coarse, vectors = input_tensors(batch[0], batch[1], batch[2], pool)
             target = th.as_tensor(np.clip(batch[4], -1.0, 1.0))
             direction = th.as_tensor(batch[3])
             features = extractor.features(fine, coarse, vectors)

@@ -107,7 +107,6 @@ class PhysicalOpening:
         self.planned: list[BasePose] = []  # the poses reached only along an SE(2) path (see _reachable)
         self.reached = self.unreached = 0  # in the last choice: poses besides the start the base got to, and free ones it did not
         self.rehearsed = False  # a choice of this opening found an arm configuration in front of the handle and rehearsed from it
-        self.probing: Reason | None = None  # the failure of the whole opening while the door is moved a little to feel its lock (LOCK_PROBE)
 
     def choose(
         self, pre: np.ndarray, grasp: np.ndarray, normal: np.ndarray, preferred: tuple[BasePose, ...] = (), exclude: tuple[BasePose, ...] = ()
@@ -294,12 +293,11 @@ class PhysicalOpening:
                 ajar = self.choose(pre, grasp, normal, preferred, tuple(tried))
                 chosen = (chosen[0], f"{chosen[1]}; not even ajar ({ajar[1]})") if isinstance(ajar[0], OpeningFailure) else ajar  # type: ignore[assignment]
             if isinstance(chosen[0], OpeningFailure) and failed is None and self._may_feel_the_lock():
-                self.probing = chosen  # type: ignore[assignment]
                 s.ajar, s.aim = s.body.joint_position + LOCK_PROBE, None
                 probe = self.choose(pre, grasp, normal, preferred, tuple(tried))
                 if isinstance(probe[0], OpeningFailure):
                     return s.result(chosen[0], f"{chosen[1]}; no pose moves it even {LOCK_PROBE:.2f} rad to feel whether it is locked")  # type: ignore[arg-type]
-                chosen, s.lock_probe = probe, True
+                s.probing, chosen = chosen, probe  # type: ignore[assignment]
             if isinstance(chosen[0], OpeningFailure):
                 if failed is not None:  # the first execution's failure says more than "nothing else worked"
                     return s.result(failed[0], f"{failed[1]}; from no other pose either ({chosen[1]})")
@@ -322,8 +320,8 @@ class PhysicalOpening:
         if retracted is not None:
             return s.result(*retracted)
         yield from self.release.return_to_start()
-        if self.probing is not None:  # it moved: not locked, and still no pose opens it
-            return s.result(self.probing[0], f"not locked (it moved to {s.body.joint_position:.2f}), but {self.probing[1]}")
+        if s.probing is not None:  # it moved: not locked, and still no pose opens it
+            return s.result(s.probing[0], f"not locked (it moved to {s.body.joint_position:.2f}), but {s.probing[1]}")
         if s.ajar is not None and s.body.joint_position >= s.accept_position():
             return s.result(None, f"pulled ajar to {s.body.joint_position:.2f}: no pose pulls it open, its other face is pushed next", ajar=True)
         if not s.body.is_open:

@@ -58,7 +58,7 @@ class OpeningSession:
         self.aim = aim  # where the caller wants the joint at least, if the arm gets it there (see goal_and_increment)
         self.push = push  # grasp a hinged part on the face its handle moves away from (geometry.grasp_geometry)
         self.ajar: float | None = None  # where a pull stops that only sets a room door ajar (routine.PULL_AJAR), once no pose pulls it open
-        self.lock_probe = False  # the door, which no pose opens, was moved a little to feel its lock (routine.LOCK_PROBE)
+        self.probing: tuple[OpeningFailure, str] | None = None  # no pose opens the door: its failure, while the door is moved a little to feel its lock (routine.LOCK_PROBE)
         self.kinematics = ArmKinematics(world.robot)  # the first arm; use_arm turns to another
         self._arms: dict[str, ArmKinematics] = {self.kinematics.end_effector_link: self.kinematics}  # by end-effector link
         self.hold_posture()  # before the checker reads which robot links touch in the tuck
@@ -97,7 +97,7 @@ class OpeningSession:
             arm_tucked=arm_is_tucked(self.world.robot),
             ajar=ajar,
             planned_approach=self.planned_back,
-            lock_probe=self.lock_probe,
+            lock_probe=self.probing is not None,
             arm="" if self.kinematics.arm == self.world.robot.spec.arms[0] else self.kinematics.end_effector_link,
         )
 
